@@ -1,0 +1,261 @@
+"""The controller's model of the robot: Pinocchio with a free-flyer base.
+
+Conventions (Pinocchio's): ``q = [p_base_W (3), quat_base_xyzw (4), joints in Pinocchio order]``
+and ``v = [v_base_B (3), ω_base_B (3), joint rates]`` (base velocities in the *trunk* frame).
+:class:`RobotModel` exposes every joint-indexed quantity in the description's *actuated order*
+(legs LF RF LH RH × HAA HFE KFE, then the arm SAA … WFE); the index arrays doing so are built
+once from joint names, so nothing assumes Pinocchio's ordering (which is alphabetical here).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from quadarm.errors import check_range
+from quadarm.robots.description import RobotDescription
+
+#: Payloads up to this mass are accepted by :meth:`RobotModel.set_payload` [kg]. The arm is
+#: rated 10 kg on a fixed base; the model itself accepts some margin for estimator overshoot.
+MAX_MODEL_PAYLOAD_KG = 20.0
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True)
+class FloatingBaseDynamics:
+    """Floating-base decomposition of eqs. (8)–(13), joints in actuated order.
+
+    ``M_fl = M − Fᵀ (I₀ᶜ)⁻¹ F`` and ``h_fl = h − Fᵀ (I₀ᶜ)⁻¹ h₀ᶜ`` (eqs. 9–10); the partitions of
+    eq. (11): ``M11`` legs×legs, ``M12`` legs×arm, ``M21`` arm×legs, ``M22`` arm×arm.
+    """
+
+    I0c: np.ndarray  # (6, 6) composite rigid-body inertia of the whole robot, base coordinates
+    F: np.ndarray  # (6, n)
+    M: np.ndarray  # (n, n) joint block of the CRBA matrix
+    h0c: np.ndarray  # (6,)
+    h: np.ndarray  # (n,)
+    M_fl: np.ndarray  # (n, n)
+    h_fl: np.ndarray  # (n,)
+    n_legs: int
+
+    @property
+    def M11(self) -> np.ndarray:
+        return self.M_fl[: self.n_legs, : self.n_legs]
+
+    @property
+    def M12(self) -> np.ndarray:
+        return self.M_fl[: self.n_legs, self.n_legs :]
+
+    @property
+    def M21(self) -> np.ndarray:
+        return self.M_fl[self.n_legs :, : self.n_legs]
+
+    @property
+    def M22(self) -> np.ndarray:
+        return self.M_fl[self.n_legs :, self.n_legs :]
+
+    @property
+    def h_legs(self) -> np.ndarray:
+        return self.h_fl[: self.n_legs]
+
+    @property
+    def h_arm(self) -> np.ndarray:
+        return self.h_fl[self.n_legs :]
+
+
+class RobotModel:
+    """Pinocchio model of one :class:`RobotDescription`, with a settable payload at the EE.
+
+    Args:
+        desc: the robot description (its URDF is the one the plant is built from).
+        free_flyer: add a free-flyer root joint (default) or keep the trunk fixed.
+    """
+
+    def __init__(self, desc: RobotDescription, free_flyer: bool = True) -> None:
+        self.desc = desc
+        self.free_flyer = free_flyer
+        if free_flyer:
+            self.model = pin.buildModelFromXML(desc.urdf, pin.JointModelFreeFlyer())
+        else:
+            self.model = pin.buildModelFromXML(desc.urdf)
+        self.data = self.model.createData()
+        m = self.model
+        self.nq, self.nv = m.nq, m.nv
+        self.n_base_q = 7 if free_flyer else 0
+        self.n_base_v = 6 if free_flyer else 0
+        names = desc.actuated_joints
+        ids = [m.getJointId(n) for n in names]
+        #: Pinocchio q / v indices of the actuated joints, in actuated order.
+        self.q_idx = np.array([m.idx_qs[i] for i in ids])
+        self.v_idx = np.array([m.idx_vs[i] for i in ids])
+        self.n_joints = len(names)
+        self.n_legs = sum(len(desc.leg_joints[leg]) for leg in desc.legs)
+        self.leg_slice = slice(0, self.n_legs)
+        self.arm_slice = slice(self.n_legs, self.n_joints)
+        self.foot_frame_ids = [int(m.getFrameId(desc.foot_frames[leg])) for leg in desc.legs]
+        self.ee_frame_id = m.getFrameId(desc.ee_frame)
+        self.trunk_frame_id = m.getFrameId(desc.trunk_link)
+        self.arm_base_frame_id = m.getFrameId("arm_base")
+        self._wfe_joint_id = m.getJointId(desc.arm_joints[-1])
+        self._wfe_inertia0 = m.inertias[self._wfe_joint_id].copy()
+        frame = m.frames[self.ee_frame_id]
+        #: End-effector placement in the WFE joint frame (where the payload point mass sits).
+        self.ee_in_wfe = frame.placement.copy()
+        self.base_mass = float(sum(inertia.mass for inertia in m.inertias))
+        self.payload_kg = 0.0
+        self.lower = np.array([desc.limits[n].lower for n in names])
+        self.upper = np.array([desc.limits[n].upper for n in names])
+        self.effort = np.array([desc.limits[n].effort for n in names])
+
+    # ------------------------------------------------------------------ configuration
+    def set_payload(self, mass_kg: float) -> None:
+        """Put a point mass [kg] at the end effector (0 removes it). Changes CoM and dynamics."""
+        check_range("payload mass", float(mass_kg), 0.0, MAX_MODEL_PAYLOAD_KG, "kg")
+        point = pin.Inertia(float(mass_kg), self.ee_in_wfe.translation, np.zeros((3, 3)))
+        self.model.inertias[self._wfe_joint_id] = self._wfe_inertia0 + point
+        self.payload_kg = float(mass_kg)
+
+    @property
+    def total_mass(self) -> float:
+        """Whole-robot mass including the payload [kg]."""
+        return self.base_mass + self.payload_kg
+
+    def q_from(
+        self,
+        joints: np.ndarray,
+        p_base_W: np.ndarray | None = None,
+        quat_base_xyzw: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Assemble Pinocchio's ``q`` from joint angles in actuated order and a base pose."""
+        q = pin.neutral(self.model)
+        if self.free_flyer:
+            q[:3] = 0.0 if p_base_W is None else p_base_W
+            q[3:7] = (0.0, 0.0, 0.0, 1.0) if quat_base_xyzw is None else quat_base_xyzw
+        q[self.q_idx] = joints
+        return q
+
+    def v_from(
+        self,
+        joint_rates: np.ndarray,
+        v_base_B: np.ndarray | None = None,
+        w_base_B: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Assemble ``v`` from joint rates in actuated order and base velocities (trunk frame)."""
+        v = np.zeros(self.nv)
+        if self.free_flyer:
+            if v_base_B is not None:
+                v[:3] = v_base_B
+            if w_base_B is not None:
+                v[3:6] = w_base_B
+        v[self.v_idx] = joint_rates
+        return v
+
+    def joints_of(self, q: np.ndarray) -> np.ndarray:
+        """Joint angles in actuated order from a Pinocchio ``q``."""
+        return q[self.q_idx]
+
+    def home_q(self, base_height: float | None = None) -> np.ndarray:
+        """The ``home`` standing pose; the base height puts the feet on z = 0 unless given."""
+        joints = np.array([self.desc.home[n] for n in self.desc.actuated_joints])
+        q = self.q_from(joints)
+        if self.free_flyer:
+            q[2] = self.standing_height(joints) if base_height is None else base_height
+        return q
+
+    def standing_height(self, joints: np.ndarray) -> float:
+        """Trunk height [m] at which the lowest foot sphere touches z = 0 (trunk level)."""
+        q = self.q_from(joints)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        z = min(self.data.oMf[i].translation[2] for i in self.foot_frame_ids)
+        return float(-z + self.desc.foot_radius)
+
+    # ------------------------------------------------------------------ kinematics
+    def forward(self, q: np.ndarray) -> None:
+        """Update joint and frame placements for ``q`` (call before the *_cached queries)."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+
+    def com(self, q: np.ndarray, v: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Whole-body CoM position [m] and velocity [m/s] in the world frame."""
+        if v is None:
+            v = np.zeros(self.nv)
+        pin.centerOfMass(self.model, self.data, q, v)
+        return self.data.com[0].copy(), self.data.vcom[0].copy()
+
+    def centroidal_inertia(self, q: np.ndarray) -> np.ndarray:
+        """I_G: rotational inertia about the CoM, world-aligned axes [kg·m²] (eq. 2)."""
+        pin.ccrba(self.model, self.data, q, np.zeros(self.nv))
+        return self.data.Ig.inertia.copy()
+
+    def foot_positions(self, q: np.ndarray) -> np.ndarray:
+        """Foot positions (4, 3) in the world frame, legs LF RF LH RH."""
+        self.forward(q)
+        return np.array([self.data.oMf[i].translation for i in self.foot_frame_ids])
+
+    def ee_pose(self, q: np.ndarray) -> pin.SE3:
+        """End-effector placement in the world frame."""
+        self.forward(q)
+        return self.data.oMf[self.ee_frame_id].copy()
+
+    def frame_jacobian(
+        self, q: np.ndarray, frame_id: int, ref: pin.ReferenceFrame = LWA
+    ) -> np.ndarray:
+        """6×nv frame Jacobian (linear rows first) in ``ref`` (default local-world-aligned)."""
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        return pin.getFrameJacobian(self.model, self.data, frame_id, ref).copy()
+
+    def foot_jacobians(self, q: np.ndarray) -> np.ndarray:
+        """Stacked linear foot Jacobians J_c (12 × nv), world-aligned, legs LF RF LH RH (eq. 7)."""
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        rows = [
+            pin.getFrameJacobian(self.model, self.data, i, LWA)[:3] for i in self.foot_frame_ids
+        ]
+        return np.vstack(rows)
+
+    def ee_jacobian(self, q: np.ndarray, ref: pin.ReferenceFrame = LWA) -> np.ndarray:
+        """End-effector Jacobian (6 × nv)."""
+        return self.frame_jacobian(q, self.ee_frame_id, ref)
+
+    # ------------------------------------------------------------------ dynamics
+    def crba(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space mass matrix (nv × nv), symmetric."""
+        M = pin.crba(self.model, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def rnea(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Inverse dynamics τ = M a + h (nv,), gravity included."""
+        return pin.rnea(self.model, self.data, q, v, a).copy()
+
+    def bias(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Bias forces h(q, v): Coriolis, centrifugal and gravity (nv,)."""
+        return pin.nonLinearEffects(self.model, self.data, q, v).copy()
+
+    def gravity_torques(self, q: np.ndarray) -> np.ndarray:
+        """Generalised gravity g(q) (nv,)."""
+        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+    def floating_base_dynamics(self, q: np.ndarray, v: np.ndarray) -> FloatingBaseDynamics:
+        """Eqs. (8)–(11): the Schur complement of the CRBA matrix on the base block."""
+        if not self.free_flyer:
+            raise ValueError("floating_base_dynamics needs a free-flyer model")
+        M_full = self.crba(q)
+        h_full = self.bias(q, v)
+        j = self.v_idx
+        I0c = M_full[:6, :6]
+        F = M_full[:6][:, j]
+        M = M_full[np.ix_(j, j)]
+        h0c = h_full[:6]
+        h = h_full[j]
+        X = np.linalg.solve(I0c, np.column_stack([F, h0c]))  # (I₀ᶜ)⁻¹ [F h₀ᶜ]
+        M_fl = M - F.T @ X[:, :-1]  # eq. (9)
+        h_fl = h - F.T @ X[:, -1]
+        M_fl = 0.5 * (M_fl + M_fl.T)
+        return FloatingBaseDynamics(I0c, F, M, h0c, h, M_fl, h_fl, self.n_legs)
+
+    def arm_inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Arm joint torques (6,) predicted by the model (τ_ID of eq. 20)."""
+        return self.rnea(q, v, a)[self.v_idx[self.arm_slice]]

@@ -1,0 +1,81 @@
+"""The robot summary behind ``quadarm model``: masses, sizes, CoM, joints and limits."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from quadarm.model.robot_model import RobotModel
+from quadarm.robots import hyarm
+from quadarm.robots.description import RobotDescription
+
+
+def robot_summary(desc: RobotDescription, payload_kg: float = 0.0) -> dict[str, Any]:
+    """JSON-ready summary of the robot at its ``home`` pose.
+
+    Keys: ``mount``, ``mount_xyz``, ``mount_rpy``, ``total_mass_kg``, ``arm_mass_kg``,
+    ``payload_kg``, ``nq``, ``nv``, ``standing_height_m``, ``com_B`` (whole-body CoM in the trunk
+    frame at home, m), ``legs``, ``feet``, ``ee_frame``, ``arm_joint_prefix`` and ``joints``
+    (``{name, group, lower, upper, effort}``; angles in rad, efforts in Nm).
+    """
+    robot = RobotModel(desc)
+    robot.set_payload(payload_kg)
+    q = robot.home_q()
+    com_W, _ = robot.com(q)
+    com_B = com_W - q[:3]  # home has the trunk level: world and trunk axes coincide
+    arm = set(desc.arm_joints)
+    joints = [
+        {
+            "name": n,
+            "group": "arm" if n in arm else "leg",
+            "lower": desc.limits[n].lower,
+            "upper": desc.limits[n].upper,
+            "effort": desc.limits[n].effort,
+        }
+        for n in desc.actuated_joints
+    ]
+    return {
+        "mount": desc.mount.name,
+        "mount_xyz": list(desc.mount.xyz),
+        "mount_rpy": list(desc.mount.rpy),
+        "total_mass_kg": robot.total_mass,
+        "arm_mass_kg": hyarm.ARM_MASS_KG,
+        "payload_kg": float(payload_kg),
+        "nq": robot.nq,
+        "nv": robot.nv,
+        "standing_height_m": float(q[2]),
+        "com_B": [float(x) for x in np.round(com_B, 6)],
+        "legs": list(desc.legs),
+        "feet": [desc.foot_frames[leg] for leg in desc.legs],
+        "ee_frame": desc.ee_frame,
+        "arm_joint_prefix": hyarm.ARM_PREFIX,
+        "inertia_corrections": list(hyarm.INERTIA_CORRECTIONS),
+        "joints": joints,
+    }
+
+
+def print_summary(summary: dict[str, Any]) -> None:
+    """Human-readable summary with rich."""
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    s = summary
+    console.print(
+        f"[bold]HyQ + HyArm[/bold]  mount [cyan]{s['mount']}[/cyan]  "
+        f"xyz {s['mount_xyz']} m  rpy {[round(a, 4) for a in s['mount_rpy']]} rad"
+    )
+    console.print(
+        f"total mass {s['total_mass_kg']:.3f} kg (arm {s['arm_mass_kg']:.3f} kg, payload "
+        f"{s['payload_kg']:.2f} kg)   nq {s['nq']}  nv {s['nv']}   standing height "
+        f"{s['standing_height_m']:.4f} m   CoM in trunk frame {s['com_B']} m"
+    )
+    table = Table(title="actuated joints (legs LF RF LH RH, then arm)")
+    for col in ("joint", "group", "lower [rad]", "upper [rad]", "effort [Nm]"):
+        table.add_column(col, justify="right" if "[" in col else "left")
+    for j in s["joints"]:
+        table.add_row(
+            j["name"], j["group"], f"{j['lower']:.4f}", f"{j['upper']:.4f}", f"{j['effort']:.0f}"
+        )
+    console.print(table)

@@ -1,0 +1,132 @@
+"""Configuration of the simulated plant. Defaults are the *estimates* of ``hyarm-parameters.md``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from quadarm.errors import ConfigError, check_positive, check_range
+
+
+@dataclass(frozen=True)
+class Push:
+    """A timed external force on the trunk, applied at the trunk's CoM.
+
+    Attributes:
+        t_start: start time [s].
+        duration: how long the force acts [s].
+        force_W: force in the world frame [N].
+        torque_W: torque in the world frame [Nm].
+    """
+
+    t_start: float
+    duration: float
+    force_W: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    torque_W: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        check_range("push.t_start", self.t_start, 0.0, 1e6, "s")
+        check_positive("push.duration", self.duration, "s")
+        for name, vec in (("force_W", self.force_W), ("torque_W", self.torque_W)):
+            arr = np.asarray(vec, dtype=float)
+            if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+                raise ConfigError(f"push.{name}={vec!r} must be 3 finite numbers")
+
+
+@dataclass(frozen=True)
+class ActuatorConfig:
+    """Hydraulic joint-torque loop: second order, transport delay, saturation at the limit.
+
+    τ̈ = ω²(u(t − delay) − τ) − 2ζω τ̇ with ω = 2π·bandwidth_hz; output clipped at ±effort.
+    """
+
+    enabled: bool = True
+    bandwidth_hz: float = 40.0
+    zeta: float = 0.7
+    delay_s: float = 1e-3
+
+    def __post_init__(self) -> None:
+        check_range("actuator.bandwidth_hz", self.bandwidth_hz, 1.0, 500.0, "Hz")
+        check_range("actuator.zeta", self.zeta, 0.1, 5.0)
+        check_range("actuator.delay_s", self.delay_s, 0.0, 0.05, "s")
+
+
+@dataclass(frozen=True)
+class FrictionConfig:
+    """Joint friction of the hydraulic seals: viscous [Nm·s/rad] and Coulomb [Nm]."""
+
+    enabled: bool = True
+    viscous_legs: float = 0.5
+    viscous_arm: float = 0.3
+    coulomb_legs: float = 2.0
+    coulomb_arm: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("viscous_legs", "viscous_arm", "coulomb_legs", "coulomb_arm"):
+            check_range(f"friction.{name}", getattr(self, name), 0.0, 100.0)
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """Sensor noise (standard deviations, Gaussian, white) and the noise seed."""
+
+    enabled: bool = True
+    encoder_std_rad: float = 1e-4
+    encoder_rate_std_rad_s: float = 5e-3
+    torque_std_legs_nm: float = 0.5
+    torque_std_arm_nm: float = 0.2
+    gyro_std_rad_s: float = 2e-3
+    orientation_std_rad: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for name in (
+            "encoder_std_rad",
+            "encoder_rate_std_rad_s",
+            "torque_std_legs_nm",
+            "torque_std_arm_nm",
+            "gyro_std_rad_s",
+            "orientation_std_rad",
+        ):
+            check_range(f"sensors.{name}", getattr(self, name), 0.0, 10.0)
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """The MuJoCo plant.
+
+    Attributes:
+        dt: physics (and control) period [s]; 1 kHz by default.
+        floor_friction: Coulomb friction coefficient of floor and feet.
+        armature: reflected actuator inertia added on each joint [kg·m²].
+        actuator, friction, sensors: sub-configurations.
+        seed: seed of the sensor-noise generator.
+        pushes: timed pushes on the trunk.
+    """
+
+    dt: float = 1e-3
+    floor_friction: float = 1.0
+    armature: float = 0.01
+    actuator: ActuatorConfig = field(default_factory=ActuatorConfig)
+    friction: FrictionConfig = field(default_factory=FrictionConfig)
+    sensors: SensorConfig = field(default_factory=SensorConfig)
+    seed: int = 0
+    pushes: tuple[Push, ...] = ()
+
+    def __post_init__(self) -> None:
+        check_range("dt", self.dt, 1e-4, 1e-2, "s")
+        check_range("floor_friction", self.floor_friction, 0.05, 3.0)
+        check_range("armature", self.armature, 0.0, 1.0, "kg·m²")
+        if self.seed < 0:
+            raise ConfigError(f"seed={self.seed!r} must be ≥ 0")
+
+    @classmethod
+    def ideal(cls, **kw: object) -> PlantConfig:
+        """A plant with no actuator lag, friction, armature or noise (for model comparisons)."""
+        return cls(
+            armature=0.0,
+            actuator=ActuatorConfig(enabled=False),
+            friction=FrictionConfig(enabled=False),
+            sensors=SensorConfig(enabled=False),
+            **kw,  # type: ignore[arg-type]
+        )

@@ -1,0 +1,193 @@
+"""The simulated robot: MuJoCo physics, hydraulic torque loops, sensors, payload and pushes.
+
+The controller talks to it only through :class:`~quadarm.sim.measurement.Measurement` (what
+sensors give) and torque commands in actuated order; it never reads MuJoCo's structures.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from quadarm.errors import check_range
+from quadarm.model.robot_model import RobotModel
+from quadarm.robots.description import RobotDescription, build_description
+from quadarm.sim.actuators import HydraulicTorqueLoop
+from quadarm.sim.config import PlantConfig
+from quadarm.sim.mapping import StateMap, quat_to_matrix_wxyz, quat_wxyz_to_xyzw
+from quadarm.sim.measurement import GroundTruth, Measurement
+from quadarm.sim.scene import EE_SITE, PAYLOAD_BODY, add_home_keyframe, build_spec, foot_site
+
+#: The arm's rated payload [kg] (paper, Section III-B). The plant refuses more.
+RATED_PAYLOAD_KG = 10.0
+
+
+class Plant:
+    """One simulated HyQ + HyArm on flat ground.
+
+    Args:
+        desc: robot description (default: elbow-up mount).
+        config: plant configuration (default: the estimated hydraulic robot).
+    """
+
+    def __init__(self, desc: RobotDescription | None = None, config: PlantConfig | None = None):
+        self.desc = desc if desc is not None else build_description()
+        self.config = config if config is not None else PlantConfig()
+        self.robot = RobotModel(self.desc)  # used only to build the keyframe and the mapping
+        spec = build_spec(self.desc, self.config)
+        self.map_probe = self.robot  # for users wanting the matching controller model
+        self._spec = spec
+        model0 = spec.compile()
+        self.map = StateMap(self.robot, model0)
+        add_home_keyframe(spec, self.map.qpos_mj_from_pin(self.robot.home_q()))
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self._scratch = mujoco.MjData(self.model)
+        m = self.model
+        self.dt = float(m.opt.timestep)
+        self.n = len(self.desc.actuated_joints)
+        self.effort = np.array([self.desc.limits[n].effort for n in self.desc.actuated_joints])
+        self.actuator = HydraulicTorqueLoop(self.effort, self.dt, self.config.actuator)
+        self._rng = np.random.default_rng(self.config.seed)
+        self.trunk_id = m.body(self.desc.trunk_link).id
+        self.payload_id = m.body(PAYLOAD_BODY).id
+        self.payload_geom = m.geom("payload").id
+        self.floor_geom = m.geom("floor").id
+        self.trunk_geoms = np.flatnonzero(m.geom_bodyid == self.trunk_id)
+        self.foot_site_ids = np.array([m.site(foot_site(leg)).id for leg in self.desc.legs])
+        self.ee_site_id = m.site(EE_SITE).id
+        self._sens = {
+            name: (m.sensor(name).adr[0], m.sensor(name).dim[0])
+            for name in ("imu_quat", "imu_gyro", "imu_acc")
+        }
+        sc = self.config.sensors
+        legs = slice(0, self.robot.n_legs)
+        self._torque_std = np.full(self.n, sc.torque_std_arm_nm)
+        self._torque_std[legs] = sc.torque_std_legs_nm
+        self._noise = sc.enabled
+        self.last_command = np.zeros(self.n)
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self, keyframe: str = "home") -> None:
+        """Reset to a keyframe, zero torques, no payload."""
+        mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(keyframe).id)
+        self.set_payload(0.0)
+        self.actuator.reset()
+        self.last_command[:] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def set_payload(self, mass_kg: float) -> None:
+        """Set the point mass rigidly attached at the end effector [kg], during a run too."""
+        check_range("payload mass", float(mass_kg), 0.0, RATED_PAYLOAD_KG, "kg")
+        m = self.model
+        m.body_mass[self.payload_id] = mass_kg
+        m.body_inertia[self.payload_id] = 0.0  # a point mass, as in the controller's model
+        m.geom_rgba[self.payload_geom, 3] = 0.9 if mass_kg > 0 else 0.0
+        mujoco.mj_setConst(m, self._scratch)  # refresh derived constants (subtree masses …)
+
+    @property
+    def payload_kg(self) -> float:
+        return float(self.model.body_mass[self.payload_id])
+
+    # ------------------------------------------------------------------ control cycle
+    def measure(self) -> Measurement:
+        """Sensor readings at the current time (noise added when enabled)."""
+        d = self.data
+        q = d.qpos[self.map.mj_q_idx].copy()
+        qd = d.qvel[self.map.mj_v_idx].copy()
+        tau = self.actuator.output.copy()
+        a, n = self._sens["imu_quat"]
+        quat_wxyz = d.sensordata[a : a + n].copy()
+        a, n = self._sens["imu_gyro"]
+        gyro = d.sensordata[a : a + n].copy()
+        if self._noise:
+            sc = self.config.sensors
+            rng = self._rng
+            q += rng.normal(0.0, sc.encoder_std_rad, self.n)
+            qd += rng.normal(0.0, sc.encoder_rate_std_rad_s, self.n)
+            tau += rng.normal(0.0, 1.0, self.n) * self._torque_std
+            gyro += rng.normal(0.0, sc.gyro_std_rad_s, 3)
+            dq = np.empty(4)
+            mujoco.mju_axisAngle2Quat(dq, rng.normal(0.0, 1.0, 3) + 1e-12, 0.0)
+            rv = rng.normal(0.0, sc.orientation_std_rad, 3)
+            mujoco.mju_quatIntegrate(quat_wxyz, rv, 1.0)
+        R = quat_to_matrix_wxyz(quat_wxyz)
+        return Measurement(
+            t=float(d.time),
+            q=q,
+            qd=qd,
+            tau=tau,
+            p_base_W=d.qpos[:3].copy(),
+            quat_base_xyzw=quat_wxyz_to_xyzw(quat_wxyz),
+            R_base_to_world=R,
+            v_base_W=d.qvel[:3].copy(),
+            w_base_B=gyro,
+        )
+
+    def apply(self, tau_command: np.ndarray) -> np.ndarray:
+        """Send torque commands [Nm] (actuated order); returns the actuator output torques."""
+        self.last_command[:] = tau_command
+        out = self.actuator.update(np.asarray(tau_command, dtype=float))
+        self.data.ctrl[self.map.mj_u_idx] = out
+        return out
+
+    def step(self, n: int = 1) -> None:
+        """Advance the physics by ``n`` periods, applying the scheduled pushes."""
+        for _ in range(n):
+            self._apply_pushes()
+            mujoco.mj_step(self.model, self.data)
+
+    def _apply_pushes(self) -> None:
+        if not self.config.pushes:
+            return
+        t = self.data.time
+        wrench = np.zeros(6)
+        for push in self.config.pushes:
+            if push.t_start <= t < push.t_start + push.duration:
+                wrench[:3] += push.force_W
+                wrench[3:] += push.torque_W
+        self.data.xfrc_applied[self.trunk_id] = wrench
+
+    # ------------------------------------------------------------------ ground truth
+    def ground_truth(self) -> GroundTruth:
+        """Whole-body CoM (trunk subtree: legs, arm, payload), base pose, feet, contacts."""
+        d = self.data
+        tid = self.trunk_id
+        # subtree linear velocity: cvel-based CoM velocity of the trunk's subtree
+        com_vel = np.zeros(3)
+        if self.model.nv:
+            mujoco.mj_subtreeVel(self.model, d)
+            com_vel = d.subtree_linvel[tid].copy()
+        return GroundTruth(
+            t=float(d.time),
+            com_W=d.subtree_com[tid].copy(),
+            com_vel_W=com_vel,
+            p_base_W=d.qpos[:3].copy(),
+            R_base_to_world=d.xmat[tid].reshape(3, 3).copy(),
+            feet_W=d.site_xpos[self.foot_site_ids].copy(),
+            payload_kg=self.payload_kg,
+            trunk_on_ground=self._trunk_touches_floor(),
+        )
+
+    def _trunk_touches_floor(self) -> bool:
+        d = self.data
+        for i in range(d.ncon):
+            c = d.contact[i]
+            pair = (c.geom1, c.geom2)
+            if self.floor_geom in pair and (
+                pair[0] in self.trunk_geoms or pair[1] in self.trunk_geoms
+            ):
+                return True
+        return False
+
+    def ee_position_W(self) -> np.ndarray:
+        return self.data.site_xpos[self.ee_site_id].copy()
+
+    @property
+    def total_mass(self) -> float:
+        return float(self.model.body_subtreemass[self.trunk_id])

@@ -1,0 +1,176 @@
+"""Build the MuJoCo plant with :class:`mujoco.MjSpec` from the description's URDF.
+
+No XML text is edited: the URDF (the same bytes Pinocchio reads) is parsed by MuJoCo and the
+spec is then changed through its API: a free joint on the trunk, a floor, contact and friction
+parameters, torque actuators, sites, sensors, the payload body and the ``home`` keyframe.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from quadarm.robots.description import RobotDescription
+from quadarm.sim.config import PlantConfig
+
+PAYLOAD_BODY = "payload"
+IMU_SITE = "imu"
+EE_SITE = "ee"
+#: Collision classes: the floor collides with the robot, robot parts never with each other.
+FLOOR_CONTYPE, FLOOR_CONAFFINITY = 1, 1
+ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1
+
+
+def foot_site(leg: str) -> str:
+    return f"{leg.lower()}_foot"
+
+
+def build_spec(desc: RobotDescription, config: PlantConfig) -> mujoco.MjSpec:
+    """The plant as an editable spec (compile with ``spec.compile()``)."""
+    spec = mujoco.MjSpec.from_string(desc.urdf)
+    spec.modelname = "hyq_hyarm"
+    spec.compiler.fusestatic = False  # keep foot / end-effector bodies as in the URDF
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.compiler.discardvisual = False  # keep the payload marker (a visual-only geom)
+    spec.option.timestep = config.dt
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+
+    trunk = spec.body(desc.trunk_link)
+    trunk.add_freejoint(name="root")
+
+    _floor_and_visuals(spec, config)
+    _contacts(spec, desc, config)
+    _joints_and_actuators(spec, desc, config)
+    _sites_and_sensors(spec, desc)
+    _payload(spec, desc)
+    return spec
+
+
+def _floor_and_visuals(spec: mujoco.MjSpec, config: PlantConfig) -> None:
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.quality.shadowsize = 1024
+    tex = spec.add_texture(
+        name="grid",
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        rgb1=[0.25, 0.3, 0.35],
+        rgb2=[0.35, 0.4, 0.45],
+        width=256,
+        height=256,
+    )
+    del tex
+    mat = spec.add_material(name="grid", texrepeat=[8, 8], reflectance=0.1)
+    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
+    spec.worldbody.add_geom(
+        name="floor",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[0, 0, 0.05],
+        material="grid",
+        friction=[config.floor_friction, 0.005, 0.0001],
+        contype=FLOOR_CONTYPE,
+        conaffinity=FLOOR_CONAFFINITY,
+        condim=3,
+    )
+    spec.worldbody.add_light(
+        name="sun", pos=[0, 0, 4], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    )
+    spec.worldbody.add_camera(
+        name="track",
+        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM,
+        pos=[1.2, -2.6, 1.3],
+        xyaxes=[0.9, 0.42, 0, -0.15, 0.33, 0.93],
+    )
+
+
+def _contacts(spec: mujoco.MjSpec, desc: RobotDescription, config: PlantConfig) -> None:
+    arm_links = set(desc.arm_links)
+    for geom in spec.geoms:
+        if geom.name == "floor":
+            continue
+        geom.contype = ROBOT_CONTYPE
+        geom.conaffinity = ROBOT_CONAFFINITY
+        geom.condim = 3
+        geom.friction = [config.floor_friction, 0.005, 0.0001]
+        body = geom.parent
+        if body.name in arm_links and geom.type == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE  # same radius and half-length
+        if body.name.endswith("_foot"):
+            geom.rgba = [0.1, 0.1, 0.1, 1]
+        elif body.name in arm_links:
+            geom.rgba = [0.85, 0.45, 0.1, 1]
+        else:
+            geom.rgba = [0.75, 0.75, 0.78, 1]
+
+
+def _joints_and_actuators(spec: mujoco.MjSpec, desc: RobotDescription, config: PlantConfig) -> None:
+    fr = config.friction
+    arm = set(desc.arm_joints)
+    for name in desc.actuated_joints:
+        joint = spec.joint(name)
+        is_arm = name in arm
+        joint.armature = config.armature
+        if fr.enabled:
+            _set_damping(joint, fr.viscous_arm if is_arm else fr.viscous_legs)
+            joint.frictionloss = fr.coulomb_arm if is_arm else fr.coulomb_legs
+        else:
+            _set_damping(joint, 0.0)
+            joint.frictionloss = 0.0
+        effort = desc.limits[name].effort
+        spec.add_actuator(
+            name=name,
+            target=name,
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            ctrllimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+            ctrlrange=[-effort, effort],
+            gainprm=[1.0] + [0.0] * 9,
+        )
+
+
+def _set_damping(joint: mujoco.MjsJoint, value: float) -> None:
+    """Viscous joint damping; MuJoCo 4 stores a polynomial (linear term first)."""
+    joint.damping = [value, 0.0, 0.0]
+
+
+def _sites_and_sensors(spec: mujoco.MjSpec, desc: RobotDescription) -> None:
+    for leg in desc.legs:
+        spec.body(desc.foot_frames[leg]).add_site(name=foot_site(leg), size=[0.01, 0, 0])
+    spec.body(desc.ee_frame).add_site(name=EE_SITE, size=[0.01, 0, 0])
+    spec.body(desc.imu_link).add_site(name=IMU_SITE, size=[0.01, 0, 0])
+    spec.body(desc.trunk_link).add_site(name="trunk", size=[0.01, 0, 0])
+    spec.add_sensor(
+        name="imu_quat", type=mujoco.mjtSensor.mjSENS_FRAMEQUAT,
+        objtype=mujoco.mjtObj.mjOBJ_SITE, objname="trunk",
+    )  # fmt: skip
+    spec.add_sensor(
+        name="imu_gyro", type=mujoco.mjtSensor.mjSENS_GYRO,
+        objtype=mujoco.mjtObj.mjOBJ_SITE, objname="trunk",
+    )  # fmt: skip
+    spec.add_sensor(
+        name="imu_acc", type=mujoco.mjtSensor.mjSENS_ACCELEROMETER,
+        objtype=mujoco.mjtObj.mjOBJ_SITE, objname="trunk",
+    )  # fmt: skip
+
+
+def _payload(spec: mujoco.MjSpec, desc: RobotDescription) -> None:
+    ee = spec.body(desc.ee_frame)
+    body = ee.add_body(name=PAYLOAD_BODY, mass=0.0, inertia=[0.0, 0.0, 0.0])
+    body.explicitinertial = True
+    body.add_geom(
+        name="payload",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[0.04, 0, 0],
+        rgba=[0.2, 0.4, 0.9, 0.0],  # made visible when a payload is attached
+        contype=0,
+        conaffinity=0,
+        group=1,
+    )
+
+
+def add_home_keyframe(spec: mujoco.MjSpec, qpos: np.ndarray) -> None:
+    """Add the ``home`` keyframe with the given MuJoCo qpos."""
+    spec.add_key(name="home", qpos=list(map(float, qpos)))
+
+
+def build_model(desc: RobotDescription, config: PlantConfig) -> mujoco.MjModel:
+    """Compile the plant (without keyframe)."""
+    return build_spec(desc, config).compile()

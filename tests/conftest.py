@@ -1,0 +1,32 @@
+"""Shared, cached builders: descriptions and models are immutable, so tests can share them."""
+
+from __future__ import annotations
+
+import functools
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np
+
+from quadarm.model.robot_model import RobotModel
+from quadarm.robots.description import RobotDescription, build_description
+
+
+@functools.cache
+def desc(mount: str = "elbow-up") -> RobotDescription:
+    return build_description(mount)
+
+
+def fresh_model(mount: str = "elbow-up", free_flyer: bool = True) -> RobotModel:
+    return RobotModel(desc(mount), free_flyer=free_flyer)
+
+
+def random_joints(robot: RobotModel, rng: np.random.Generator, margin: float = 0.02) -> np.ndarray:
+    """Uniform joint angles within the limits (a small margin inside)."""
+    return rng.uniform(robot.lower + margin, robot.upper - margin)
+
+
+def random_quat_xyzw(rng: np.random.Generator) -> np.ndarray:
+    q = rng.normal(size=4)
+    return q / np.linalg.norm(q)
