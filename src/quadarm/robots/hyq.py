@@ -8,6 +8,9 @@ files. Preparation is an XML-tree transformation, never a text edit:
 * Collada meshes (``package://`` paths MuJoCo cannot open) are removed; collision gets primitives:
   a box for the trunk, cylinders for the upper legs (the lower-leg cylinders and the foot spheres
   of the file are kept);
+* the lower-leg collision cylinders are shortened to end 4.6 cm above the foot centre, so that
+  only the foot sphere touches the ground in stance (the file's cylinder reaches the foot
+  centre and, with soft contacts, shared the foot's load);
 * the foot links' placeholder inertias (1e-6 kg, a singular tensor) are removed: feet are frames;
 * Gazebo and transmission blocks are removed.
 """
@@ -33,6 +36,7 @@ FOOT_RADIUS = 0.02175  # [m], the foot spheres of the file
 TRUNK_BOX = (0.93, 0.36, 0.20)
 UPPER_LEG_RADIUS = 0.035  # [m]
 UPPER_LEG_LENGTH = 0.35  # [m]
+LOWER_LEG_COLLISION_LENGTH = 0.30  # [m] of the 0.346 m lower leg
 
 
 def leg_joint_name(leg: str, joint: str) -> str:
@@ -101,6 +105,13 @@ def _prepare(robot: ET.Element) -> None:
             origin(col, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
             geom = ET.SubElement(col, "geometry")
             ET.SubElement(geom, "box", size=" ".join(repr(s) for s in TRUNK_BOX))
+        if name.endswith("_lowerleg"):
+            for col in link.findall("collision"):
+                cyl = col.find("geometry/cylinder")
+                org = col.find("origin")
+                if cyl is not None and org is not None:
+                    cyl.set("length", repr(LOWER_LEG_COLLISION_LENGTH))
+                    org.set("xyz", f"{LOWER_LEG_COLLISION_LENGTH / 2!r} 0 0")
         if name.endswith("_upperleg"):
             col = ET.SubElement(link, "collision", name=name + "_cylinder")
             origin(col, (UPPER_LEG_LENGTH / 2, 0.0, 0.0), (0.0, 1.5707963267948966, 0.0))

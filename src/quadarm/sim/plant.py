@@ -53,7 +53,7 @@ class Plant:
         self.payload_id = m.body(PAYLOAD_BODY).id
         self.payload_geom = m.geom("payload").id
         self.floor_geom = m.geom("floor").id
-        self.trunk_geoms = np.flatnonzero(m.geom_bodyid == self.trunk_id)
+        self._is_trunk_geom = m.geom_bodyid == self.trunk_id
         self.foot_site_ids = np.array([m.site(foot_site(leg)).id for leg in self.desc.legs])
         self.ee_site_id = m.site(EE_SITE).id
         self._sens = {
@@ -176,14 +176,12 @@ class Plant:
 
     def _trunk_touches_floor(self) -> bool:
         d = self.data
-        for i in range(d.ncon):
-            c = d.contact[i]
-            pair = (c.geom1, c.geom2)
-            if self.floor_geom in pair and (
-                pair[0] in self.trunk_geoms or pair[1] in self.trunk_geoms
-            ):
-                return True
-        return False
+        if d.ncon == 0:
+            return False
+        pairs = d.contact.geom[: d.ncon]
+        floor = np.any(pairs == self.floor_geom, axis=1)
+        trunk = self._is_trunk_geom[pairs].any(axis=1)
+        return bool(np.any(floor & trunk))
 
     def ee_position_W(self) -> np.ndarray:
         return self.data.site_xpos[self.ee_site_id].copy()

@@ -19,6 +19,11 @@ EE_SITE = "ee"
 #: Collision classes: the floor collides with the robot, robot parts never with each other.
 FLOOR_CONTYPE, FLOOR_CONAFFINITY = 1, 1
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1
+#: Ground contact: MuJoCo's default (0.02 s time constant) let a front foot sink 19 mm under
+#: its 350 N; a 4 ms time constant (≥ 2 physics steps, as MuJoCo advises) and a higher
+#: impedance keep penetration below ≈ 1 mm, like a foot on concrete.
+FLOOR_SOLREF = (0.004, 1.0)
+FLOOR_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 
 
 def foot_site(leg: str) -> str:
@@ -70,6 +75,8 @@ def _floor_and_visuals(spec: mujoco.MjSpec, config: PlantConfig) -> None:
         contype=FLOOR_CONTYPE,
         conaffinity=FLOOR_CONAFFINITY,
         condim=3,
+        solref=list(FLOOR_SOLREF),
+        solimp=list(FLOOR_SOLIMP),
     )
     spec.worldbody.add_light(
         name="sun", pos=[0, 0, 4], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
@@ -91,6 +98,8 @@ def _contacts(spec: mujoco.MjSpec, desc: RobotDescription, config: PlantConfig) 
         geom.conaffinity = ROBOT_CONAFFINITY
         geom.condim = 3
         geom.friction = [config.floor_friction, 0.005, 0.0001]
+        geom.solref = list(FLOOR_SOLREF)  # both sides of a contact the same: no mixing
+        geom.solimp = list(FLOOR_SOLIMP)
         body = geom.parent
         if body.name in arm_links and geom.type == mujoco.mjtGeom.mjGEOM_CYLINDER:
             geom.type = mujoco.mjtGeom.mjGEOM_CAPSULE  # same radius and half-length

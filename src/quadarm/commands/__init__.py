@@ -1,0 +1,1 @@
+"""The `quadarm` subcommands: one frozen dataclass each, its fields are the flags."""

@@ -1,0 +1,72 @@
+"""``quadarm experiment …``: the paper's experiments."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated
+
+import tyro
+
+
+def _print_metrics(metrics: dict[str, object]) -> None:
+    shown = {k: v for k, v in metrics.items() if not isinstance(v, dict | list)}
+    print(json.dumps(shown, indent=2))
+
+
+@dataclass(frozen=True)
+class StaticArmCmd:
+    """Experiment A: standing robot, SAA sinusoid; CoM-Y oscillation with/without optimization."""
+
+    freq: float = 0.7
+    """SAA sinusoid frequency [Hz]"""
+    amplitude: float = 0.5
+    """SAA sinusoid amplitude [rad]"""
+    duration: float = 12.0
+    """simulated time [s]"""
+    optimization: bool = True
+    """use the platform controller's GRF optimization (--no-optimization: joint PD only)"""
+    seed: int = 0
+    """sensor-noise seed"""
+    out: Path | None = None
+    """output folder (default runs/static-arm-<UTC time>)"""
+
+    def run(self) -> int:
+        from quadarm.experiments.static_arm import StaticArmConfig, run
+
+        cfg = StaticArmConfig(
+            freq_hz=self.freq,
+            amplitude_rad=self.amplitude,
+            duration_s=self.duration,
+            optimization=self.optimization,
+            seed=self.seed,
+        )
+        metrics = run(cfg, self.out)
+        _print_metrics(metrics)
+        return 0
+
+
+@dataclass(frozen=True)
+class Table2Cmd:
+    """Table II: experiment A at 0.5, 0.6, 0.7 Hz with and without optimization."""
+
+    duration: float = 12.0
+    """simulated time of each case [s]"""
+    out: Path | None = None
+    """output folder (default runs/table2-<UTC time>)"""
+
+    def run(self) -> int:
+        from quadarm.experiments.static_arm import StaticArmConfig
+        from quadarm.experiments.table2 import Table2Config, run
+
+        res = run(Table2Config(base=StaticArmConfig(duration_s=self.duration)), self.out)
+        print((Path(res["out_dir"]) / "table2.md").read_text())
+        print(f"results in {res['out_dir']}")
+        return 0
+
+
+Experiment = (
+    Annotated[StaticArmCmd, tyro.conf.subcommand("static-arm")]
+    | Annotated[Table2Cmd, tyro.conf.subcommand("table2")]
+)

@@ -1,0 +1,137 @@
+"""PD law on the CoM position and the base orientation (paper Section IV-B, eqs. 3–4).
+
+The law outputs *desired accelerations*; :mod:`quadarm.control.grf` turns them into ground
+reaction forces through the centroidal dynamics (eqs. 1–2, 5–6). All quantities are in the
+world frame W.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from quadarm.control.so3 import orientation_error
+from quadarm.errors import ConfigError, check_positive
+
+__all__ = ["CentroidalGains", "desired_accelerations"]
+
+FloatArray = NDArray[np.float64]
+Vec3Like = float | tuple[float, float, float]
+
+
+def _as_diag3(name: str, value: ArrayLike, unit: str) -> tuple[float, float, float]:
+    """Scalar or 3-vector → validated tuple of 3 positive floats (the diagonal of a gain)."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        arr = np.full(3, float(arr))
+    if arr.shape != (3,):
+        raise ConfigError(f"{name}={value!r} must be a scalar or a 3-vector (x, y, z) [{unit}]")
+    for i, axis in enumerate("xyz"):
+        check_positive(f"{name}[{axis}]", float(arr[i]), unit)
+    return (float(arr[0]), float(arr[1]), float(arr[2]))
+
+
+@dataclass(frozen=True)
+class CentroidalGains:
+    """Diagonal PD gains of eqs. (3)–(4), as *acceleration* gains (mass/inertia-free).
+
+    ``ẍ_com^d = Kp_com e_x + Kd_com ė_x`` and ``ω̇_b^d = Kp_base e_R + Kd_base e_ω``. Each gain is
+    a scalar (same on x, y, z) or a 3-vector of the diagonal, in world axes.
+
+    Defaults: ``Kp = 100 [1/s²]``, ``Kd = 20 [1/s]`` on both the CoM and the base, i.e. a
+    critically damped second-order error dynamics (ζ = 1) with natural frequency ω_n = 10 rad/s
+    (≈ 1.6 Hz, settling ≈ 0.6 s). For a ~100 kg robot a 1 cm CoM error asks ≈ 100 N, and a
+    0.1 rad tilt asks 10 rad/s² (tens of N·m for HyQ's trunk inertia): stiff enough to hold
+    the posture while an arm moves, and far below the 1 kHz loop rate.
+
+    Attributes:
+        kp_com: Proportional CoM gain [1/s²].
+        kd_com: Derivative CoM gain [1/s].
+        kp_base: Proportional base-orientation gain [1/s²].
+        kd_base: Derivative base-angular-velocity gain [1/s].
+    """
+
+    kp_com: Vec3Like = 100.0
+    kd_com: Vec3Like = 20.0
+    kp_base: Vec3Like = 100.0
+    kd_base: Vec3Like = 20.0
+    _kp_com: FloatArray = field(init=False, repr=False, compare=False)
+    _kd_com: FloatArray = field(init=False, repr=False, compare=False)
+    _kp_base: FloatArray = field(init=False, repr=False, compare=False)
+    _kd_base: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for name, unit in (
+            ("kp_com", "1/s²"),
+            ("kd_com", "1/s"),
+            ("kp_base", "1/s²"),
+            ("kd_base", "1/s"),
+        ):
+            diag = _as_diag3(name, getattr(self, name), unit)
+            object.__setattr__(self, name, diag)  # normalised, hashable
+            arr = np.array(diag)
+            arr.flags.writeable = False
+            object.__setattr__(self, "_" + name, arr)
+
+    @classmethod
+    def from_frequency(
+        cls, omega_com: float, omega_base: float, zeta: float = 1.0
+    ) -> CentroidalGains:
+        """Gains from natural frequencies ω_n [rad/s] and damping ratio ζ [-]: Kp = ω², Kd = 2ζω."""
+        check_positive("omega_com", omega_com, "rad/s")
+        check_positive("omega_base", omega_base, "rad/s")
+        check_positive("zeta", zeta)
+        return cls(
+            kp_com=omega_com**2,
+            kd_com=2.0 * zeta * omega_com,
+            kp_base=omega_base**2,
+            kd_base=2.0 * zeta * omega_base,
+        )
+
+
+def desired_accelerations(
+    gains: CentroidalGains,
+    x_com_des: ArrayLike,
+    x_com: ArrayLike,
+    xd_com_des: ArrayLike,
+    xd_com: ArrayLike,
+    R_des: ArrayLike,
+    R: ArrayLike,
+    w_des: ArrayLike,
+    w: ArrayLike,
+    xdd_com_ff: ArrayLike | None = None,
+    wd_ff: ArrayLike | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """Desired CoM linear and base angular accelerations, eqs. (3)–(4), world frame.
+
+    ``ẍ_com^d = Kp_com (x_com^d − x_com) + Kd_com (ẋ_com^d − ẋ_com) [+ ẍ_ff]``   (eq. 3)
+    ``ω̇_b^d  = Kp_base e(R_b^d R_bᵀ) + Kd_base (ω_b^d − ω_b) [+ ω̇_ff]``         (eq. 4)
+
+    The optional feed-forward terms (the reference trajectory's own accelerations) are not in
+    the paper; leave them ``None`` for the pure PD law.
+
+    Args:
+        gains: PD gains.
+        x_com_des, x_com: Desired / actual CoM position, shape (3,) [m], W.
+        xd_com_des, xd_com: Desired / actual CoM velocity, shape (3,) [m/s], W.
+        R_des, R: Desired / actual ``R_base_to_world``, shape (3, 3).
+        w_des, w: Desired / actual base angular velocity, shape (3,) [rad/s], W.
+        xdd_com_ff: Optional feed-forward CoM acceleration, shape (3,) [m/s²], W.
+        wd_ff: Optional feed-forward base angular acceleration, shape (3,) [rad/s²], W.
+
+    Returns:
+        ``(xdd_com_des [m/s²], wd_base_des [rad/s²])``, each shape (3,), W.
+    """
+    e_x = np.subtract(x_com_des, x_com, dtype=np.float64)
+    e_xd = np.subtract(xd_com_des, xd_com, dtype=np.float64)
+    xdd_com_des = gains._kp_com * e_x + gains._kd_com * e_xd  # eq. (3)
+    e_R = orientation_error(R_des, R)  # e(R_b^d R_b^T), world frame
+    e_w = np.subtract(w_des, w, dtype=np.float64)
+    wd_base_des = gains._kp_base * e_R + gains._kd_base * e_w  # eq. (4)
+    if xdd_com_ff is not None:
+        xdd_com_des += np.asarray(xdd_com_ff, dtype=np.float64)
+    if wd_ff is not None:
+        wd_base_des += np.asarray(wd_ff, dtype=np.float64)
+    return xdd_com_des, wd_base_des

@@ -1,0 +1,148 @@
+"""The mobile platform controller of Section IV: CoM and trunk orientation PD on the centroidal
+dynamics (eqs. 3–4), ground reaction forces from a QP (eqs. 5–6), mapped to leg torques
+(eq. 7) and superimposed on a low-gain joint PD (higher gains on swing legs).
+
+The joint PD references of the stance legs come from leg IK of the *desired* trunk pose with the
+feet where they stand, so the PD and the force feed-forward push the same way; the trunk pose
+is derived from the desired CoM and the current CoM offset in the trunk frame (arm and payload
+included).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from quadarm.control.centroidal import CentroidalGains, desired_accelerations
+from quadarm.control.grf import GrfConfig, GrfSolution, build_grf_qp, solve_grf
+from quadarm.control.leg_ik import LegIK
+from quadarm.control.state import ModelState
+from quadarm.control.types import Reference
+from quadarm.errors import check_range
+from quadarm.model.robot_model import RobotModel
+
+
+@dataclass(frozen=True)
+class PlatformConfig:
+    """Gains of the platform controller.
+
+    Attributes:
+        gains: CoM / orientation PD, acceleration gains (eqs. 3–4).
+        grf: GRF QP weights and limits (eqs. 5–6).
+        kp_stance, kd_stance: low joint PD gains of stance legs [Nm/rad], [Nm·s/rad].
+        kp_swing, kd_swing: higher joint PD gains of swing legs.
+        leg_gravity: add the legs' own gravity torques g(q) to eq. (7). The paper's model
+            has massless legs; HyQ's legs weigh 6.4 kg each (a quarter of its mass), and without
+            this term the joint PD has to hold them, leaving a CoM error of ≈ 4 mm standing
+            (measured; 1 mm with it, see tests/test_platform.py).
+    """
+
+    gains: CentroidalGains = field(default_factory=CentroidalGains)
+    grf: GrfConfig = field(default_factory=GrfConfig)
+    kp_stance: float = 100.0
+    kd_stance: float = 4.0
+    kp_swing: float = 400.0
+    kd_swing: float = 10.0
+    leg_gravity: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("kp_stance", "kd_stance", "kp_swing", "kd_swing"):
+            check_range(name, getattr(self, name), 0.0, 5000.0)
+
+
+@dataclass
+class PlatformOutput:
+    tau_legs: np.ndarray  # (12,) [Nm]
+    forces_W: np.ndarray  # (4, 3) [N]
+    solution: GrfSolution | None
+    q_legs_des: np.ndarray  # (12,)
+
+
+class PlatformController:
+    """Section IV's controller for the 12 leg joints."""
+
+    def __init__(self, robot: RobotModel, config: PlatformConfig | None = None) -> None:
+        self.robot = robot
+        self.config = config if config is not None else PlatformConfig()
+        self.ik = LegIK(robot.desc)
+        self.leg_v = robot.v_idx[robot.leg_slice]
+        self._previous: GrfSolution | None = None
+        self._q_des = np.array([robot.desc.home[j] for j in robot.desc.actuated_joints])[
+            robot.leg_slice
+        ].reshape(4, 3)
+        self.failures = 0
+
+    def reset(self, q_legs: np.ndarray) -> None:
+        self._q_des = np.asarray(q_legs, dtype=float).reshape(4, 3).copy()
+        self._previous = None
+        self.failures = 0
+
+    def compute(self, s: ModelState, ref: Reference, q_legs: np.ndarray, qd_legs: np.ndarray):
+        cfg = self.config
+        stance = ref.stance
+        xdd_d, wd_d = desired_accelerations(
+            cfg.gains, ref.com_W, s.com_W, ref.com_vel_W, s.com_vel_W, ref.R_base_W, s.R,
+            ref.w_base_W, s.w_W,
+        )  # fmt: skip
+        feet_ref = s.feet_W if ref.feet_W is None else ref.feet_W
+        p_com_to_feet = s.feet_W[stance] - s.com_W  # eq. (2): from the CoM to each stance foot
+        problem = build_grf_qp(p_com_to_feet, s.mass, s.I_G, xdd_d, wd_d, cfg.grf)
+        sol = solve_grf(problem, self._previous)
+        if sol.fallback_used:
+            self.failures += 1
+        self._previous = sol
+        forces = np.zeros((4, 3))
+        forces[stance] = sol.forces
+        tau_ff = -(s.Jc.T @ forces.ravel())[self.leg_v]  # eq. (7): τ_ff = −S_legs J_cᵀ f
+        if cfg.leg_gravity:
+            tau_ff += pin.computeGeneralizedGravity(self.robot.model, self.robot.data, s.q)[
+                self.leg_v
+            ]
+
+        # joint PD references: IK of the desired trunk pose with the feet at their targets
+        com_B = s.R.T @ (s.com_W - s.q[:3])
+        p_base_des = ref.com_W - ref.R_base_W @ com_B
+        feet_B_des = (feet_ref - p_base_des) @ ref.R_base_W  # rows: R_desᵀ (p − p_base)
+        self._q_des, _ = self.ik.solve(feet_B_des, self._q_des)
+        q_des = self._q_des.ravel()
+        qd_des = np.zeros(12)
+        kp = np.where(np.repeat(stance, 3), cfg.kp_stance, cfg.kp_swing)
+        kd = np.where(np.repeat(stance, 3), cfg.kd_stance, cfg.kd_swing)
+        tau_pd = kp * (q_des - q_legs) + kd * (qd_des - qd_legs)
+        # swing legs carry no force: their feed-forward is zero by construction (forces = 0)
+        return PlatformOutput(tau_ff + tau_pd, forces, sol, q_des.copy())
+
+
+@dataclass(frozen=True)
+class JointPdConfig:
+    """The baseline "without optimization": stance held by joint PD only [Nm/rad], [Nm·s/rad].
+
+    Defaults are the joint PD gains typical of IIT's open simulation framework for HyQ.
+    """
+
+    kp: float = 400.0
+    kd: float = 6.0
+
+    def __post_init__(self) -> None:
+        check_range("kp", self.kp, 0.0, 5000.0)
+        check_range("kd", self.kd, 0.0, 500.0)
+
+
+class JointPdStance:
+    """Holds the initial leg joint angles with a PD: no GRF QP, no CoM/orientation feedback."""
+
+    def __init__(self, robot: RobotModel, config: JointPdConfig | None = None) -> None:
+        self.robot = robot
+        self.config = config if config is not None else JointPdConfig()
+        self._q_des = np.zeros(12)
+        self.failures = 0
+
+    def reset(self, q_legs: np.ndarray) -> None:
+        self._q_des = np.asarray(q_legs, dtype=float).copy()
+
+    def compute(self, s: ModelState, ref: Reference, q_legs: np.ndarray, qd_legs: np.ndarray):
+        c = self.config
+        tau = c.kp * (self._q_des - q_legs) - c.kd * qd_legs
+        return PlatformOutput(tau, np.zeros((4, 3)), None, self._q_des.copy())

@@ -1,0 +1,69 @@
+"""The controller's view of the robot state, assembled once per tick from a Measurement."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from quadarm.model.robot_model import RobotModel
+from quadarm.sim.measurement import Measurement
+
+
+@dataclass
+class ModelState:
+    """Pinocchio state and the whole-body quantities every controller needs at one tick.
+
+    Attributes:
+        q, v: Pinocchio configuration and velocity.
+        com_W, com_vel_W: whole-body CoM (model, payload estimate included) [m], [m/s].
+        R: R_base_to_world. w_W: base angular velocity in W [rad/s].
+        feet_W: foot positions (4, 3) [m]. Jc: stacked foot Jacobians (12 × nv), world-aligned.
+        I_G: centroidal rotational inertia (3 × 3) [kg·m²], world axes.
+        mass: total mass of the model (payload estimate included) [kg].
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+    com_W: np.ndarray
+    com_vel_W: np.ndarray
+    R: np.ndarray
+    w_W: np.ndarray
+    feet_W: np.ndarray
+    Jc: np.ndarray
+    I_G: np.ndarray
+    mass: float
+
+
+def model_state(robot: RobotModel, meas: Measurement) -> ModelState:
+    """Compute every model quantity of the tick with one pass of each Pinocchio algorithm."""
+    R = meas.R_base_to_world
+    q = robot.q_from(meas.q, meas.p_base_W, meas.quat_base_xyzw)
+    v = robot.v_from(meas.qd, R.T @ meas.v_base_W, meas.w_base_B)
+    m, d = robot.model, robot.data
+    pin.ccrba(m, d, q, v)  # forward kinematics, CoM and the centroidal inertia
+    com = d.com[0].copy()
+    I_G = d.Ig.inertia.copy()
+    com_vel = d.hg.linear / robot.total_mass  # centroidal momentum: h_lin = m v_com
+    pin.computeJointJacobians(m, d, q)
+    pin.updateFramePlacements(m, d)
+    feet = np.empty((4, 3))
+    Jc = np.empty((12, robot.nv))
+    for k, fid in enumerate(robot.foot_frame_ids):
+        feet[k] = d.oMf[fid].translation
+        Jc[3 * k : 3 * k + 3] = pin.getFrameJacobian(
+            m, d, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )[:3]
+    return ModelState(
+        q=q,
+        v=v,
+        com_W=com,
+        com_vel_W=com_vel,
+        R=R,
+        w_W=R @ meas.w_base_B,
+        feet_W=feet,
+        Jc=Jc,
+        I_G=I_G,
+        mass=robot.total_mass,
+    )

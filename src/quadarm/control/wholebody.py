@@ -1,0 +1,73 @@
+"""The control framework of Fig. 6: platform controller for the legs + arm controller, with the
+payload estimate fed back into the model the platform balances (arm and legs as one system)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from quadarm.control.arm import ArmController
+from quadarm.control.platform import JointPdStance, PlatformController
+from quadarm.control.state import ModelState, model_state
+from quadarm.control.types import ControlOutput, Reference
+from quadarm.model.robot_model import MAX_MODEL_PAYLOAD_KG, RobotModel
+from quadarm.sim.measurement import Measurement
+
+
+class WholeBodyController:
+    """One tick: model state → (payload estimate) → leg torques and arm torques.
+
+    Args:
+        robot: the controller's model (its payload point mass is the current estimate).
+        platform: leg controller (:class:`PlatformController` or the :class:`JointPdStance`
+            baseline).
+        arm: arm controller.
+        payload_estimator: optional; when given its estimate updates ``robot``'s payload every
+            tick, so the CoM, the total mass and the inverse dynamics include it.
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        platform: PlatformController | JointPdStance,
+        arm: ArmController,
+        payload_estimator: object | None = None,
+    ) -> None:
+        self.robot = robot
+        self.platform = platform
+        self.arm = arm
+        self.payload_estimator = payload_estimator
+        self.legs = robot.leg_slice
+        self.arm_sl = robot.arm_slice
+        self.payload_estimate_kg = 0.0
+        self.state: ModelState | None = None
+
+    def reset(self, meas: Measurement) -> None:
+        self.platform.reset(meas.q[self.legs])
+        self.arm.reset(meas.q[self.arm_sl], meas.tau[self.arm_sl])
+
+    def update_payload(self, mass_kg: float) -> None:
+        m = float(np.clip(mass_kg, 0.0, MAX_MODEL_PAYLOAD_KG))
+        self.payload_estimate_kg = m
+        self.robot.set_payload(m)
+
+    def compute(self, meas: Measurement, ref: Reference) -> ControlOutput:
+        if self.payload_estimator is not None:
+            est = self.payload_estimator.update(self.robot, meas)  # type: ignore[attr-defined]
+            self.update_payload(est)
+        s = model_state(self.robot, meas)
+        self.state = s
+        legs = self.platform.compute(s, ref, meas.q[self.legs], meas.qd[self.legs])
+        a = self.arm_sl
+        tau_arm = self.arm.compute(
+            meas.q[a], meas.qd[a], meas.tau[a], ref.arm_q, ref.arm_qd, ref.arm_qdd
+        )
+        sol = legs.solution
+        return ControlOutput(
+            tau=np.concatenate([legs.tau_legs, tau_arm]),
+            forces_W=legs.forces_W,
+            qp_ok=True if sol is None else sol.ok,
+            qp_fallback=False if sol is None else sol.fallback_used,
+            qp_time_s=0.0 if sol is None else sol.solve_time_s,
+            cone_margin_N=np.nan if sol is None else sol.min_cone_margin,
+            com_W=s.com_W,
+        )

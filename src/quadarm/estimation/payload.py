@@ -1,0 +1,229 @@
+"""Payload estimation at the arm tip, eq. (20) of the paper (Sections V-C and VI-C).
+
+The arm is treated as fixed to the trunk and the payload as a point mass rigidly held at the
+end effector. The torque the model predicts for the current state without payload,
+``τ_ID``, is compared with the measured torque ``τ``; the difference is mapped to an
+end-effector wrench through the Jacobian and rotated into the world frame::
+
+    _W F = _W X_B* · J⁻ᵀ (τ_ID − τ),        m_p = −_W F_z / g                 (20)
+
+Sign convention (checked in tests/test_payload_math.py). With ``τ = M q̈ + h`` (joint torque
+positive along the joint axis) a held payload adds ``Jᵀ (m g_up)`` to the torque, i.e.
+``τ − τ_ID = Jᵀ F_arm→payload``. Hence ``J⁻ᵀ(τ_ID − τ)`` is the wrench the payload exerts *on
+the arm* — its weight, ``(0, 0, −m g, 0, 0, 0)`` in the world frame — and its ``z`` component is
+``−m g``. The paper writes ``m_p = F_z/g``, which gives a positive mass only if ``g`` is read
+as the signed z component of gravity (−9.81); here ``g > 0`` and ``m_p = −F_z/g``, so a real
+payload gives a positive mass.
+
+``J`` is the 6×6 end-effector Jacobian of the arm joints, rows linear then angular, both
+expressed in the arm-base (trunk) frame with the linear part at the end-effector point
+(Pinocchio's ``LOCAL_WORLD_ALIGNED`` for a fixed-base arm model whose root is the arm base).
+``_W X_B*`` is a pure rotation: both the force and the moment are rotated by ``R_base_to_world``.
+
+Near singularities ``J⁻ᵀ`` is replaced by damped least squares,
+``F = (J Jᵀ + λ² I)⁻¹ J Δτ`` with ``λ² = λ_max² (1 − (σ_min/σ_0)²)`` when ``σ_min < σ_0`` and
+``λ = 0`` otherwise (exact inverse), and the estimate is flagged ``near_singular``. ``σ_min`` is
+the smallest singular value of ``J`` with lengths in metres (the linear rows are in m/rad, the
+angular rows in rad/rad). In a singular pose the wrench component along the lost direction is
+not observable from joint torques; DLS damps it towards zero instead of amplifying noise, so the
+mass is under-estimated by the share of the weight along that direction.
+
+The raw mass is filtered by a first-order Butterworth low-pass at 1 Hz (Section VI-C),
+recomputed every tick. Nothing is clamped: masses outside 0 … ``rated_payload_kg`` are
+reported as they are, with :attr:`PayloadEstimate.exceeds_rated`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from quadarm.errors import ConfigError, check_positive, check_range
+from quadarm.estimation.filters import ButterworthLowPass1, LowPassConfig
+
+FloatArray = NDArray[np.float64]
+
+#: The arm's rated payload on a fixed base [kg] (paper, Section III-B).
+RATED_PAYLOAD_KG = 10.0
+#: Standard gravity [m/s²].
+GRAVITY = 9.81
+
+_MODES = ("wrench", "force")
+
+
+@dataclass(frozen=True)
+class PayloadConfig:
+    """Settings of :class:`PayloadEstimator`.
+
+    Attributes:
+        cutoff_hz: cutoff of the first-order Butterworth on the mass [Hz] (paper: 1 Hz).
+        fs_hz: update rate [Hz] (1 kHz control loop).
+        gravity: magnitude of gravity [m/s²].
+        sigma_threshold: ``σ_0``: below this smallest singular value of the Jacobian
+            [mixed: m/rad and rad/rad] damping starts and the estimate is flagged. Default
+            0.02 (condition number ≈ 80 for the HyArm, whose σ_max ≈ 1.5–1.9).
+        damping_max: ``λ_max``, the damping reached at ``σ_min = 0`` [same units].
+        mode: ``"wrench"`` (default, the paper's eq. 20: full 6-D wrench from the 6×6
+            Jacobian) or ``"force"`` (point-mass structure used: only the force, least squares
+            on the 3×6 linear block; not affected by wrist singularities).
+        hold_when_singular: if True the filtered mass is frozen while ``near_singular``
+            (the raw estimate is still reported). Default False.
+        rated_payload_kg: the arm's rated payload [kg]; only used for the flag.
+    """
+
+    cutoff_hz: float = 1.0
+    fs_hz: float = 1000.0
+    gravity: float = GRAVITY
+    sigma_threshold: float = 0.02
+    damping_max: float = 0.02
+    mode: str = "wrench"
+    hold_when_singular: bool = False
+    rated_payload_kg: float = RATED_PAYLOAD_KG
+
+    def __post_init__(self) -> None:
+        LowPassConfig(cutoff_hz=self.cutoff_hz, fs_hz=self.fs_hz)
+        check_range("gravity", self.gravity, 0.1, 100.0, "m/s²")
+        check_range("sigma_threshold", self.sigma_threshold, 0.0, 10.0)
+        check_range("damping_max", self.damping_max, 0.0, 10.0)
+        if self.sigma_threshold > 0 and self.damping_max <= 0:
+            raise ConfigError(
+                f"damping_max={self.damping_max!r} must be > 0 when "
+                f"sigma_threshold={self.sigma_threshold!r} > 0 (else the inverse is undamped)"
+            )
+        if self.mode not in _MODES:
+            raise ConfigError(f"mode={self.mode!r} is unknown; valid: {', '.join(_MODES)}")
+        check_positive("rated_payload_kg", self.rated_payload_kg, "kg")
+
+
+@dataclass(frozen=True)
+class PayloadEstimate:
+    """One tick's payload estimate.
+
+    Attributes:
+        mass_kg: filtered mass [kg] (1 Hz Butterworth).
+        raw_mass_kg: this tick's unfiltered ``−_W F_z / g`` [kg].
+        wrench_W: the payload's wrench on the arm at the end effector, world axes
+            (force [N], moment [N·m]); a point mass gives ``(0, 0, −m g, 0, 0, 0)``.
+        near_singular: ``σ_min < σ_0``: damped inverse used, the estimate is degraded.
+        sigma_min: smallest singular value of the Jacobian used (6×6 in ``"wrench"`` mode,
+            the 3×6 linear block in ``"force"`` mode).
+        rated_payload_kg: the arm's rated payload [kg].
+    """
+
+    mass_kg: float
+    raw_mass_kg: float
+    wrench_W: FloatArray
+    near_singular: bool
+    sigma_min: float
+    rated_payload_kg: float = RATED_PAYLOAD_KG
+
+    @property
+    def exceeds_rated(self) -> bool:
+        """The filtered mass is above the rated payload."""
+        return self.mass_kg > self.rated_payload_kg
+
+
+class PayloadEstimator:
+    """Point-mass payload estimator of eq. (20), filtered at 1 Hz; one :meth:`update` per tick."""
+
+    rated_payload_kg: float = RATED_PAYLOAD_KG
+
+    def __init__(self, config: PayloadConfig | None = None) -> None:
+        self.config = config if config is not None else PayloadConfig()
+        c = self.config
+        self.rated_payload_kg = c.rated_payload_kg
+        self._filter = ButterworthLowPass1(LowPassConfig(c.cutoff_hz, c.fs_hz), n=1)
+        self._wrench_B = np.zeros(6)
+        self._wrench_W = np.zeros(6)
+        self._eye6 = np.eye(6)
+        self._eye3 = np.eye(3)
+        self.reset()
+
+    def reset(self, mass_kg: float = 0.0) -> None:
+        """Put the filter in steady state at ``mass_kg`` [kg] (default: no payload)."""
+        self._filter.reset(mass_kg)
+
+    def _damping_sq(self, sigma_min: float) -> float:
+        """``λ²`` of the damped least squares at ``sigma_min``."""
+        s0 = self.config.sigma_threshold
+        if sigma_min >= s0:
+            return 0.0
+        return self.config.damping_max**2 * (1.0 - (sigma_min / s0) ** 2)
+
+    def update(
+        self,
+        J_ee_B: ArrayLike,
+        tau_id: ArrayLike,
+        tau_measured: ArrayLike,
+        R_base_to_world: ArrayLike,
+        gravity: float | None = None,
+    ) -> PayloadEstimate:
+        """Estimate the payload from this tick's torques.
+
+        Args:
+            J_ee_B: (6, 6) end-effector Jacobian of the arm joints, rows linear then angular,
+                in the arm-base frame (linear part at the end-effector point) [m/rad; rad/rad].
+            tau_id: (6,) model torques of the arm *without* payload at the current state [N·m].
+            tau_measured: (6,) measured arm joint torques [N·m].
+            R_base_to_world: (3, 3) rotation of the arm-base frame in the world frame.
+            gravity: magnitude of gravity [m/s²]; default ``config.gravity``.
+        """
+        c = self.config
+        J = np.asarray(J_ee_B, dtype=float)
+        R = np.asarray(R_base_to_world, dtype=float)
+        if J.shape != (6, 6):
+            raise ConfigError(f"J_ee_B has shape {J.shape}; valid: (6, 6)")
+        if R.shape != (3, 3):
+            raise ConfigError(f"R_base_to_world has shape {R.shape}; valid: (3, 3)")
+        g = c.gravity if gravity is None else float(gravity)
+        dtau = np.asarray(tau_id, dtype=float) - np.asarray(tau_measured, dtype=float)
+
+        if c.mode == "wrench":
+            sigma_min = float(np.linalg.svd(J, compute_uv=False)[-1])
+            lam2 = self._damping_sq(sigma_min)
+            if lam2 == 0.0:
+                self._wrench_B[:] = np.linalg.solve(J.T, dtau)  # J⁻ᵀ Δτ, eq. (20)
+            else:
+                self._wrench_B[:] = np.linalg.solve(J @ J.T + lam2 * self._eye6, J @ dtau)
+        else:
+            Jv = J[:3]
+            sigma_min = float(np.linalg.svd(Jv, compute_uv=False)[-1])
+            lam2 = self._damping_sq(sigma_min)
+            # least squares f = argmin ‖Jvᵀ f − Δτ‖² + λ²‖f‖² (moment of a point mass is 0)
+            self._wrench_B[:3] = np.linalg.solve(Jv @ Jv.T + lam2 * self._eye3, Jv @ dtau)
+            self._wrench_B[3:] = 0.0
+        near_singular = sigma_min < c.sigma_threshold
+
+        # _W X_B*: a pure rotation of force and moment
+        self._wrench_W[:3] = R @ self._wrench_B[:3]
+        self._wrench_W[3:] = R @ self._wrench_B[3:]
+        raw = -float(self._wrench_W[2]) / g  # eq. (20), sign: see module docstring
+
+        if near_singular and c.hold_when_singular:
+            mass = float(self._filter.output[0])
+        else:
+            mass = float(self._filter.update(raw)[0])
+        return PayloadEstimate(
+            mass_kg=mass,
+            raw_mass_kg=raw,
+            wrench_W=self._wrench_W.copy(),
+            near_singular=bool(near_singular),
+            sigma_min=sigma_min,
+            rated_payload_kg=self.rated_payload_kg,
+        )
+
+    @property
+    def mass_kg(self) -> float:
+        """Current filtered mass [kg]."""
+        return float(self._filter.output[0])
+
+
+__all__ = [
+    "GRAVITY",
+    "RATED_PAYLOAD_KG",
+    "PayloadConfig",
+    "PayloadEstimate",
+    "PayloadEstimator",
+]

@@ -1,0 +1,86 @@
+"""What every experiment builds the same way: plant, model, controllers, standing reference."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from quadarm.control.arm import make_arm_controller
+from quadarm.control.platform import JointPdStance, PlatformConfig, PlatformController
+from quadarm.control.state import model_state
+from quadarm.control.tde import TdeConfig
+from quadarm.control.types import Reference
+from quadarm.control.wholebody import WholeBodyController
+from quadarm.model.robot_model import RobotModel
+from quadarm.planning.arm_trajectories import ArmTrajectory
+from quadarm.robots.description import build_description
+from quadarm.sim.config import PlantConfig
+from quadarm.sim.measurement import Measurement
+from quadarm.sim.plant import Plant
+
+
+@dataclass(frozen=True)
+class RobotSetup:
+    """The robot and its controllers, shared by the experiments' configs.
+
+    Attributes:
+        mount: arm mount name.
+        plant: plant configuration (friction, actuator lag, sensor noise: all on by default).
+        platform: platform controller gains.
+        tde: time-delay arm controller settings.
+    """
+
+    mount: str = "elbow-up"
+    plant: PlantConfig = field(default_factory=PlantConfig)
+    platform: PlatformConfig = field(default_factory=PlatformConfig)
+    tde: TdeConfig = field(default_factory=TdeConfig)
+
+
+def build_system(
+    setup: RobotSetup,
+    optimization: bool = True,
+    arm_controller: str = "tde",
+    seed: int | None = None,
+    payload_estimator: object | None = None,
+) -> tuple[Plant, RobotModel, WholeBodyController]:
+    """Plant, the controller's model and the whole-body controller."""
+    from dataclasses import replace
+
+    desc = build_description(setup.mount)
+    plant_cfg = setup.plant if seed is None else replace(setup.plant, seed=seed)
+    plant = Plant(desc, plant_cfg)
+    robot = RobotModel(desc)
+    platform = PlatformController(robot, setup.platform) if optimization else JointPdStance(robot)
+    arm = make_arm_controller(arm_controller, setup.tde)
+    return plant, robot, WholeBodyController(robot, platform, arm, payload_estimator)
+
+
+class StandingReference:
+    """Stand still: CoM and trunk orientation held at their initial values, feet where they are,
+    the arm following ``arm`` (a trajectory of time)."""
+
+    def __init__(self, robot: RobotModel, meas: Measurement, arm: ArmTrajectory) -> None:
+        s = model_state(robot, meas)
+        yaw = np.arctan2(s.R[1, 0], s.R[0, 0])
+        c, si = np.cos(yaw), np.sin(yaw)
+        self.ref = Reference(
+            com_W=s.com_W.copy(),
+            com_vel_W=np.zeros(3),
+            R_base_W=np.array([[c, -si, 0.0], [si, c, 0.0], [0.0, 0.0, 1.0]]),
+            w_base_W=np.zeros(3),
+            arm_q=arm.q_hold.copy(),
+            arm_qd=np.zeros(6),
+            arm_qdd=np.zeros(6),
+            feet_W=s.feet_W.copy(),
+        )
+        self.arm = arm
+
+    def __call__(self, t: float, meas: Measurement) -> Reference:
+        self.ref.arm_q, self.ref.arm_qd, self.ref.arm_qdd = self.arm(t)
+        return self.ref
+
+
+def home_arm(robot: RobotModel) -> np.ndarray:
+    """The arm's home angles (6,)."""
+    return np.array([robot.desc.home[j] for j in robot.desc.arm_joints])

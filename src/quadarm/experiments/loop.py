@@ -1,0 +1,198 @@
+"""The closed loop shared by every experiment: the 1 kHz tick of the design page.
+
+measure → reference → (estimators, inside the controller) → torques → apply → step → record.
+The loop stops early when the robot falls; the log is closed in every case (also on an error or
+Ctrl-C), so a run that fails midway leaves a readable ``log.h5``.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from quadarm.control.types import ControlOutput, Reference
+from quadarm.control.wholebody import WholeBodyController
+from quadarm.io.recorder import Recorder
+from quadarm.sim.measurement import Measurement
+from quadarm.sim.plant import Plant
+
+#: The trunk counts as fallen when it touches the ground, tilts past this angle [rad] …
+FALL_TILT_RAD = 0.5
+#: … or its origin drops below this height [m] (home ≈ 0.60 m).
+FALL_HEIGHT_M = 0.35
+
+SIGNALS: dict[str, tuple[int, ...]] = {
+    "t": (),
+    "com_W": (3,),
+    "com_des_W": (3,),
+    "com_model_W": (3,),
+    "base_pos_W": (3,),
+    "base_rpy": (3,),
+    "q": (18,),
+    "qd": (18,),
+    "arm_q_des": (6,),
+    "tau_cmd": (18,),
+    "tau_meas": (18,),
+    "forces_W": (12,),
+    "feet_W": (12,),
+    "stance": (4,),
+    "qp_ok": (),
+    "qp_fallback": (),
+    "qp_time_s": (),
+    "cone_margin_N": (),
+    "payload_true_kg": (),
+    "payload_est_kg": (),
+    "stability_margin_m": (),
+}
+
+
+def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Roll, pitch, yaw (ZYX) [rad]."""
+    pitch = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
+    return np.array([np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])])
+
+
+@dataclass
+class LoopStats:
+    """Counters of one closed-loop run."""
+
+    ticks: int = 0
+    fell: bool = False
+    fall_time_s: float | None = None
+    qp_failures: int = 0
+    max_torque_ratio: float = 0.0
+    max_torque_ratio_legs: float = 0.0
+    wall_time_s: float = 0.0
+    sim_time_s: float = 0.0
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+ReferenceFn = Callable[[float, Measurement], Reference]
+HookFn = Callable[[float, Plant, WholeBodyController], None]
+
+
+def run_closed_loop(
+    plant: Plant,
+    controller: WholeBodyController,
+    reference: ReferenceFn,
+    duration: float,
+    log_path: Path,
+    hook: HookFn | None = None,
+    label: str = "simulating",
+    progress: bool | None = None,
+    stability_margin: Callable[[Reference, np.ndarray], float] | None = None,
+    attrs: dict[str, object] | None = None,
+) -> LoopStats:
+    """Run ``duration`` seconds of the closed loop, logging every tick to ``log_path``.
+
+    Args:
+        plant: the simulated robot (already reset).
+        controller: the whole-body controller (reset here with the first measurement).
+        reference: ``(t, measurement) → Reference``.
+        duration: simulated time [s].
+        log_path: HDF5 log file to write.
+        hook: called before each tick with ``(t, plant, controller)``: events such as attaching
+            a payload.
+        progress: show a progress bar (default: when stderr is a terminal).
+        stability_margin: ``(reference, com_W) → margin [m]`` logged every tick (walking).
+    """
+    stats = LoopStats()
+    n_ticks = round(duration / plant.dt)
+    effort = plant.effort
+    legs = controller.robot.leg_slice
+    show = sys.stderr.isatty() if progress is None else progress
+    meas = plant.measure()
+    controller.reset(meas)
+    t_wall = time.perf_counter()
+    with Recorder(log_path, SIGNALS, attrs=attrs) as rec, _Progress(show, label, n_ticks) as bar:
+        for k in range(n_ticks):
+            t = plant.time
+            if hook is not None:
+                hook(t, plant, controller)
+            meas = plant.measure()
+            ref = reference(t, meas)
+            out: ControlOutput = controller.compute(meas, ref)
+            plant.apply(out.tau)
+            ratio = np.abs(out.tau) / effort
+            stats.max_torque_ratio = max(stats.max_torque_ratio, float(ratio.max()))
+            stats.max_torque_ratio_legs = max(stats.max_torque_ratio_legs, float(ratio[legs].max()))
+            stats.qp_failures += int(out.qp_fallback)
+            gt = plant.ground_truth()
+            margin = np.nan if stability_margin is None else stability_margin(ref, gt.com_W)
+            rec.record(
+                t=t,
+                com_W=gt.com_W,
+                com_des_W=ref.com_W,
+                com_model_W=out.com_W,
+                base_pos_W=gt.p_base_W,
+                base_rpy=rpy_from_matrix(gt.R_base_to_world),
+                q=meas.q,
+                qd=meas.qd,
+                arm_q_des=ref.arm_q,
+                tau_cmd=out.tau,
+                tau_meas=meas.tau,
+                forces_W=out.forces_W.ravel(),
+                feet_W=gt.feet_W.ravel(),
+                stance=ref.stance,
+                qp_ok=out.qp_ok,
+                qp_fallback=out.qp_fallback,
+                qp_time_s=out.qp_time_s,
+                cone_margin_N=out.cone_margin_N,
+                payload_true_kg=gt.payload_kg,
+                payload_est_kg=controller.payload_estimate_kg,
+                stability_margin_m=margin,
+            )
+            plant.step()
+            stats.ticks = k + 1
+            if k % 20 == 0:
+                bar.advance(20)
+                tilt = np.arccos(np.clip(gt.R_base_to_world[2, 2], -1.0, 1.0))
+                if gt.trunk_on_ground or tilt > FALL_TILT_RAD or gt.p_base_W[2] < FALL_HEIGHT_M:
+                    stats.fell = True
+                    stats.fall_time_s = t
+                    rec.set_attr("fell_at_s", t)
+                    break
+        rec.set_attr("completed", not stats.fell)
+    stats.wall_time_s = time.perf_counter() - t_wall
+    stats.sim_time_s = stats.ticks * plant.dt
+    return stats
+
+
+class _Progress:
+    """A rich progress bar, or nothing."""
+
+    def __init__(self, show: bool, label: str, total: int) -> None:
+        self.show = show
+        self.label = label
+        self.total = total
+        self._progress: Any = None
+        self._task: Any = None
+
+    def __enter__(self) -> _Progress:
+        if self.show:
+            from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+            self._progress = Progress(
+                TextColumn("{task.description}"),
+                BarColumn(),
+                TextColumn("{task.percentage:>3.0f}%"),
+                TimeRemainingColumn(),
+                transient=True,
+            )
+            self._progress.__enter__()
+            self._task = self._progress.add_task(self.label, total=self.total)
+        return self
+
+    def advance(self, n: int) -> None:
+        if self._progress is not None and self._task is not None:
+            self._progress.advance(self._task, n)
+
+    def __exit__(self, *exc: object) -> None:
+        if self._progress is not None:
+            self._progress.__exit__(None, None, None)

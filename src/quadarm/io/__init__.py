@@ -1,0 +1,1 @@
+"""Run outputs: HDF5 logs written in chunks, run folders, config and metrics files."""

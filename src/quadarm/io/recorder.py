@@ -1,0 +1,104 @@
+"""Chunked HDF5 log of a run: one resizable dataset per signal, flushed every ``chunk`` ticks.
+
+Per tick, :meth:`Recorder.record` only copies values into preallocated numpy buffers; the HDF5
+write happens once per chunk. A run that fails midway still leaves a readable file: every flush
+ends with ``h5py.File.flush()`` and :meth:`Recorder.close` (also called by the context manager on
+an exception) writes the partial last chunk and the row count.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from types import TracebackType
+from typing import Any
+
+import h5py
+import numpy as np
+
+
+class Recorder:
+    """Append-only log.
+
+    Args:
+        path: HDF5 file to create.
+        signals: name → per-tick shape (``()`` for scalars).
+        chunk: ticks buffered in memory between writes.
+        attrs: metadata stored on the file (strings, numbers).
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        signals: dict[str, tuple[int, ...]],
+        chunk: int = 1000,
+        attrs: dict[str, Any] | None = None,
+    ) -> None:
+        self.path = Path(path)
+        self.chunk = int(chunk)
+        self._file = h5py.File(self.path, "w")
+        for key, value in (attrs or {}).items():
+            self._file.attrs[key] = value
+        self._buffers = {k: np.zeros((self.chunk, *shape)) for k, shape in signals.items()}
+        self._datasets = {
+            k: self._file.create_dataset(
+                k,
+                shape=(0, *shape),
+                maxshape=(None, *shape),
+                chunks=(self.chunk, *shape),
+                dtype="f8",
+            )
+            for k, shape in signals.items()
+        }
+        self._fill = 0
+        self.rows = 0
+        self._closed = False
+
+    def record(self, **values: Any) -> None:
+        """Store one tick; every signal must be given."""
+        i = self._fill
+        for key, buf in self._buffers.items():
+            buf[i] = values[key]
+        self._fill += 1
+        if self._fill == self.chunk:
+            self.flush()
+
+    def flush(self) -> None:
+        n = self._fill
+        if n == 0:
+            return
+        for key, ds in self._datasets.items():
+            ds.resize(self.rows + n, axis=0)
+            ds[self.rows : self.rows + n] = self._buffers[key][:n]
+        self.rows += n
+        self._fill = 0
+        self._file.attrs["rows"] = self.rows
+        self._file.flush()
+
+    def set_attr(self, key: str, value: Any) -> None:
+        self._file.attrs[key] = value
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self.flush()
+        self._file.close()
+        self._closed = True
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        if exc is not None and not self._closed:
+            self._file.attrs["failed"] = f"{type(exc).__name__}: {exc}"
+        self.close()
+
+
+def read_log(path: Path) -> dict[str, np.ndarray]:
+    """All signals of a log as arrays (rows = ticks)."""
+    with h5py.File(path, "r") as f:
+        return {k: np.asarray(f[k]) for k in f}

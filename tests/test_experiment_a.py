@@ -1,0 +1,43 @@
+"""Experiment A and Table II in shortened form, through the CLI."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+
+from quadarm.cli import main
+
+
+def test_table2_short(tmp_path, capsys) -> None:
+    out = tmp_path / "t2"
+    assert main(["experiment", "table2", "--duration", "5.5", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "paper" in printed and "0.7 Hz" in printed
+    rows = list(csv.DictReader((out / "table2.csv").open()))
+    assert [float(r["freq_hz"]) for r in rows] == [0.5, 0.6, 0.7]
+    for r in rows:
+        assert float(r["with_opt_m"]) < 0.5 * float(r["without_opt_m"])
+        assert r["fell"] == "False"
+    assert (out / "fig8_com_y.png").stat().st_size > 10_000
+    case = json.loads((out / "0.7hz-with" / "metrics.json").read_text())
+    for key in (
+        "experiment", "freq_hz", "amplitude_rad", "optimization", "com_y_rms_p2p_m",
+        "base_roll_pitch_rms_rad", "fell", "qp_failures", "max_torque_ratio", "sim_time_s",
+        "wall_time_s",
+    ):  # fmt: skip
+        assert key in case
+    assert case["optimization"] is True and case["qp_failures"] == 0
+    assert case["base_roll_pitch_rms_rad"] < 0.01
+    assert (out / "0.7hz-with" / "log.h5").exists()
+    assert (out / "0.7hz-with" / "config.toml").read_text().startswith("freq_hz = 0.7")
+
+
+def test_bad_frequency_is_one_line() -> None:
+    res = subprocess.run(
+        [sys.executable, "-m", "quadarm.cli", "experiment", "static-arm", "--freq", "9"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert res.returncode == 2
+    assert res.stderr.count("\n") == 1 and "--freq" in res.stderr and "2.0 Hz" in res.stderr
