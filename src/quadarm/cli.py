@@ -11,23 +11,37 @@ from typing import Any
 
 import tyro
 
+from quadarm.commands.analyze import ANALYSES
 from quadarm.commands.experiment import Experiment
 from quadarm.commands.model import ModelCmd
 from quadarm.errors import QuadarmError
 
 COMMANDS: dict[str, object] = {"model": ModelCmd, "experiment": Experiment}
+#: Command groups with a single member are dispatched here (tyro needs ≥ 2 for a union).
+GROUPS: dict[str, dict[str, type]] = {"analyze": ANALYSES}
+DESCRIPTION = (
+    "quadarm: HyQ + HyArm legged mobile manipulator, simulation and control. "
+    "Also: `quadarm analyze tde-stability`."
+)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``quadarm`` console script."""
     args = sys.argv[1:] if argv is None else argv
     try:
-        cmd: Any = tyro.extras.subcommand_cli_from_dict(
-            COMMANDS,  # type: ignore[arg-type]
-            args=args,
-            prog="quadarm",
-            description="quadarm: HyQ + HyArm legged mobile manipulator, simulation and control",
-        )
+        if args and args[0] in GROUPS:
+            cmd: Any = tyro.extras.subcommand_cli_from_dict(
+                GROUPS[args[0]],  # type: ignore[arg-type]
+                args=args[1:],
+                prog=f"quadarm {args[0]}",
+            )
+        else:
+            cmd = tyro.extras.subcommand_cli_from_dict(
+                COMMANDS,  # type: ignore[arg-type]
+                args=args,
+                prog="quadarm",
+                description=DESCRIPTION,
+            )
         return int(cmd.run())
     except QuadarmError as exc:
         print(f"quadarm: error: {exc}", file=sys.stderr)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import tyro
 
@@ -66,7 +66,65 @@ class Table2Cmd:
         return 0
 
 
+@dataclass(frozen=True)
+class ArmTrackingCmd:
+    """Experiment B: SAA, SFE, HR track sinusoids while the robot stands (Fig. 9)."""
+
+    duration: float = 12.0
+    """simulated time [s]"""
+    controller: Literal["tde", "pd"] = "tde"
+    """arm controller: tde (time-delay estimation) or pd (same gains, no estimate)"""
+    seed: int = 0
+    """sensor-noise seed"""
+    out: Path | None = None
+    """output folder (default runs/arm-tracking-<UTC time>)"""
+
+    def run(self) -> int:
+        from quadarm.experiments.arm_tracking import ArmTrackingConfig, run
+
+        cfg = ArmTrackingConfig(
+            duration_s=self.duration, controller=self.controller, seed=self.seed
+        )
+        metrics = run(cfg, self.out)
+        _print_metrics(metrics)
+        print(
+            "rms_error_rad:",
+            json.dumps({k: round(v, 5) for k, v in metrics["rms_error_rad"].items()}),
+        )
+        return 0
+
+
+@dataclass(frozen=True)
+class PayloadCmd:
+    """Experiment C: a point mass attached at the arm tip is estimated online (Fig. 10)."""
+
+    mass: float = 5.0
+    """attached mass [kg], 0 … 10 (the arm's rated payload)"""
+    attach_time: float = 3.75
+    """attachment time [s]"""
+    duration: float = 10.0
+    """simulated time [s]"""
+    seed: int = 0
+    """sensor-noise seed"""
+    out: Path | None = None
+    """output folder (default runs/payload-<UTC time>)"""
+
+    def run(self) -> int:
+        from quadarm.experiments.payload import PayloadExperimentConfig, run
+
+        cfg = PayloadExperimentConfig(
+            mass_kg=self.mass,
+            attach_time_s=self.attach_time,
+            duration_s=self.duration,
+            seed=self.seed,
+        )
+        _print_metrics(run(cfg, self.out))
+        return 0
+
+
 Experiment = (
     Annotated[StaticArmCmd, tyro.conf.subcommand("static-arm")]
     | Annotated[Table2Cmd, tyro.conf.subcommand("table2")]
+    | Annotated[ArmTrackingCmd, tyro.conf.subcommand("arm-tracking")]
+    | Annotated[PayloadCmd, tyro.conf.subcommand("payload")]
 )

@@ -46,9 +46,9 @@ class WholeBodyController:
         self.arm.reset(meas.q[self.arm_sl], meas.tau[self.arm_sl])
 
     def update_payload(self, mass_kg: float) -> None:
-        m = float(np.clip(mass_kg, 0.0, MAX_MODEL_PAYLOAD_KG))
-        self.payload_estimate_kg = m
-        self.robot.set_payload(m)
+        """Use an estimate [kg]; the model takes it clipped to its valid range."""
+        self.payload_estimate_kg = float(mass_kg)
+        self.robot.set_payload(float(np.clip(mass_kg, 0.0, MAX_MODEL_PAYLOAD_KG)))
 
     def compute(self, meas: Measurement, ref: Reference) -> ControlOutput:
         if self.payload_estimator is not None:

@@ -49,6 +49,7 @@ SIGNALS: dict[str, tuple[int, ...]] = {
     "payload_true_kg": (),
     "payload_est_kg": (),
     "stability_margin_m": (),
+    "qpos_true": (25,),  # the plant's MuJoCo qpos (ground truth), for replays
 }
 
 
@@ -147,6 +148,7 @@ def run_closed_loop(
                 payload_true_kg=gt.payload_kg,
                 payload_est_kg=controller.payload_estimate_kg,
                 stability_margin_m=margin,
+                qpos_true=plant.data.qpos,
             )
             plant.step()
             stats.ticks = k + 1

@@ -38,3 +38,38 @@ def com_y_figure(
     axes[-1, 0].set_xlabel("time [s]")
     fig.tight_layout()
     return save(fig, stem)
+
+
+def tracking_figure(
+    log: dict[str, np.ndarray], joints: list[int], names: list[str], stem: Path
+) -> list[Path]:
+    """Like the paper's Fig. 9: desired (red, solid) and actual (blue, dotted) arm joints."""
+    fig, axes = plt.subplots(len(joints), 1, figsize=(8, 2.3 * len(joints)), sharex=True)
+    axes = np.atleast_1d(axes)
+    t = log["t"]
+    for ax, j in zip(axes, joints, strict=True):
+        ax.plot(t, log["arm_q_des"][:, j], color="tab:red", label="desired")
+        ax.plot(
+            t, log["q"][:, 12 + j], color="tab:blue", linestyle=":", linewidth=2, label="actual"
+        )
+        ax.set_ylabel(f"{names[j]} [rad]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    return save(fig, stem)
+
+
+def payload_figure(log: dict[str, np.ndarray], true_mass: float, stem: Path) -> list[Path]:
+    """Like the paper's Fig. 10: the estimated payload against the attached mass."""
+    fig, ax = plt.subplots(figsize=(8, 3))
+    t = log["t"]
+    ax.plot(t, log["payload_true_kg"], color="tab:red", label="attached mass")
+    ax.plot(t, log["payload_est_kg"], color="tab:blue", label="estimate (1 Hz Butterworth)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("payload [kg]")
+    ax.set_ylim(-0.5, max(true_mass, 1.0) * 1.3)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    return save(fig, stem)

@@ -33,8 +33,10 @@ class JointLimit:
 HOME_LEG = {"front": (-0.2, 0.75, -1.5), "hind": (-0.2, -0.75, 1.5)}
 #: Arm pose of the ``home`` keyframe [rad], within Table I: pointing forward (SAA = −π/2 is
 #: forward in the elbow-up mount; −1.55 keeps 0.02 rad off the limit), upper arm raised, elbow
-#: up, forearm bent down in the sagittal plane.
-HOME_ARM = {"saa": -1.55, "sfe": -0.5, "hr": 0.0, "efe": 1.2, "wr": 0.0, "wfe": 0.3}
+#: up, forearm bent down in the sagittal plane, wrist rolled so that the 6×6 end-effector
+#: Jacobian is well conditioned (σ_min 0.136; with WR = 0 the wrist is singular, σ_min 0.003,
+#: and eq. (20)'s inverse loses the payload's weight).
+HOME_ARM = {"saa": -1.55, "sfe": -0.5, "hr": 0.0, "efe": 1.5, "wr": 1.0, "wfe": 0.6}
 
 
 @dataclass(frozen=True)

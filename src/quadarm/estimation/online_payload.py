@@ -1,0 +1,49 @@
+"""Eq. (20) on the running robot: the payload estimator fed from each tick's measurement.
+
+It keeps its own model of the robot *without* payload for ``τ_ID`` (the torques the model
+predicts to hold the current state), takes the arm's end-effector Jacobian from it, and hands
+the 6×6 arm block, the measured arm torques and the trunk orientation to
+:class:`~quadarm.estimation.payload.PayloadEstimator` (1 Hz Butterworth on the mass).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from quadarm.estimation.payload import PayloadConfig, PayloadEstimate, PayloadEstimator
+from quadarm.model.robot_model import RobotModel
+from quadarm.robots.description import RobotDescription
+from quadarm.sim.measurement import Measurement
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class OnlinePayloadEstimator:
+    """Per-tick payload estimate from encoders, torque sensors and the IMU."""
+
+    def __init__(self, desc: RobotDescription, config: PayloadConfig | None = None) -> None:
+        self.model = RobotModel(desc)  # payload 0: τ_ID is "the arm without payload"
+        self.estimator = PayloadEstimator(config)
+        self.arm_v = self.model.v_idx[self.model.arm_slice]
+        self.arm = self.model.arm_slice
+        self.last: PayloadEstimate | None = None
+        self._J_B = np.zeros((6, 6))
+
+    def reset(self, mass_kg: float = 0.0) -> None:
+        self.estimator.reset(mass_kg)
+
+    def update(self, _robot: RobotModel, meas: Measurement) -> float:
+        """New filtered estimate [kg] (the controller's model is updated by the caller)."""
+        r = self.model
+        R = meas.R_base_to_world
+        q = r.q_from(meas.q, meas.p_base_W, meas.quat_base_xyzw)
+        v = r.v_from(meas.qd, R.T @ meas.v_base_W, meas.w_base_B)
+        tau_id = pin.rnea(r.model, r.data, q, v, np.zeros(r.nv))[self.arm_v]
+        pin.computeJointJacobians(r.model, r.data, q)
+        pin.updateFramePlacements(r.model, r.data)
+        J_W = pin.getFrameJacobian(r.model, r.data, r.ee_frame_id, LWA)[:, self.arm_v]
+        self._J_B[:3] = R.T @ J_W[:3]
+        self._J_B[3:] = R.T @ J_W[3:]
+        self.last = self.estimator.update(self._J_B, tau_id, meas.tau[self.arm], R)
+        return float(self.last.mass_kg)
