@@ -66,25 +66,32 @@ def main() -> None:
             lambda: mujoco.mj_step(bare_model, bare_data), a.ticks, a.repeats
         ),
         "plant_measure_apply_step_s": _median_per_tick(
-            lambda: (plant.measure(), plant.apply(plant.data.ctrl[plant.map.mj_u_idx]), plant.step()),
+            lambda: (
+                plant.measure(),
+                plant.apply(plant.data.ctrl[plant.map.mj_u_idx]),
+                plant.step(),
+            ),
             a.ticks,
             a.repeats,
         ),
         "model_state_s": _median_per_tick(lambda: model_state(robot, meas), a.ticks, a.repeats),
         "grf_build_solve_s": _median_per_tick(
             lambda: solve_grf(
-                build_grf_qp(s.feet_W - s.com_W, s.mass, s.I_G, np.zeros(3), np.zeros(3),
-                             platform.config.grf)
+                build_grf_qp(
+                    s.feet_W - s.com_W, s.mass, s.I_G, np.zeros(3), np.zeros(3), platform.config.grf
+                )
             ),
             a.ticks,
             a.repeats,
-        ),  # fmt: skip
+        ),
         "leg_ik_s": _median_per_tick(
             lambda: platform.ik.solve((s.feet_W - s.q[:3]) @ s.R, platform._q_des),
             a.ticks,
             a.repeats,
         ),
-        "controller_compute_s": _median_per_tick(lambda: wbc.compute(meas, ref), a.ticks, a.repeats),
+        "controller_compute_s": _median_per_tick(
+            lambda: wbc.compute(meas, ref), a.ticks, a.repeats
+        ),
         "closed_loop_tick_s": _median_per_tick(tick, a.ticks, a.repeats),
     }
     bare = results["bare_mj_step_s"]

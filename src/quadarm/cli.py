@@ -15,9 +15,15 @@ from quadarm.commands.analyze import ANALYSES
 from quadarm.commands.experiment import Experiment
 from quadarm.commands.model import ModelCmd
 from quadarm.commands.sweep import SweepCmd
+from quadarm.commands.workspace import WorkspaceCmd
 from quadarm.errors import QuadarmError
 
-COMMANDS: dict[str, object] = {"model": ModelCmd, "experiment": Experiment, "sweep": SweepCmd}
+COMMANDS: dict[str, object] = {
+    "model": ModelCmd,
+    "experiment": Experiment,
+    "workspace": WorkspaceCmd,
+    "sweep": SweepCmd,
+}
 #: Command groups with a single member are dispatched here (tyro needs ≥ 2 for a union).
 GROUPS: dict[str, dict[str, type]] = {"analyze": ANALYSES}
 DESCRIPTION = (

@@ -37,7 +37,7 @@ from quadarm.errors import ConfigError, UnknownNameError
 WALL_CLOCK_FIELDS: tuple[str, ...] = ("wall_time_s", "realtime_factor", "out_dir")
 
 #: The metric plotted by default, per experiment (else the first float metric that varies).
-MAIN_METRICS: dict[str, str] = {"static-arm": "com_y_rms_p2p_m"}
+MAIN_METRICS: dict[str, str] = {}  # extra defaults; the registry's main_metric comes first
 
 #: Columns every sweep table starts with (then the parameters, then the metrics).
 LEAD_COLUMNS: tuple[str, ...] = ("run_id",)

@@ -122,9 +122,44 @@ class PayloadCmd:
         return 0
 
 
+@dataclass(frozen=True)
+class WalkCmd:
+    """Experiment D: static walking (crawl) with the arm moving and an optional payload."""
+
+    speed: float = 0.12
+    """commanded forward speed [m/s]"""
+    duration: float = 60.0
+    """simulated time [s]"""
+    arm_motion: Literal["none", "sine"] = "sine"
+    """arm motion during the walk: none, or sine (SAA 0.5 rad at 0.5 Hz)"""
+    payload_kg: float = 0.0
+    """point mass attached at the arm tip during the walk [kg], 0 … 10"""
+    attach_time: float = 5.0
+    """when the payload is attached [s]"""
+    seed: int = 0
+    """sensor-noise seed"""
+    out: Path | None = None
+    """output folder (default runs/walk-<UTC time>)"""
+
+    def run(self) -> int:
+        from quadarm.experiments.walk import WalkConfig, run
+
+        cfg = WalkConfig(
+            speed_mps=self.speed,
+            duration_s=self.duration,
+            arm_motion=self.arm_motion,
+            payload_kg=self.payload_kg,
+            attach_time_s=self.attach_time,
+            seed=self.seed,
+        )
+        _print_metrics(run(cfg, self.out))
+        return 0
+
+
 Experiment = (
     Annotated[StaticArmCmd, tyro.conf.subcommand("static-arm")]
     | Annotated[Table2Cmd, tyro.conf.subcommand("table2")]
     | Annotated[ArmTrackingCmd, tyro.conf.subcommand("arm-tracking")]
     | Annotated[PayloadCmd, tyro.conf.subcommand("payload")]
+    | Annotated[WalkCmd, tyro.conf.subcommand("walk")]
 )

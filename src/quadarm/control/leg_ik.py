@@ -82,3 +82,9 @@ class LegIK:
             sol += step
             np.clip(sol, self.lower, self.upper, out=sol)
         return sol, err
+
+    def joint_rates(self, v_feet_B: np.ndarray) -> np.ndarray:
+        """Leg joint rates (4, 3) giving foot velocities ``v_feet_B`` (4, 3) in the trunk frame,
+        with the Jacobians of the last :meth:`solve`."""
+        Jt = np.transpose(self._J, (0, 2, 1))
+        return np.linalg.solve(Jt @ self._J + self._eye, (Jt @ v_feet_B[:, :, None]))[:, :, 0]

@@ -32,7 +32,10 @@ class PlatformConfig:
         gains: CoM / orientation PD, acceleration gains (eqs. 3–4).
         grf: GRF QP weights and limits (eqs. 5–6).
         kp_stance, kd_stance: low joint PD gains of stance legs [Nm/rad], [Nm·s/rad].
-        kp_swing, kd_swing: higher joint PD gains of swing legs.
+        kp_swing, kd_swing: higher joint PD gains of swing legs. A swing lower leg is light
+            (≈ 0.03 kg·m² about the knee with armature): kd 10 Nm·s/rad put its damping pole
+            above the 40 Hz torque loop and the knee chattered at ±250 Nm (measured); 300 / 4
+            tracks the swing and stays below the limits.
         leg_gravity: add the legs' own gravity torques g(q) to eq. (7). The paper's model
             has massless legs; HyQ's legs weigh 6.4 kg each (a quarter of its mass), and without
             this term the joint PD has to hold them, leaving a CoM error of ≈ 4 mm standing
@@ -43,8 +46,8 @@ class PlatformConfig:
     grf: GrfConfig = field(default_factory=GrfConfig)
     kp_stance: float = 100.0
     kd_stance: float = 4.0
-    kp_swing: float = 400.0
-    kd_swing: float = 10.0
+    kp_swing: float = 300.0
+    kd_swing: float = 4.0
     leg_gravity: bool = True
 
     def __post_init__(self) -> None:
@@ -73,10 +76,12 @@ class PlatformController:
             robot.leg_slice
         ].reshape(4, 3)
         self.failures = 0
+        self._stance: np.ndarray | None = None
 
     def reset(self, q_legs: np.ndarray) -> None:
         self._q_des = np.asarray(q_legs, dtype=float).reshape(4, 3).copy()
         self._previous = None
+        self._stance = None
         self.failures = 0
 
     def compute(self, s: ModelState, ref: Reference, q_legs: np.ndarray, qd_legs: np.ndarray):
@@ -89,6 +94,9 @@ class PlatformController:
         feet_ref = s.feet_W if ref.feet_W is None else ref.feet_W
         p_com_to_feet = s.feet_W[stance] - s.com_W  # eq. (2): from the CoM to each stance foot
         problem = build_grf_qp(p_com_to_feet, s.mass, s.I_G, xdd_d, wd_d, cfg.grf)
+        if self._stance is None or not np.array_equal(self._stance, stance):
+            self._previous = None  # a previous solution belongs to another set of feet
+            self._stance = stance.copy()
         sol = solve_grf(problem, self._previous)
         if sol.fallback_used:
             self.failures += 1
@@ -107,7 +115,11 @@ class PlatformController:
         feet_B_des = (feet_ref - p_base_des) @ ref.R_base_W  # rows: R_desᵀ (p − p_base)
         self._q_des, _ = self.ik.solve(feet_B_des, self._q_des)
         q_des = self._q_des.ravel()
-        qd_des = np.zeros(12)
+        if ref.feet_vel_W is None or stance.all():
+            qd_des = np.zeros(12)
+        else:  # swing feet: joint rates of their trajectory (trunk assumed still)
+            qd_des = self.ik.joint_rates(ref.feet_vel_W @ ref.R_base_W).ravel()
+            qd_des[np.repeat(stance, 3)] = 0.0
         kp = np.where(np.repeat(stance, 3), cfg.kp_stance, cfg.kp_swing)
         kd = np.where(np.repeat(stance, 3), cfg.kd_stance, cfg.kd_swing)
         tau_pd = kp * (q_des - q_legs) + kd * (qd_des - qd_legs)

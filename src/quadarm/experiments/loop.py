@@ -19,7 +19,7 @@ import numpy as np
 from quadarm.control.types import ControlOutput, Reference
 from quadarm.control.wholebody import WholeBodyController
 from quadarm.io.recorder import Recorder
-from quadarm.sim.measurement import Measurement
+from quadarm.sim.measurement import GroundTruth, Measurement
 from quadarm.sim.plant import Plant
 
 #: The trunk counts as fallen when it touches the ground, tilts past this angle [rad] …
@@ -87,7 +87,7 @@ def run_closed_loop(
     hook: HookFn | None = None,
     label: str = "simulating",
     progress: bool | None = None,
-    stability_margin: Callable[[Reference, np.ndarray], float] | None = None,
+    stability_margin: Callable[[Reference, GroundTruth], float] | None = None,
     attrs: dict[str, object] | None = None,
 ) -> LoopStats:
     """Run ``duration`` seconds of the closed loop, logging every tick to ``log_path``.
@@ -101,7 +101,7 @@ def run_closed_loop(
         hook: called before each tick with ``(t, plant, controller)``: events such as attaching
             a payload.
         progress: show a progress bar (default: when stderr is a terminal).
-        stability_margin: ``(reference, com_W) → margin [m]`` logged every tick (walking).
+        stability_margin: ``(reference, ground truth) → margin [m]`` logged every tick.
     """
     stats = LoopStats()
     n_ticks = round(duration / plant.dt)
@@ -125,7 +125,7 @@ def run_closed_loop(
             stats.max_torque_ratio_legs = max(stats.max_torque_ratio_legs, float(ratio[legs].max()))
             stats.qp_failures += int(out.qp_fallback)
             gt = plant.ground_truth()
-            margin = np.nan if stability_margin is None else stability_margin(ref, gt.com_W)
+            margin = np.nan if stability_margin is None else stability_margin(ref, gt)
             rec.record(
                 t=t,
                 com_W=gt.com_W,

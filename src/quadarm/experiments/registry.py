@@ -23,6 +23,7 @@ class ExperimentEntry:
     module: str  # module with the config class and run()
     config_class: str
     description: str
+    main_metric: str | None = None  # plotted by default in sweeps
 
     def load(self) -> tuple[type, Callable[..., dict[str, Any]]]:
         mod = importlib.import_module(self.module)
@@ -37,6 +38,7 @@ EXPERIMENTS: dict[str, ExperimentEntry] = {
             "quadarm.experiments.static_arm",
             "StaticArmConfig",
             "experiment A: standing robot, SAA sinusoid",
+            "com_y_rms_p2p_m",
         ),
         ExperimentEntry(
             "arm-tracking",
@@ -49,6 +51,14 @@ EXPERIMENTS: dict[str, ExperimentEntry] = {
             "quadarm.experiments.payload",
             "PayloadExperimentConfig",
             "experiment C: payload estimation",
+            "abs_error_kg",
+        ),
+        ExperimentEntry(
+            "walk",
+            "quadarm.experiments.walk",
+            "WalkConfig",
+            "experiment D: crawl with the arm moving and a payload",
+            "mean_speed_mps",
         ),
     )
 }

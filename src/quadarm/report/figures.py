@@ -73,3 +73,46 @@ def payload_figure(log: dict[str, np.ndarray], true_mass: float, stem: Path) -> 
     ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()
     return save(fig, stem)
+
+
+def walk_figure(log: dict[str, np.ndarray], planner, effort: np.ndarray, stem: Path) -> list[Path]:  # type: ignore[no-untyped-def]
+    """Top view (CoM, support triangles at each lift-off, footholds) and leg torques vs limits."""
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(9, 8), gridspec_kw={"height_ratios": [1.3, 1]})
+    com = log["com_W"]
+    ax.plot(com[:, 0], com[:, 1], color="tab:blue", lw=1.2, label="CoM (actual)")
+    ax.plot(
+        log["com_des_W"][:, 0],
+        log["com_des_W"][:, 1],
+        color="tab:red",
+        lw=0.8,
+        ls="--",
+        label="CoM (desired)",
+    )
+    for _t, _leg, stance_feet, _target in planner.liftoffs:
+        tri = np.vstack([stance_feet[:, :2], stance_feet[:1, :2]])
+        ax.plot(tri[:, 0], tri[:, 1], color="0.6", lw=0.5)
+    if planner.touchdowns:
+        td = np.array([p for _, _, p in planner.touchdowns])
+        ax.scatter(td[:, 0], td[:, 1], s=10, color="k", marker="x", label="footholds")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("top view: CoM and support triangles at each lift-off", fontsize=10)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(alpha=0.3)
+    t = log["t"]
+    ratio = np.abs(log["tau_cmd"][:, :12]) / effort
+    names = ["HAA", "HFE", "KFE"]
+    for leg_i, leg in enumerate(("LF", "RF", "LH", "RH")):
+        for j in range(3):
+            k = 3 * leg_i + j
+            if j == 1 or leg_i < 2:
+                ax2.plot(t, ratio[:, k], lw=0.6, label=f"{leg} {names[j]}")
+    ax2.axhline(1.0, color="r", lw=1, ls="--", label="limit")
+    ax2.set_xlabel("time [s]")
+    ax2.set_ylabel("|τ| / limit")
+    ax2.set_title("leg torques against their limits (commanded)", fontsize=10)
+    ax2.legend(loc="upper right", fontsize=7, ncol=4)
+    ax2.grid(alpha=0.3)
+    fig.tight_layout()
+    return save(fig, stem)

@@ -1,0 +1,299 @@
+"""Static walking (crawl), Section IV-B: one leg in swing at a time, the CoM shifted into the
+support triangle of the three stance feet (with a margin) before each lift-off.
+
+The sequence LH → LF → RH → RF swings both legs of one side back to back, so the CoM shifts
+sideways only twice per cycle: before the left pair it moves to a point that lies inside *both*
+support triangles of that pair (the second triangle uses the first leg's new foothold), then
+stays while the two legs swing; the same on the other side. The target is the point of that
+intersection, shrunk by the margin, nearest to the centroid of the four feet after the pair's
+steps (a 2-D projection, :func:`~quadarm.planning.support.project_into`), so the CoM moves as
+little as possible. All CoM quantities are the whole-body CoM (arm pose and payload estimate
+included): the controller tracks it directly.
+
+Swing feet follow a minimum-jerk horizontal path and a vertical bump of height ``clearance``:
+position, velocity (and acceleration) are continuous and zero at lift-off and touchdown. A swing
+foot touching the ground early (measured foot height within ``touchdown_threshold`` of the
+ground after mid-swing while the plan still has it in the air) becomes a stance foot at once;
+one still in the air at the end of its swing keeps descending (up to ``max_late_s``) while the
+schedule waits.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from quadarm.control.types import Reference
+from quadarm.errors import ConfigError, check_range
+from quadarm.planning.support import project_into
+
+LEG_INDEX = {"LF": 0, "RF": 1, "LH": 2, "RH": 3}
+
+
+@dataclass(frozen=True)
+class CrawlConfig:
+    """Crawl gait parameters.
+
+    Attributes:
+        speed_mps: commanded forward speed [m/s].
+        yaw_rate_rps: commanded yaw rate [rad/s].
+        step_length_m: foot advance per cycle [m] (HyQ: at most ≈ 0.2 m).
+        swing_s: duration of one foot's swing [s].
+        clearance_m: swing-foot apex height above the line lift-off → touchdown [m].
+        margin_m: distance the CoM target keeps from each support-triangle edge [m].
+        touchdown_threshold_m: foot height above ground counted as contact [m].
+        max_late_s: longest wait for a late touchdown [s].
+        start_s: standing time before the first shift [s].
+        sequence: swing order (left pair, then right pair).
+    """
+
+    speed_mps: float = 0.12
+    yaw_rate_rps: float = 0.0
+    step_length_m: float = 0.2
+    swing_s: float = 0.2
+    clearance_m: float = 0.08
+    margin_m: float = 0.04
+    touchdown_threshold_m: float = 0.006
+    max_late_s: float = 0.3
+    start_s: float = 1.0
+    sequence: tuple[str, str, str, str] = ("LH", "LF", "RH", "RF")
+
+    def __post_init__(self) -> None:
+        check_range("speed_mps (--speed)", self.speed_mps, 0.01, 0.5, "m/s")
+        check_range("yaw_rate_rps", self.yaw_rate_rps, -0.5, 0.5, "rad/s")
+        check_range("step_length_m", self.step_length_m, 0.02, 0.25, "m")
+        check_range("swing_s", self.swing_s, 0.1, 2.0, "s")
+        check_range("clearance_m", self.clearance_m, 0.01, 0.2, "m")
+        check_range("margin_m", self.margin_m, 0.0, 0.15, "m")
+        check_range("start_s", self.start_s, 0.0, 60.0, "s")
+        if sorted(self.sequence) != sorted(LEG_INDEX) or {
+            self.sequence[0][0],
+            self.sequence[1][0],
+        } != {self.sequence[0][0]}:
+            raise ConfigError(
+                f"sequence={self.sequence!r}; valid: the four legs, the two of one side first, "
+                "e.g. ('LH', 'LF', 'RH', 'RF')"
+            )
+        if self.shift_s < 0.15:
+            raise ConfigError(
+                f"speed_mps={self.speed_mps} m/s with step_length_m={self.step_length_m} m leaves "
+                f"{self.shift_s:.3f} s to shift the CoM (cycle {self.cycle_s:.2f} s − 4 swings of "
+                f"{self.swing_s} s); valid: ≥ 0.15 s: lower the speed, lengthen the step or "
+                "shorten the swing"
+            )
+
+    @property
+    def cycle_s(self) -> float:
+        """Duration of one gait cycle (four steps) [s]."""
+        return self.step_length_m / self.speed_mps
+
+    @property
+    def shift_s(self) -> float:
+        """Duration of each of the two CoM shifts per cycle [s]."""
+        return self.cycle_s / 2 - 2 * self.swing_s
+
+
+def min_jerk(tau: float) -> tuple[float, float, float]:
+    """s, ds/dτ, d²s/dτ² of 10τ³ − 15τ⁴ + 6τ⁵ on [0, 1]."""
+    t = min(max(tau, 0.0), 1.0)
+    return (
+        10 * t**3 - 15 * t**4 + 6 * t**5,
+        30 * t**2 - 60 * t**3 + 30 * t**4,
+        60 * t - 180 * t**2 + 120 * t**3,
+    )
+
+
+def swing_point(
+    p0: np.ndarray, p1: np.ndarray, clearance: float, tau: float, duration: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Swing-foot position and velocity at normalised time τ ∈ [0, 1] of a swing of
+    ``duration`` [s]: min-jerk from p0 to p1 plus the bump ``64 h τ³ (1 − τ)³`` in z."""
+    t = min(max(tau, 0.0), 1.0)
+    s, ds, _ = min_jerk(t)
+    pos = p0 + (p1 - p0) * s
+    vel = (p1 - p0) * ds / duration
+    pos[2] += clearance * 64 * t**3 * (1 - t) ** 3
+    vel[2] += clearance * 64 * (3 * t**2 * (1 - t) ** 3 - 3 * t**3 * (1 - t) ** 2) / duration
+    return pos, vel
+
+
+def _rz(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@dataclass
+class _Phase:
+    kind: str  # "stand" | "shift" | "swing"
+    duration: float
+    leg: int = -1
+    t0: float = 0.0
+    late: float = 0.0
+
+
+class CrawlPlanner:
+    """Reference generator of the crawl: call :meth:`reference` once per tick.
+
+    Args:
+        config: gait parameters.
+        com_W: initial whole-body CoM [m]; its height is held.
+        feet_W: initial foot positions (4, 3), legs LF RF LH RH [m].
+        yaw: initial trunk yaw [rad].
+        foot_radius: foot sphere radius [m] (foot centres touch the ground at this height).
+        arm: ``t → (q, qd, qdd)`` of the arm.
+    """
+
+    def __init__(
+        self,
+        config: CrawlConfig,
+        com_W: np.ndarray,
+        feet_W: np.ndarray,
+        yaw: float,
+        foot_radius: float,
+        arm,  # type: ignore[no-untyped-def]
+    ) -> None:
+        self.config = config
+        self.feet = np.array(feet_W, dtype=float)
+        self.feet[:, 2] = foot_radius
+        self.ground_z = foot_radius
+        self._planned = self.feet.copy()  # open-loop footholds
+        self._pairs_planned = 0
+        self.stance = np.ones(4, dtype=bool)
+        self.yaw0 = float(yaw)
+        self.arm = arm
+        self.com = np.array(com_W, dtype=float)
+        self.com_vel = np.zeros(3)
+        self._shift_from = self.com.copy()
+        self._shift_to = self.com.copy()
+        self._footholds = self.feet.copy()
+        self._swing_from = self.feet.copy()
+        self.swing_feet = self.feet.copy()
+        self.swing_vel = np.zeros((4, 3))
+        self.steps = 0
+        self.touchdowns: list[tuple[float, int, np.ndarray]] = []
+        self.liftoffs: list[tuple[float, int, np.ndarray, np.ndarray]] = []
+        self._phases = self._schedule()
+        self._phase = _Phase("stand", config.start_s)
+        self._walk_t = 0.0  # time since walking started [s] (drives the heading)
+
+    # ---------------------------------------------------------------- schedule
+    def _schedule(self) -> Iterator[_Phase]:
+        c = self.config
+        seq = [LEG_INDEX[name] for name in c.sequence]
+        while True:
+            for pair in (seq[:2], seq[2:]):
+                yield _Phase("shift", c.shift_s, leg=pair[0] * 10 + pair[1])
+                for leg in pair:
+                    yield _Phase("swing", c.swing_s, leg=leg)
+
+    def _heading(self) -> float:
+        return self.yaw0 + self.config.yaw_rate_rps * self._walk_t
+
+    def _plan_pair(self, legs: tuple[int, int]) -> None:
+        """Footholds of the two legs of the coming pair and the CoM target for them.
+
+        Footholds are planned open loop: each leg's next foothold is its previous *planned*
+        foothold advanced by the step ``L h`` (and turned with the commanded yaw about the
+        planned footprint's centre), so landing errors (slip, tracking) never accumulate into a
+        drifting or shrinking stance. The very first pair takes half a step, which makes the
+        footprint alternate symmetrically (one side half a step ahead) from then on.
+        """
+        c = self.config
+        dyaw = c.yaw_rate_rps * c.cycle_s
+        yaw_end = self._heading() + dyaw
+        h = np.array([np.cos(yaw_end), np.sin(yaw_end), 0.0])
+        length = c.step_length_m * (0.5 if self._pairs_planned == 0 else 1.0)
+        self._pairs_planned += 1
+        centre = self._planned.mean(axis=0)
+        R = _rz(dyaw / 2)
+        for leg in legs:
+            self._planned[leg] = centre + R @ (self._planned[leg] - centre) + length * h
+            self._planned[leg, 2] = self.ground_z
+        planned = self.feet.copy()
+        planned[list(legs)] = self._planned[list(legs)]
+        self._footholds = planned
+        first, second = legs
+        tri1 = np.delete(self.feet, first, axis=0)
+        after_first = self.feet.copy()
+        after_first[first] = planned[first]
+        tri2 = np.delete(after_first, second, axis=0)
+        nominal = planned.mean(axis=0)
+        target_xy = project_into(nominal[:2], [tri1[:, :2], tri2[:, :2]], c.margin_m)
+        self._shift_from = self.com.copy()
+        self._shift_to = np.array([target_xy[0], target_xy[1], self.com[2]])
+
+    def _next_phase(self, t: float) -> None:
+        self._phase = next(self._phases)
+        self._phase.t0 = t
+        ph = self._phase
+        if ph.kind == "shift":
+            self._plan_pair((ph.leg // 10, ph.leg % 10))
+        elif ph.kind == "swing":
+            self.stance[ph.leg] = False
+            self._swing_from[ph.leg] = self.feet[ph.leg]
+            self.liftoffs.append(
+                (t, ph.leg, self.feet[self.stance].copy(), self._footholds[ph.leg].copy())
+            )
+
+    def _touchdown(self, t: float, leg: int, p_meas: np.ndarray) -> None:
+        self.stance[leg] = True
+        self.feet[leg] = p_meas
+        self.feet[leg, 2] = self.ground_z
+        self.swing_vel[leg] = 0.0
+        self.steps += 1
+        self.touchdowns.append((t, leg, self.feet[leg].copy()))
+
+    # ---------------------------------------------------------------- per tick
+    def reference(self, t: float, feet_meas_W: np.ndarray, dt: float) -> Reference:
+        """The reference at time ``t`` given the measured foot positions (4, 3)."""
+        c = self.config
+        ph = self._phase
+        elapsed = t - ph.t0
+        if ph.kind != "stand":
+            self._walk_t += dt
+        if ph.kind == "shift":
+            s, ds, _ = min_jerk(elapsed / ph.duration)
+            self.com = self._shift_from + (self._shift_to - self._shift_from) * s
+            self.com_vel = (self._shift_to - self._shift_from) * ds / ph.duration
+        else:
+            self.com_vel = np.zeros(3)
+        if ph.kind == "swing":
+            leg = ph.leg
+            tau = elapsed / ph.duration
+            p, v = swing_point(
+                self._swing_from[leg], self._footholds[leg], c.clearance_m, tau, ph.duration
+            )
+            if tau >= 1.0:  # late: keep descending slowly while the schedule waits
+                ph.late = elapsed - ph.duration
+                p = self._footholds[leg].copy()
+                p[2] -= 0.1 * ph.late
+                v = np.array([0.0, 0.0, -0.1])
+            self.swing_feet[leg] = p
+            self.swing_vel[leg] = v
+            contact = feet_meas_W[leg, 2] - self.ground_z <= c.touchdown_threshold_m
+            planned_air = p[2] - self.ground_z > 2 * c.touchdown_threshold_m
+            early = tau > 0.5 and contact and planned_air  # touched while the plan is in the air
+            on_time = tau >= 1.0 and (contact or ph.late >= c.max_late_s)
+            if early or on_time:
+                self._touchdown(t, leg, feet_meas_W[leg])
+                self._next_phase(t)
+        elif elapsed >= ph.duration:
+            self._next_phase(t)
+        feet_ref = np.where(self.stance[:, None], self.feet, self.swing_feet)
+        vel_ref = np.where(self.stance[:, None], 0.0, self.swing_vel)
+        yaw = self._heading()
+        arm_q, arm_qd, arm_qdd = self.arm(t)
+        return Reference(
+            com_W=self.com.copy(),
+            com_vel_W=self.com_vel.copy(),
+            R_base_W=_rz(yaw),
+            w_base_W=np.array([0.0, 0.0, c.yaw_rate_rps if ph.kind != "stand" else 0.0]),
+            arm_q=arm_q,
+            arm_qd=arm_qd,
+            arm_qdd=arm_qdd,
+            stance=self.stance.copy(),
+            feet_W=feet_ref,
+            feet_vel_W=vel_ref,
+        )

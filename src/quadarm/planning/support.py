@@ -1,0 +1,95 @@
+"""Support-polygon geometry on flat ground (x-y plane): margins and the CoM target."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from quadarm.errors import SolverError
+
+
+def convex_hull_2d(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (monotone chain) of (n, 2) points."""
+    pts = sorted(map(tuple, np.asarray(points, dtype=float)[:, :2]))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def cross(o, a, b) -> float:  # type: ignore[no-untyped-def]
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list[tuple[float, float]] = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    upper: list[tuple[float, float]] = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def halfplanes(polygon_ccw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inequalities ``N p ≤ c`` (unit inward-facing rows negated) of a CCW convex polygon."""
+    a = polygon_ccw
+    b = np.roll(a, -1, axis=0)
+    edge = b - a
+    outward = np.column_stack([edge[:, 1], -edge[:, 0]])
+    outward /= np.linalg.norm(outward, axis=1, keepdims=True)
+    return outward, np.einsum("ij,ij->i", outward, a)
+
+
+def stability_margin(com_xy: np.ndarray, feet_xy: np.ndarray) -> float:
+    """Signed distance [m] from the CoM's ground projection to the support polygon's boundary:
+    positive inside, negative outside. With fewer than 3 feet the polygon has no interior and
+    the margin is minus the distance to the segment / point."""
+    p = np.asarray(com_xy, dtype=float)[:2]
+    feet = np.asarray(feet_xy, dtype=float)[:, :2]
+    if feet.shape[0] >= 3:
+        hull = convex_hull_2d(feet)
+        if hull.shape[0] >= 3:
+            n, c = halfplanes(hull)
+            return float(np.min(c - n @ p))
+    if feet.shape[0] == 1:
+        return -float(np.linalg.norm(p - feet[0]))
+    a, b = feet[0], feet[-1]
+    t = np.clip(np.dot(p - a, b - a) / max(np.dot(b - a, b - a), 1e-12), 0.0, 1.0)
+    return -float(np.linalg.norm(p - (a + t * (b - a))))
+
+
+def project_into(point: np.ndarray, polygons: list[np.ndarray], margin: float) -> np.ndarray:
+    """The point nearest to ``point`` (2,) that lies inside every polygon, ``margin`` [m] away
+    from each edge: a 2-variable QP solved exactly by enumerating active sets (≤ 2 active)."""
+    rows, rhs = [], []
+    for poly in polygons:
+        n, c = halfplanes(convex_hull_2d(poly))
+        rows.append(n)
+        rhs.append(c - margin)
+    N = np.vstack(rows)
+    c = np.concatenate(rhs)
+    p = np.asarray(point, dtype=float)[:2]
+    if np.all(N @ p <= c + 1e-12):
+        return p.copy()
+    best, best_d = None, np.inf
+    for i in range(len(c)):  # one active constraint: project on the line
+        q = p - (N[i] @ p - c[i]) * N[i]
+        if np.all(N @ q <= c + 1e-9):
+            d = float(np.linalg.norm(q - p))
+            if d < best_d:
+                best, best_d = q, d
+    for i in range(len(c)):  # two active: the vertex
+        for j in range(i + 1, len(c)):
+            A = np.vstack([N[i], N[j]])
+            if abs(np.linalg.det(A)) < 1e-12:
+                continue
+            q = np.linalg.solve(A, np.array([c[i], c[j]]))
+            if np.all(N @ q <= c + 1e-9):
+                d = float(np.linalg.norm(q - p))
+                if d < best_d:
+                    best, best_d = q, d
+    if best is None:
+        raise SolverError(
+            f"no CoM position is {margin} m inside every support triangle; "
+            "shorten the step or lower the stability margin"
+        )
+    return best

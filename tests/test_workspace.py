@@ -1,0 +1,313 @@
+"""Workspace analysis: kinematics against Pinocchio, voxel metrics against closed forms."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.stats import qmc
+
+from quadarm.analysis import workspace as ws
+from quadarm.errors import ConfigError, UnknownNameError
+from quadarm.robots import hyarm
+from quadarm.robots.description import build_description
+from quadarm.robots.mounts import MOUNTS
+from quadarm.robots.urdf_xml import rpy_to_matrix
+
+# --- kinematics ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("mount", list(MOUNTS))
+def test_batched_fk_matches_pinocchio(mount: str) -> None:
+    m = MOUNTS[mount]
+    model = pin.buildModelFromXML(hyarm.arm_urdf())
+    data = model.createData()
+    ee = model.getFrameId(hyarm.EE_LINK)
+    base = pin.SE3(m.rotation, np.array(m.xyz))
+    q = np.random.default_rng(7).uniform(ws.Q_LOWER, ws.Q_UPPER, size=(40, 6))
+    arm = ws.arm_fk(q, m)
+    for i, qi in enumerate(q):
+        pin.forwardKinematics(model, data, qi)
+        pin.updateFramePlacements(model, data)
+        np.testing.assert_allclose(arm.p_ee_B[i], (base * data.oMf[ee]).translation, atol=1e-12)
+        for k, name in enumerate(hyarm.ARM_JOINTS):
+            p_joint = (base * data.oMi[model.getJointId(hyarm.ARM_PREFIX + name)]).translation
+            np.testing.assert_allclose(arm.p_joints_B[i, k], p_joint, atol=1e-12)
+
+
+def test_leg_chains_match_pinocchio() -> None:
+    desc = build_description()
+    model = pin.buildModelFromXML(desc.urdf)
+    data = model.createData()
+    rng = np.random.default_rng(3)
+    for leg, chain in ws.leg_chains().items():
+        q_leg = rng.uniform(chain.lower, chain.upper, size=(5, 3))
+        pts = chain.points(q_leg)
+        for i, qi in enumerate(q_leg):
+            q = pin.neutral(model)
+            for name, value in zip(desc.leg_joints[leg], qi, strict=True):
+                q[model.joints[model.getJointId(name)].idx_q] = value
+            pin.framesForwardKinematics(model, data, q)
+            foot = data.oMf[model.getFrameId(desc.foot_frames[leg])].translation
+            np.testing.assert_allclose(pts[i, 3], foot, atol=1e-12)
+            knee = data.oMi[model.getJointId(desc.leg_joints[leg][2])].translation
+            np.testing.assert_allclose(pts[i, 2], knee, atol=1e-12)
+
+
+def test_standing_obstacles() -> None:
+    obs = ws.standing_obstacles()
+    assert obs.ground_z == pytest.approx(-0.578 - 0.02175, abs=3e-3)
+    assert {c.group for c in obs.capsules} == {"LF", "RF", "LH", "RH"}
+    np.testing.assert_allclose(obs.trunk_half * 2, (0.93, 0.36, 0.20))
+
+
+def test_samples_within_table_i_and_nested() -> None:
+    q = ws.sample_joints(3000, seed=1)
+    assert q.shape == (3000, 6)
+    assert np.all(q >= ws.Q_LOWER) and np.all(q <= ws.Q_UPPER)
+    at_limit = np.isclose(q, ws.Q_LOWER) | np.isclose(q, ws.Q_UPPER)
+    assert at_limit.mean() == pytest.approx(2 * ws.LIMIT_FRACTION, abs=0.02)
+    np.testing.assert_array_equal(ws.sample_joints(1000, seed=1), q[:1000])
+
+
+# --- collisions ---------------------------------------------------------------------------------
+
+
+def test_distances() -> None:
+    half = np.array([1.0, 2.0, 3.0])
+    p = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 3.0, 0.0]])
+    np.testing.assert_allclose(ws.box_signed_distance(p, half), [-1.0, 1.0, math.sqrt(2)])
+    a, b = np.zeros(3), np.array([1.0, 0.0, 0.0])
+    q = np.array([[0.5, 1.0, 0.0], [-1.0, 0.0, 0.0], [2.0, 0.0, 2.0]])
+    np.testing.assert_allclose(ws.segment_distance(q, a, b), [1.0, 1.0, math.sqrt(5)])
+
+
+def _link_clearances(arm: ws.ArmPoints, obs: ws.Obstacles) -> tuple[np.ndarray, np.ndarray]:
+    """Per sample: min over checked links of trunk and ground clearance (dense capsule points)."""
+    ends = np.concatenate((arm.p_joints_B, arm.p_tip_B[:, None]), axis=1)
+    trunk = np.full(len(arm.p_ee_B), np.inf)
+    ground = np.full(len(arm.p_ee_B), np.inf)
+    for k in range(1, 6):
+        r = hyarm.LINKS[k].capsule_radius
+        t = np.linspace(0, 1, 50)[None, :, None]
+        pts = ends[:, k, None] + t * (ends[:, k + 1] - ends[:, k])[:, None]
+        if k == 1:
+            far = np.linalg.norm(pts - ends[:, 1, None], axis=-1) >= ws.SHOULDER_CLEARANCE
+            d = np.where(far, ws.box_signed_distance(pts, obs.trunk_half), np.inf)
+        else:
+            d = ws.box_signed_distance(pts, obs.trunk_half)
+        trunk = np.minimum(trunk, d.min(axis=1) - r)
+        ground = np.minimum(ground, pts[:, :, 2].min(axis=1) - r - obs.ground_z)
+    return trunk, ground
+
+
+def test_collision_filter_keeps_links_out_of_trunk_and_ground() -> None:
+    obs = ws.standing_obstacles()
+    arm = ws.arm_fk(ws.sample_joints(4096, seed=2), MOUNTS["elbow-up"])
+    ok = ws.collision_free(arm, obs)
+    assert 0.2 < ok.mean() < 0.95
+    trunk, ground = _link_clearances(arm, obs)
+    # spheres half a radius apart cover the capsule to within 1 - sqrt(1 - 1/16) of r
+    tol = (1 - math.sqrt(1 - 1 / 16)) * max(li.capsule_radius for li in hyarm.LINKS)
+    assert np.all(trunk[ok] > -tol)
+    assert np.all(ground[ok] >= -1e-12)
+    # and what it discards does collide with something
+    assert np.all((trunk[~ok] < 0.01) | (ground[~ok] < 0) | _near_leg(arm, obs)[~ok])
+
+
+def _near_leg(arm: ws.ArmPoints, obs: ws.Obstacles) -> np.ndarray:
+    ends = np.concatenate((arm.p_joints_B, arm.p_tip_B[:, None]), axis=1)
+    near = np.zeros(len(arm.p_ee_B), dtype=bool)
+    t = np.linspace(0, 1, 50)[None, :, None]
+    for k in range(1, 6):
+        pts = ends[:, k, None] + t * (ends[:, k + 1] - ends[:, k])[:, None]
+        for cap in obs.capsules:
+            d = ws.segment_distance(pts, cap.a, cap.b).min(axis=1)
+            near |= d < cap.radius + hyarm.LINKS[k].capsule_radius + 0.01
+    return near
+
+
+def test_end_effector_inside_trunk_or_below_ground_is_discarded() -> None:
+    obs = ws.standing_obstacles()
+    for mount in MOUNTS.values():
+        arm = ws.arm_fk(ws.sample_joints(4096, seed=5), mount)
+        ok = ws.collision_free(arm, obs)
+        inside = np.all(np.abs(arm.p_ee_B) < obs.trunk_half, axis=1)
+        below = arm.p_ee_B[:, 2] < obs.ground_z
+        assert not ok[inside | below].any(), mount.name
+    # elbow-up reaches down past the ground plane before the filter
+    arm = ws.arm_fk(ws.sample_joints(4096, seed=5), MOUNTS["elbow-up"])
+    assert (arm.p_ee_B[:, 2] < obs.ground_z).any()
+
+
+# --- voxel metrics on synthetic workspaces --------------------------------------------------------
+
+L1, L2 = 0.3, 0.2
+#: a spherical-shoulder 2-link arm: yaw (z), pitch, elbow; the last "joint" is the end effector
+SHELL_ARM = (
+    (np.eye(3), np.zeros(3)),
+    (rpy_to_matrix((math.pi / 2, 0.0, 0.0)), np.zeros(3)),
+    (np.eye(3), np.array([L1, 0.0, 0.0])),
+    (np.eye(3), np.array([L2, 0.0, 0.0])),
+)
+
+
+def _shell_points(n_log2: int, centre: tuple[float, float, float]) -> np.ndarray:
+    u = qmc.Sobol(3, rng=np.random.default_rng(0)).random_base2(n_log2)
+    q = np.column_stack(
+        (
+            -math.pi + 2 * math.pi * u[:, 0],
+            -math.pi / 2 + math.pi * u[:, 1],
+            -math.pi + 2 * math.pi * u[:, 2],
+            np.zeros(len(u)),
+        )
+    )
+    origins, _ = ws.chain_fk_z(SHELL_ARM, q, (np.eye(3), np.array(centre)))
+    return origins[:, -1]
+
+
+def test_shell_volume_matches_closed_form() -> None:
+    voxel = 0.04
+    centre = (0.1, 0.0, -0.05)
+    p = _shell_points(16, centre)
+    r = np.linalg.norm(p - centre, axis=1)
+    assert r.min() == pytest.approx(L1 - L2, abs=1e-3)
+    assert r.max() == pytest.approx(L1 + L2, abs=1e-9)
+    grid = ws.VoxelGrid.around(centre, L1 + L2 + voxel, voxel, ground_z=-0.6)
+    occ = ws.close_gaps(grid.occupancy(p))
+    exact = 4 / 3 * math.pi * ((L1 + L2) ** 3 - (L1 - L2) ** 3)
+    surface = 4 * math.pi * ((L1 + L2) ** 2 + (L1 - L2) ** 2)
+    # the voxels touched over-approximate the solid by at most one voxel layer over its surface
+    assert exact <= ws.volume(occ, voxel) <= exact + surface * voxel
+
+
+def test_region_volumes_of_a_centred_shell() -> None:
+    voxel = 0.04
+    grid = ws.VoxelGrid.around((0.0, 0.0, 0.0), L1 + L2 + voxel, voxel)
+    occ = ws.close_gaps(grid.occupancy(_shell_points(16, (0.0, 0.0, 0.0))))
+    total = ws.volume(occ, voxel)
+    # a "trunk" of zero size: front, above and below are half-spaces, each half of the shell
+    regions = ws.region_volumes(occ, grid, np.zeros(3))
+    for key in ("front_volume_m3", "above_volume_m3", "below_volume_m3"):
+        assert regions[key] == pytest.approx(total / 2, rel=0.03), key
+    assert regions["front_above_volume_m3"] == pytest.approx(total / 4, rel=0.05)
+    assert ws.uniformity(*(regions[k] for k in list(regions)[:3])) > 0.95
+    # a trunk of half extents (0.2, 0.2, 0.2): what is in front lies beyond x = 0.2
+    small = ws.region_volumes(occ, grid, np.full(3, 0.2))
+    assert small["front_volume_m3"] < regions["front_volume_m3"]
+
+
+def test_annulus_ground_area_matches_closed_form() -> None:
+    voxel = 0.02
+    u = qmc.Sobol(2, rng=np.random.default_rng(0)).random_base2(15)
+    a, b = -math.pi + 2 * math.pi * u[:, 0], -math.pi + 2 * math.pi * u[:, 1]
+    xy = np.column_stack(
+        (0.5 + L1 * np.cos(a) + L2 * np.cos(a + b), L1 * np.sin(a) + L2 * np.sin(a + b))
+    )
+    grid = ws.VoxelGrid.around((0.5, 0.0, 0.0), 0.6, voxel, ground_z=-0.5)
+    area = float(ws.ground_cells(xy, grid).sum()) * voxel**2
+    exact = math.pi * ((L1 + L2) ** 2 - (L1 - L2) ** 2)
+    perimeter = 2 * math.pi * ((L1 + L2) + (L1 - L2))
+    assert exact <= area <= exact + perimeter * voxel
+
+
+def test_lateral_symmetry() -> None:
+    voxel = 0.04
+    grid = ws.VoxelGrid.around((0.2, 0.0, 0.0), 0.6, voxel)
+    p = _shell_points(16, (0.2, 0.0, 0.0))
+    occ = ws.close_gaps(grid.occupancy(p))
+    assert ws.lateral_symmetry(occ) > 0.97
+    mirrored = np.concatenate((p, p * (1.0, -1.0, 1.0)))
+    assert ws.lateral_symmetry(grid.occupancy(mirrored)) == 1.0
+    shifted = ws.close_gaps(grid.occupancy(_shell_points(16, (0.2, 0.3, 0.0))))
+    assert ws.lateral_symmetry(shifted) < 0.6
+    assert ws.lateral_symmetry(np.zeros((2, 2, 2), dtype=bool)) == 1.0
+
+
+def test_uniformity_and_ball() -> None:
+    assert ws.uniformity(1.0, 1.0, 1.0) == 1.0
+    assert ws.uniformity(0.2, 0.4, 0.1) == pytest.approx(0.25)
+    assert ws.uniformity(0.0, 0.0, 0.0) == 0.0
+    assert ws.ball(0.035, 0.02).sum() == 27
+    assert ws.ball(0.01, 0.02).sum() == 1
+
+
+# --- the three mounts, end to end -----------------------------------------------------------------
+
+
+def test_run_three_mounts_small(tmp_path: Path) -> None:
+    config = ws.WorkspaceConfig(samples=2**14, voxel=0.03, out=tmp_path)
+    metrics = ws.run_workspace(config)
+    assert list(metrics) == list(MOUNTS)
+    for name, m in metrics.items():
+        assert set(m) == set(ws.METRIC_KEYS), name
+        for key, value in m.items():
+            assert isinstance(value, bool | int | float), key
+            assert math.isfinite(float(value)), key
+        assert 0 <= m["lateral_symmetry"] <= 1 and 0 <= m["uniformity"] <= 1
+        assert m["volume_m3"] > 0.1
+        assert m["front_volume_m3"] <= m["volume_m3"]
+        assert m["leg_overlap_m3"] <= m["volume_m3"]
+    assert metrics["elbow-up"]["reaches_ground"]
+    assert not metrics["elbow-down-aligned"]["reaches_ground"]
+    assert json.loads((tmp_path / "metrics.json").read_text()) == metrics
+    for stem in ["workspace_comparison", *(f"workspace_{n}" for n in MOUNTS)]:
+        for ext in ("png", "svg"):
+            assert (tmp_path / f"{stem}.{ext}").stat().st_size > 1000
+    table = ws.ranking_table(metrics)
+    assert all(name in table for name in MOUNTS)
+    assert table.splitlines()[0].startswith("| mount")
+
+
+def test_mount_file(tmp_path: Path) -> None:
+    path = tmp_path / "top.toml"
+    path.write_text('name = "top"\nxyz = [0.3, 0.0, 0.1]\nrpy = [0.0, 0.0, -1.5708]\n')
+    (mount,) = ws.WorkspaceConfig(mount=str(path)).mounts()
+    assert mount.name == "top" and mount.xyz == (0.3, 0.0, 0.1)
+    r = ws.analyse_mount(mount, samples=2**12, voxel=0.04)
+    assert r.metrics["volume_m3"] > 0
+
+
+# --- configuration ------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"samples": 10}, "samples"),
+        ({"samples": 2.5e5}, "samples"),
+        ({"samples": 2**30}, "samples"),
+        ({"voxel": 0.0}, "voxel"),
+        ({"voxel": -0.02}, "voxel"),
+        ({"voxel": float("nan")}, "voxel"),
+        ({"voxel": 0.5}, "voxel"),
+        ({"seed": -1}, "seed"),
+        ({"mount": ""}, "mount"),
+        ({"out": 5}, "out"),
+    ],
+)
+def test_config_validation(kwargs: dict, field: str) -> None:
+    with pytest.raises(ConfigError, match=field):
+        ws.WorkspaceConfig(**kwargs)
+
+
+def test_unknown_mount() -> None:
+    with pytest.raises(UnknownNameError, match="elbow-up"):
+        ws.WorkspaceConfig(mount="elbow-sideways").mounts()
+    with pytest.raises(UnknownNameError):
+        ws.run_workspace(ws.WorkspaceConfig(mount="elbow-sideways", samples=1000))
+
+
+def test_out_given_as_text_becomes_a_path() -> None:
+    assert ws.WorkspaceConfig(out="runs/x").out == Path("runs/x")  # type: ignore[arg-type]
+
+
+def test_defaults() -> None:
+    config = ws.WorkspaceConfig()
+    assert config.mount == "all" and config.voxel == 0.02 and config.out is None
+    assert config.samples == ws.DEFAULT_SAMPLES
+    assert [m.name for m in config.mounts()] == list(MOUNTS)
