@@ -13,7 +13,8 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/quadarm model
+	$(BIN)/quadarm reproduce --out runs/latest
+	@echo "report: runs/latest/report.html"
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

@@ -14,15 +14,19 @@ import tyro
 from quadarm.commands.analyze import ANALYSES
 from quadarm.commands.experiment import Experiment
 from quadarm.commands.model import ModelCmd
+from quadarm.commands.reproduce import ReproduceCmd
 from quadarm.commands.sweep import SweepCmd
+from quadarm.commands.view import ViewCmd
 from quadarm.commands.workspace import WorkspaceCmd
 from quadarm.errors import QuadarmError
 
 COMMANDS: dict[str, object] = {
+    "reproduce": ReproduceCmd,
     "model": ModelCmd,
     "experiment": Experiment,
     "workspace": WorkspaceCmd,
     "sweep": SweepCmd,
+    "view": ViewCmd,
 }
 #: Command groups with a single member are dispatched here (tyro needs ≥ 2 for a union).
 GROUPS: dict[str, dict[str, type]] = {"analyze": ANALYSES}

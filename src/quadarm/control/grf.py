@@ -342,8 +342,17 @@ def build_grf_qp(
     config: GrfConfig,
     gravity: ArrayLike = GRAVITY_W,
     normals_W: ArrayLike | None = None,
+    joint_limits: tuple[ArrayLike, ArrayLike, ArrayLike] | None = None,
 ) -> GrfProblem:
     """Build the GRF QP of eqs. (5)–(6) for ``c`` stance feet (1 ≤ c; 2–4 in practice).
+
+    With ``joint_limits = (J_legs, tau_bias, tau_max)`` the QP also keeps each stance leg's
+    joint torques ``τ = tau_bias − J_legᵀ f`` (eq. 7 plus a bias such as the leg's gravity)
+    within ``±tau_max``: 3 two-sided rows per foot, appended after the 5 rows per foot of the
+    friction and normal-force constraints. ``J_legs`` is (c, 3, 3): foot-position Jacobian of
+    each stance leg with respect to its own joints (world-aligned rows); ``tau_bias`` and
+    ``tau_max`` are (c, 3) [N·m]. Not in the paper: it lets the optimizer trade the wrench's
+    accuracy for torques the actuators can produce.
 
     Args:
         p_com_to_feet_W: Vectors from the CoM to each stance foot, shape (c, 3) [m], W.
@@ -395,6 +404,8 @@ def build_grf_qp(
     else:
         normals, tangents = _frames_from_normals(normals_W, c)
         C, lower, upper = _constraints(config.mu, config.f_min, config.f_max, normals, tangents)
+    if joint_limits is not None:
+        C, lower, upper = _with_joint_limits(C, lower, upper, c, joint_limits)
     return GrfProblem(
         H=H,
         g=g,
@@ -410,6 +421,29 @@ def build_grf_qp(
         gravity_W=g_W,
         config=config,
     )
+
+
+def _with_joint_limits(
+    C: FloatArray,
+    lower: FloatArray,
+    upper: FloatArray,
+    c: int,
+    joint_limits: tuple[ArrayLike, ArrayLike, ArrayLike],
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    J = np.asarray(joint_limits[0], dtype=np.float64)
+    bias = np.asarray(joint_limits[1], dtype=np.float64)
+    tmax = np.asarray(joint_limits[2], dtype=np.float64)
+    if J.shape != (c, 3, 3) or bias.shape != (c, 3) or tmax.shape != (c, 3):
+        raise ConfigError(
+            f"joint_limits must be shapes (c,3,3), (c,3), (c,3) with c={c}; got "
+            f"{J.shape}, {bias.shape}, {tmax.shape}"
+        )
+    rows = np.zeros((3 * c, 3 * c))
+    for i in range(c):
+        rows[3 * i : 3 * i + 3, 3 * i : 3 * i + 3] = -J[i].T  # τ − bias = −Jᵀ f
+    lo = (-tmax - bias).ravel()
+    up = (tmax - bias).ravel()
+    return np.vstack([C, rows]), np.concatenate([lower, lo]), np.concatenate([upper, up])
 
 
 def static_distribution(problem: GrfProblem) -> FloatArray:

@@ -40,6 +40,10 @@ class PlatformConfig:
             has massless legs; HyQ's legs weigh 6.4 kg each (a quarter of its mass), and without
             this term the joint PD has to hold them, leaving a CoM error of ≈ 4 mm standing
             (measured; 1 mm with it, see tests/test_platform.py).
+        torque_limit_ratio: keep the stance legs' feed-forward torques within this fraction
+            of their limits inside the GRF QP (leaving the rest to the joint PD); ``None``
+            disables it (the paper's QP). Beyond the paper: walking with a 5 kg payload the
+            unconstrained QP asked up to 2.8× HFE's 150 Nm (measured).
     """
 
     gains: CentroidalGains = field(default_factory=CentroidalGains)
@@ -49,10 +53,13 @@ class PlatformConfig:
     kp_swing: float = 300.0
     kd_swing: float = 4.0
     leg_gravity: bool = True
+    torque_limit_ratio: float | None = 0.9
 
     def __post_init__(self) -> None:
         for name in ("kp_stance", "kd_stance", "kp_swing", "kd_swing"):
             check_range(name, getattr(self, name), 0.0, 5000.0)
+        if self.torque_limit_ratio is not None:
+            check_range("torque_limit_ratio", self.torque_limit_ratio, 0.1, 1.0)
 
 
 @dataclass
@@ -71,6 +78,7 @@ class PlatformController:
         self.config = config if config is not None else PlatformConfig()
         self.ik = LegIK(robot.desc)
         self.leg_v = robot.v_idx[robot.leg_slice]
+        self.effort_legs = robot.effort[robot.leg_slice].reshape(4, 3)
         self._previous: GrfSolution | None = None
         self._q_des = np.array([robot.desc.home[j] for j in robot.desc.actuated_joints])[
             robot.leg_slice
@@ -93,7 +101,24 @@ class PlatformController:
         )  # fmt: skip
         feet_ref = s.feet_W if ref.feet_W is None else ref.feet_W
         p_com_to_feet = s.feet_W[stance] - s.com_W  # eq. (2): from the CoM to each stance foot
-        problem = build_grf_qp(p_com_to_feet, s.mass, s.I_G, xdd_d, wd_d, cfg.grf)
+        g_legs = (
+            pin.computeGeneralizedGravity(self.robot.model, self.robot.data, s.q)[self.leg_v]
+            if cfg.leg_gravity
+            else np.zeros(12)
+        )
+        limits = None
+        if cfg.torque_limit_ratio is not None:
+            legs = np.flatnonzero(stance)
+            J = s.Jc.reshape(4, 3, -1)[legs][:, :, self.leg_v].reshape(len(legs), 3, 4, 3)
+            J_legs = J[np.arange(len(legs)), :, legs, :]  # each leg's own 3×3 block
+            limits = (
+                J_legs,
+                g_legs.reshape(4, 3)[legs],
+                cfg.torque_limit_ratio * self.effort_legs[legs],
+            )
+        problem = build_grf_qp(
+            p_com_to_feet, s.mass, s.I_G, xdd_d, wd_d, cfg.grf, joint_limits=limits
+        )
         if self._stance is None or not np.array_equal(self._stance, stance):
             self._previous = None  # a previous solution belongs to another set of feet
             self._stance = stance.copy()
@@ -103,11 +128,7 @@ class PlatformController:
         self._previous = sol
         forces = np.zeros((4, 3))
         forces[stance] = sol.forces
-        tau_ff = -(s.Jc.T @ forces.ravel())[self.leg_v]  # eq. (7): τ_ff = −S_legs J_cᵀ f
-        if cfg.leg_gravity:
-            tau_ff += pin.computeGeneralizedGravity(self.robot.model, self.robot.data, s.q)[
-                self.leg_v
-            ]
+        tau_ff = -(s.Jc.T @ forces.ravel())[self.leg_v] + g_legs  # eq. (7) (+ leg weight)
 
         # joint PD references: IK of the desired trunk pose with the feet at their targets
         com_B = s.R.T @ (s.com_W - s.q[:3])
