@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any
@@ -91,6 +92,10 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
+#: Metric columns printed (the plotted metric first); every metric is in sweep.csv.
+MAX_METRIC_COLUMNS = 6
+
+
 def _print_table(table: Any, metric: str | None) -> None:
     """One row per run: the parameters and metrics that vary (and the plotted metric); the
     parameters with one value go into the caption."""
@@ -105,7 +110,8 @@ def _print_table(table: Any, metric: str | None) -> None:
     swept = [p for p in table.param_names if varies(p)]
     fixed = [p for p in table.param_names if p not in swept]
     shown = [m for m in table.metric_names if m not in WALL_CLOCK_FIELDS]
-    metrics = [m for m in shown if m == metric or varies(m)]
+    varying = [m for m in shown if m != metric and varies(m)]
+    metrics = ([metric] if metric in shown else []) + varying[: MAX_METRIC_COLUMNS - 1]
     cols = [*swept, *metrics]
     caption = ", ".join(f"{p}={_fmt(table.rows[0][p])}" for p in fixed) if table.rows else ""
     out = Table(title=f"sweep {table.experiment}", caption=caption or None)
@@ -119,4 +125,7 @@ def _print_table(table: Any, metric: str | None) -> None:
         if table.n_errors:
             cells.append(_fmt(row.get("error")))
         out.add_row(*cells)
-    Console().print(out)
+    if len(varying) >= MAX_METRIC_COLUMNS:
+        out.caption = (out.caption + "; " if out.caption else "") + "all metrics: sweep.csv"
+    # not a terminal (a log, a pipe): wide enough that numbers are not folded
+    Console(width=None if sys.stdout.isatty() else 200).print(out)

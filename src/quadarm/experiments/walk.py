@@ -135,7 +135,11 @@ def walk_metrics(
     heading = np.array([np.cos(yaw0), np.sin(yaw0)])
     disp = base[-1, :2] - base[i0, :2]
     distance = float(disp @ heading)
-    lateral = float(abs(disp @ np.array([-heading[1], heading[0]])))
+    # drift, not sway: the trunk sways sideways within each cycle (the CoM shifts), so the
+    # lateral offset is averaged over the last whole gait cycle
+    last_cycle = t >= t[-1] - config.crawl.cycle_s
+    side = np.array([-heading[1], heading[0]])
+    lateral = float(abs((base[last_cycle, :2] - base[i0, :2]).mean(axis=0) @ side))
     yaw_des = yaw0 + config.gait.yaw_rate_rps * (t[-1] - start)
     yaw_err = float(np.angle(np.exp(1j * (log["base_rpy"][-1, 2] - yaw_des))))
     walk_time = max(float(t[-1] - t[i0]), 1e-9)

@@ -54,7 +54,7 @@ class CrawlConfig:
     step_length_m: float = 0.2
     swing_s: float = 0.2
     clearance_m: float = 0.08
-    margin_m: float = 0.05
+    margin_m: float = 0.07
     touchdown_threshold_m: float = 0.006
     max_late_s: float = 0.3
     start_s: float = 1.0

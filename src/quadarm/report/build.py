@@ -149,14 +149,14 @@ def _markdown(config, tasks, results, rows, tables, videos, errors, wall) -> str
     met = sum(1 for r in rows if r["met"] is True)
     not_met = sum(1 for r in rows if r["met"] is False)
     parts = [
-        "# quadarm: reproduction of *Towards a Multi-legged Mobile Manipulator*\n",
+        "# quadarm: reproduction of *Towards a Multi-legged Mobile Manipulator*\n\n",
         f"Run: {mode}, wall time {wall:.0f} s. Goals: {met} met, {not_met} not met.\n",
     ]
     if errors:
         parts.append("**Failed:** " + "; ".join(f"{k}: {v}" for k, v in errors.items()) + "\n")
     for key, title, figs in SECTIONS:
-        parts.append(f"\n## {title}\n")
-        parts.append("**What was run:** " + "; ".join(_cfg_lines(tasks, key)) + ".\n")
+        parts.append(f"\n## {title}\n\n")
+        parts.append("**What was run:** " + "; ".join(_cfg_lines(tasks, key)) + ".\n\n")
         parts.append(f"**Paper:** {PAPER_TEXT[key]}\n")
         if key in tables:
             parts.append("\n" + tables[key])
