@@ -202,7 +202,9 @@ def _html(config, tasks, results, rows, tables, videos, errors, wall) -> str:  #
     for key, title, figs in SECTIONS:
         body.append(f"<h2>{html.escape(title)}</h2>")
         body.append(
-            "<p><b>What was run:</b> " + html.escape("; ".join(_cfg_lines(tasks, key))) + "</p>"
+            "<p><b>What was run:</b> "
+            + html.escape("; ".join(_cfg_lines(tasks, key)).replace("`", ""))
+            + "</p>"
         )
         body.append(f"<p><b>Paper:</b> {html.escape(PAPER_TEXT[key])}</p>")
         if key == "A" and "A" in tables:
