@@ -102,11 +102,7 @@ def run(
         "motions": [
             {"joint": names[j], "amplitude_rad": a, "freq_hz": f} for j, a, f in config.motions
         ],
-        "fell": stats.fell,
-        "qp_failures": stats.qp_failures,
-        "max_torque_ratio": stats.max_torque_ratio,
-        "sim_time_s": stats.sim_time_s,
-        "wall_time_s": stats.wall_time_s,
+        **stats.metrics(),
         "seed": config.seed,
     }
     write_metrics(out_dir / "metrics.json", metrics)

@@ -73,6 +73,17 @@ class LoopStats:
     sim_time_s: float = 0.0
     extra: dict[str, float] = field(default_factory=dict)
 
+    def metrics(self) -> dict[str, object]:
+        """The metrics every experiment reports (definitions in docs/metrics.md)."""
+        return {
+            "fell": self.fell,
+            "qp_failures": self.qp_failures,
+            "max_torque_ratio": self.max_torque_ratio,
+            "sim_time_s": self.sim_time_s,
+            "wall_time_s": self.wall_time_s,
+            "realtime_factor": self.sim_time_s / max(self.wall_time_s, 1e-9),
+        }
+
 
 ReferenceFn = Callable[[float, Measurement], Reference]
 HookFn = Callable[[float, Plant, WholeBodyController], None]

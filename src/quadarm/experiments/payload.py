@@ -105,11 +105,7 @@ def run(
         "model_com_shift_m": float(com_shift),
         "model_vs_true_com_gap_m": float(com_gap.mean()),
         "attach_time_s": config.attach_time_s,
-        "fell": stats.fell,
-        "qp_failures": stats.qp_failures,
-        "max_torque_ratio": stats.max_torque_ratio,
-        "sim_time_s": stats.sim_time_s,
-        "wall_time_s": stats.wall_time_s,
+        **stats.metrics(),
         "seed": config.seed,
     }
     write_metrics(out_dir / "metrics.json", metrics)

@@ -113,12 +113,7 @@ def static_arm_metrics(
         "base_roll_pitch_rms_rad": float(np.sqrt(np.mean(np.sum(rp**2, axis=1))))
         if rp.size
         else float("nan"),
-        "fell": stats.fell,
-        "qp_failures": stats.qp_failures,
-        "max_torque_ratio": stats.max_torque_ratio,
-        "sim_time_s": stats.sim_time_s,
-        "wall_time_s": stats.wall_time_s,
-        "realtime_factor": stats.sim_time_s / max(stats.wall_time_s, 1e-9),
+        **stats.metrics(),
         "settle_from_s": t_from,
         "seed": config.seed,
     }
