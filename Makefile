@@ -14,7 +14,6 @@ $(STAMP): pyproject.toml
 
 run: $(STAMP)
 	$(BIN)/quadarm reproduce --out runs/latest
-	@echo "report: runs/latest/report.html"
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks

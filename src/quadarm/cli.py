@@ -7,12 +7,13 @@ end with one line on stderr and exit code 2, never a traceback.
 from __future__ import annotations
 
 import sys
+from dataclasses import dataclass
 from typing import Any
 
 import tyro
 
 from quadarm.commands.analyze import ANALYSES
-from quadarm.commands.experiment import Experiment
+from quadarm.commands.experiment import EXPERIMENT_COMMANDS
 from quadarm.commands.model import ModelCmd
 from quadarm.commands.reproduce import ReproduceCmd
 from quadarm.commands.sweep import SweepCmd
@@ -20,20 +21,30 @@ from quadarm.commands.view import ViewCmd
 from quadarm.commands.workspace import WorkspaceCmd
 from quadarm.errors import QuadarmError
 
+
+@dataclass(frozen=True)
+class ExperimentGroup:
+    """Run one of the paper's experiments (A–D): static-arm, table2, arm-tracking, payload, walk."""
+
+
+@dataclass(frozen=True)
+class AnalyzeGroup:
+    """Offline analyses: tde-stability (the time-delay controller's stability condition)."""
+
+
 COMMANDS: dict[str, object] = {
     "reproduce": ReproduceCmd,
+    "experiment": ExperimentGroup,
     "model": ModelCmd,
-    "experiment": Experiment,
     "workspace": WorkspaceCmd,
     "sweep": SweepCmd,
     "view": ViewCmd,
+    "analyze": AnalyzeGroup,
 }
-#: Command groups with a single member are dispatched here (tyro needs ≥ 2 for a union).
-GROUPS: dict[str, dict[str, type]] = {"analyze": ANALYSES}
-DESCRIPTION = (
-    "quadarm: HyQ + HyArm legged mobile manipulator, simulation and control. "
-    "Also: `quadarm analyze tde-stability`."
-)
+#: Command groups: ``quadarm GROUP NAME …`` is parsed with the group's own commands (the
+#: top-level entries above only document the group in ``quadarm --help``).
+GROUPS: dict[str, dict[str, type]] = {"experiment": EXPERIMENT_COMMANDS, "analyze": ANALYSES}
+DESCRIPTION = "quadarm: HyQ + HyArm legged mobile manipulator, simulation and control."
 
 
 def main(argv: list[str] | None = None) -> int:

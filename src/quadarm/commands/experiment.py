@@ -5,9 +5,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Literal
-
-import tyro
+from typing import Literal
 
 
 def _print_metrics(metrics: dict[str, object]) -> None:
@@ -156,10 +154,11 @@ class WalkCmd:
         return 0
 
 
-Experiment = (
-    Annotated[StaticArmCmd, tyro.conf.subcommand("static-arm")]
-    | Annotated[Table2Cmd, tyro.conf.subcommand("table2")]
-    | Annotated[ArmTrackingCmd, tyro.conf.subcommand("arm-tracking")]
-    | Annotated[PayloadCmd, tyro.conf.subcommand("payload")]
-    | Annotated[WalkCmd, tyro.conf.subcommand("walk")]
-)
+#: ``quadarm experiment NAME``: dispatched by :func:`quadarm.cli.main`.
+EXPERIMENT_COMMANDS: dict[str, type] = {
+    "static-arm": StaticArmCmd,
+    "table2": Table2Cmd,
+    "arm-tracking": ArmTrackingCmd,
+    "payload": PayloadCmd,
+    "walk": WalkCmd,
+}
