@@ -35,6 +35,7 @@ reported as they are, with :attr:`PayloadEstimate.exceeds_rated`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -181,7 +182,8 @@ class PayloadEstimator:
         dtau = np.asarray(tau_id, dtype=float) - np.asarray(tau_measured, dtype=float)
 
         if c.mode == "wrench":
-            sigma_min = float(np.linalg.svd(J, compute_uv=False)[-1])
+            # σ_min² = λ_min(J Jᵀ): the symmetric eigensolver is ≈ 4× cheaper than an SVD here
+            sigma_min = math.sqrt(max(float(np.linalg.eigvalsh(J @ J.T)[0]), 0.0))
             lam2 = self._damping_sq(sigma_min)
             if lam2 == 0.0:
                 self._wrench_B[:] = np.linalg.solve(J.T, dtau)  # J⁻ᵀ Δτ, eq. (20)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from quadarm.errors import SolverError
@@ -42,19 +44,36 @@ def halfplanes(polygon_ccw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def stability_margin(com_xy: np.ndarray, feet_xy: np.ndarray) -> float:
     """Signed distance [m] from the CoM's ground projection to the support polygon's boundary:
     positive inside, negative outside. With fewer than 3 feet the polygon has no interior and
-    the margin is minus the distance to the segment / point."""
-    p = np.asarray(com_xy, dtype=float)[:2]
-    feet = np.asarray(feet_xy, dtype=float)[:, :2]
-    if feet.shape[0] >= 3:
-        hull = convex_hull_2d(feet)
-        if hull.shape[0] >= 3:
-            n, c = halfplanes(hull)
-            return float(np.min(c - n @ p))
-    if feet.shape[0] == 1:
-        return -float(np.linalg.norm(p - feet[0]))
-    a, b = feet[0], feet[-1]
-    t = np.clip(np.dot(p - a, b - a) / max(np.dot(b - a, b - a), 1e-12), 0.0, 1.0)
-    return -float(np.linalg.norm(p - (a + t * (b - a))))
+    the margin is minus the distance to the segment / point.
+
+    Called every control tick on 3–4 points, so it works on Python floats: numpy's per-call
+    overhead made the array version cost ≈ 100 µs a tick (measured).
+    """
+    px, py = float(com_xy[0]), float(com_xy[1])
+    pts = [(float(f[0]), float(f[1])) for f in feet_xy]
+    if len(pts) >= 3:
+        hull = [tuple(p) for p in convex_hull_2d(np.array(pts))] if len(pts) > 3 else _ccw(pts)
+        if len(hull) >= 3:
+            best = math.inf
+            for (ax, ay), (bx, by) in zip(hull, hull[1:] + hull[:1], strict=True):
+                ex, ey = bx - ax, by - ay
+                length = math.hypot(ex, ey)
+                if length > 0.0:  # inward distance of p from edge a→b of a CCW polygon
+                    best = min(best, (ex * (py - ay) - ey * (px - ax)) / length)
+            return best
+    if len(pts) == 1:
+        return -math.hypot(px - pts[0][0], py - pts[0][1])
+    (ax, ay), (bx, by) = pts[0], pts[-1]
+    ex, ey = bx - ax, by - ay
+    t = min(max(((px - ax) * ex + (py - ay) * ey) / max(ex * ex + ey * ey, 1e-12), 0.0), 1.0)
+    return -math.hypot(px - (ax + t * ex), py - (ay + t * ey))
+
+
+def _ccw(tri: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """A triangle's vertices in counter-clockwise order."""
+    (ax, ay), (bx, by), (cx, cy) = tri
+    cross = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    return list(tri) if cross > 0 else [tri[0], tri[2], tri[1]] if cross < 0 else []
 
 
 def project_into(point: np.ndarray, polygons: list[np.ndarray], margin: float) -> np.ndarray:
