@@ -131,7 +131,7 @@ ARM_PLACEMENTS: tuple[Placement, ...] = tuple(
     (rpy_to_matrix(j.rpy), np.array(j.xyz)) for j in hyarm.JOINTS
 )
 #: End of the last link's capsule in the WFE frame (as :mod:`quadarm.robots.hyarm` builds it).
-TIP_XYZ = np.asarray(hyarm._segment(len(hyarm.JOINTS) - 1)[0])
+TIP_XYZ = np.asarray(hyarm.link_segment(len(hyarm.JOINTS) - 1)[0])
 
 
 @dataclass(frozen=True)

@@ -126,6 +126,8 @@ class WalkCmd:
 
     speed: float = 0.12
     """commanded forward speed [m/s]"""
+    yaw_rate: float = 0.0
+    """commanded yaw rate [rad/s] (turning is not tuned: expect higher torques)"""
     duration: float = 60.0
     """simulated time [s]"""
     arm_motion: Literal["none", "sine"] = "sine"
@@ -142,8 +144,11 @@ class WalkCmd:
     def run(self) -> int:
         from quadarm.experiments.walk import WalkConfig, run
 
+        from quadarm.planning.crawl import CrawlConfig
+
         cfg = WalkConfig(
             speed_mps=self.speed,
+            gait=CrawlConfig(speed_mps=self.speed, yaw_rate_rps=self.yaw_rate),
             duration_s=self.duration,
             arm_motion=self.arm_motion,
             payload_kg=self.payload_kg,

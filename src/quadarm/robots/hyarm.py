@@ -190,7 +190,7 @@ INERTIA_CORRECTIONS: tuple[str, ...] = tuple(li.name for li in link_inertials() 
 ARM_MASS_KG: float = float(sum(link.mass for link in LINKS))
 
 
-def _segment(k: int) -> tuple[np.ndarray, float]:
+def link_segment(k: int) -> tuple[np.ndarray, float]:
     """Vector from link k's origin to the next joint (or the end effector) and its length."""
     vec = np.array(JOINTS[k + 1].xyz) if k + 1 < len(JOINTS) else np.add(EE_XYZ, (0.03, 0, 0))
     return vec, float(np.linalg.norm(vec))
@@ -227,7 +227,7 @@ def add_arm(
         child = ARM_PREFIX + li.name
         link = ET.SubElement(robot, "link", name=child)
         inertial(link, li.mass, li.com, li.inertia)
-        vec, _ = _segment(k)
+        vec, _ = link_segment(k)
         _cylinder(link, vec, LINKS[k].capsule_radius)
         j = ET.SubElement(robot, "joint", name=ARM_PREFIX + joint.name, type="revolute")
         origin(j, joint.xyz, joint.rpy)
