@@ -143,7 +143,6 @@ class WalkCmd:
 
     def run(self) -> int:
         from quadarm.experiments.walk import WalkConfig, run
-
         from quadarm.planning.crawl import CrawlConfig
 
         cfg = WalkConfig(
