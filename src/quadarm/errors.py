@@ -33,11 +33,20 @@ class SolverError(QuadarmError):
     """A numerical solver failed where no fallback exists."""
 
 
+def _num(x: float) -> str:
+    """A bound for a message: ``10.0`` stays ``10.0``, ``4.428571428571429`` becomes ``4.42857``."""
+    if isinstance(x, int) or float(x).is_integer():
+        return repr(x)
+    return f"{x:.6g}"
+
+
 def check_range(name: str, value: float, low: float, high: float, unit: str = "") -> float:
     """Return ``value`` if ``low <= value <= high``, else raise :class:`ConfigError` naming it."""
     if not (low <= value <= high):
         u = f" {unit}" if unit else ""
-        raise ConfigError(f"{name}={value!r}{u} is out of range; valid: {low} … {high}{u}")
+        raise ConfigError(
+            f"{name}={value!r}{u} is out of range; valid: {_num(low)} … {_num(high)}{u}"
+        )
     return value
 
 

@@ -8,9 +8,15 @@ from pathlib import Path
 from typing import Literal
 
 
-def _print_metrics(metrics: dict[str, object]) -> None:
+def _print_metrics(metrics: dict[str, object], video: bool = False) -> None:
     shown = {k: v for k, v in metrics.items() if not isinstance(v, dict | list)}
     print(json.dumps(shown, indent=2))
+    if video:
+        from quadarm.viz.render import render_log_video
+
+        out = Path(str(metrics["out_dir"]))
+        info = render_log_video(out / "log.h5", out / "video.mp4")
+        print(f"video: {info.path} ({info.frames} frames, rendered at {info.render_fps:.0f} fps)")
 
 
 @dataclass(frozen=True)
@@ -27,6 +33,8 @@ class StaticArmCmd:
     """use the platform controller's GRF optimization (--no-optimization: joint PD only)"""
     seed: int = 0
     """sensor-noise seed"""
+    video: bool = False
+    """also render the run to video.mp4 (offscreen, tracking camera)"""
     out: Path | None = None
     """output folder (default runs/static-arm-<UTC time>)"""
 
@@ -41,7 +49,7 @@ class StaticArmCmd:
             seed=self.seed,
         )
         metrics = run(cfg, self.out)
-        _print_metrics(metrics)
+        _print_metrics(metrics, self.video)
         return 0
 
 
@@ -74,6 +82,8 @@ class ArmTrackingCmd:
     """arm controller: tde (time-delay estimation) or pd (same gains, no estimate)"""
     seed: int = 0
     """sensor-noise seed"""
+    video: bool = False
+    """also render the run to video.mp4 (offscreen, tracking camera)"""
     out: Path | None = None
     """output folder (default runs/arm-tracking-<UTC time>)"""
 
@@ -104,6 +114,8 @@ class PayloadCmd:
     """simulated time [s]"""
     seed: int = 0
     """sensor-noise seed"""
+    video: bool = False
+    """also render the run to video.mp4 (offscreen, tracking camera)"""
     out: Path | None = None
     """output folder (default runs/payload-<UTC time>)"""
 
@@ -116,7 +128,7 @@ class PayloadCmd:
             duration_s=self.duration,
             seed=self.seed,
         )
-        _print_metrics(run(cfg, self.out))
+        _print_metrics(run(cfg, self.out), self.video)
         return 0
 
 
@@ -138,6 +150,8 @@ class WalkCmd:
     """when the payload is attached [s]"""
     seed: int = 0
     """sensor-noise seed"""
+    video: bool = False
+    """also render the run to video.mp4 (offscreen, tracking camera)"""
     out: Path | None = None
     """output folder (default runs/walk-<UTC time>)"""
 
@@ -154,7 +168,7 @@ class WalkCmd:
             attach_time_s=self.attach_time,
             seed=self.seed,
         )
-        _print_metrics(run(cfg, self.out))
+        _print_metrics(run(cfg, self.out), self.video)
         return 0
 
 
