@@ -281,8 +281,9 @@ def write_table(table: SweepTable) -> dict[str, Path]:
     with csv_path.open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=table.columns, extrasaction="ignore")
         writer.writeheader()
-        writer.writerows({c: ("" if r.get(c) is None else r.get(c)) for c in table.columns}
-                         for r in table.rows)  # fmt: skip
+        writer.writerows(
+            {c: ("" if r.get(c) is None else r.get(c)) for c in table.columns} for r in table.rows
+        )
     files["csv"] = csv_path
     parquet = _write_parquet(table, out / "sweep.parquet")
     if parquet is not None:
@@ -498,8 +499,9 @@ def plot_metric(
 ) -> Path:
     """Plot ``metric`` against ``param``: one line per combination of the other parameters.
 
-    Failed runs and non-finite values are left out. A numeric parameter is a numeric x axis;
-    a boolean or text one is categorical (in the order the sweep gave its values).
+    Failed runs and non-finite values are left out; runs whose metrics say ``fell`` get a cross.
+    A numeric parameter is a numeric x axis; a boolean or text one is categorical (in the order
+    the sweep gave its values).
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
@@ -524,14 +526,14 @@ def plot_metric(
         if x not in order:
             order.append(x)
 
-    lines: dict[tuple[Any, ...], list[tuple[Any, float]]] = {}
+    lines: dict[tuple[Any, ...], list[tuple[Any, float, bool]]] = {}
     for r in table.rows:
         y: Any = r.get(metric)
         key = tuple(r[p] for p in others)
         lines.setdefault(key, [])
         if r.get("error") or not _is_number(y) or not math.isfinite(float(y)):
             continue
-        lines[key].append((r[param], float(y)))
+        lines[key].append((r[param], float(y), bool(r.get("fell", False))))
 
     fig = Figure(figsize=(6.4, 4.0), layout="constrained")
     FigureCanvasAgg(fig)
@@ -546,7 +548,13 @@ def plot_metric(
             pts = sorted(pts, key=lambda p: p[0])
             x = [p[0] for p in pts]
         label = ", ".join(f"{p}={v}" for p, v in zip(others, key, strict=True)) or None
-        ax.plot(x, [p[1] for p in pts], marker="o", label=label)
+        (line,) = ax.plot(x, [p[1] for p in pts], marker="o", label=label)
+        fell = [(xi, p[1]) for xi, p in zip(x, pts, strict=True) if p[2]]
+        if fell:  # runs that ended in a fall: their metric covers the run up to the fall
+            fx, fy = [f[0] for f in fell], [f[1] for f in fell]
+            ax.scatter(fx, fy, marker="x", s=90, color=line.get_color(), zorder=3)
+    if any(p[2] for pts in lines.values() for p in pts):
+        ax.scatter([], [], marker="x", color="k", label="fell (metric up to the fall)")
     if categorical:
         ax.set_xticks(range(len(order)), [str(v) for v in order])
     ax.set_xlabel(param)
@@ -557,7 +565,7 @@ def plot_metric(
             title += "\n" + ", ".join(f"{p}={table.rows[0][p]}" for p in fixed)
     ax.set_title(title, fontsize="medium")
     ax.grid(True, alpha=0.3)
-    if others:
+    if others or any(p[2] for pts in lines.values() for p in pts):
         ax.legend(fontsize="small")
     out_png = Path(out_png)
     out_png.parent.mkdir(parents=True, exist_ok=True)
