@@ -11,7 +11,6 @@ experiment A (with and without optimization side by side) and D in ``videos/``.
 from __future__ import annotations
 
 import multiprocessing
-import shutil
 import sys
 import time
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
@@ -20,7 +19,6 @@ from pathlib import Path
 from typing import Any
 
 from quadarm.errors import check_range
-from quadarm.io.results import write_metrics
 
 FREQS = (0.5, 0.6, 0.7)
 
@@ -161,19 +159,3 @@ def reproduce(config: ReproduceConfig, show_progress: bool | None = None) -> dic
     wall = time.perf_counter() - t0
     summary = write_report(config, tasks, results, videos, wall)
     return summary
-
-
-def copy_figures(src_dirs: list[Path], dst: Path) -> list[Path]:
-    """Copy every PNG/SVG of the experiment folders into ``dst`` (prefixed by folder name)."""
-    dst.mkdir(parents=True, exist_ok=True)
-    copied = []
-    for d in src_dirs:
-        for f in sorted(d.glob("*.png")) + sorted(d.glob("*.svg")):
-            target = dst / f"{d.name}_{f.name}"
-            shutil.copyfile(f, target)
-            copied.append(target)
-    return copied
-
-
-def write_summary_metrics(path: Path, data: dict[str, Any]) -> None:
-    write_metrics(path, data)

@@ -7,7 +7,7 @@ return the arm torque command; the whole-body controller does not care which one
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import Protocol
 
 import numpy as np
 
@@ -58,9 +58,6 @@ class ArmPd:
 
     def compute(self, q, qd, tau_prev, q_des, qd_des, qdd_des) -> np.ndarray:  # type: ignore[no-untyped-def]
         return self._kp * (q_des - q) + self._kd * (qd_des - qd)
-
-
-ArmKind = Literal["tde", "pd", "joint-pd"]
 
 
 def make_arm_controller(kind: str, tde: TdeConfig | None = None) -> ArmController:

@@ -83,14 +83,12 @@ class PlatformController:
         self._q_des = np.array([robot.desc.home[j] for j in robot.desc.actuated_joints])[
             robot.leg_slice
         ].reshape(4, 3)
-        self.failures = 0
         self._stance: np.ndarray | None = None
 
     def reset(self, q_legs: np.ndarray) -> None:
         self._q_des = np.asarray(q_legs, dtype=float).reshape(4, 3).copy()
         self._previous = None
         self._stance = None
-        self.failures = 0
 
     def compute(self, s: ModelState, ref: Reference, q_legs: np.ndarray, qd_legs: np.ndarray):
         cfg = self.config
@@ -122,9 +120,7 @@ class PlatformController:
         if self._stance is None or not np.array_equal(self._stance, stance):
             self._previous = None  # a previous solution belongs to another set of feet
             self._stance = stance.copy()
-        sol = solve_grf(problem, self._previous)
-        if sol.fallback_used:
-            self.failures += 1
+        sol = solve_grf(problem, self._previous)  # fallbacks are counted by the loop
         self._previous = sol
         forces = np.zeros((4, 3))
         forces[stance] = sol.forces
@@ -170,7 +166,6 @@ class JointPdStance:
         self.robot = robot
         self.config = config if config is not None else JointPdConfig()
         self._q_des = np.zeros(12)
-        self.failures = 0
 
     def reset(self, q_legs: np.ndarray) -> None:
         self._q_des = np.asarray(q_legs, dtype=float).copy()

@@ -43,4 +43,3 @@ class ControlOutput:
     qp_time_s: float = 0.0
     cone_margin_N: float = np.nan
     com_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    info: dict[str, float] = field(default_factory=dict)

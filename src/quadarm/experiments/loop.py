@@ -10,7 +10,7 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -71,7 +71,6 @@ class LoopStats:
     max_torque_ratio_legs: float = 0.0
     wall_time_s: float = 0.0
     sim_time_s: float = 0.0
-    extra: dict[str, float] = field(default_factory=dict)
 
     def metrics(self) -> dict[str, object]:
         """The metrics every experiment reports (definitions in docs/metrics.md)."""

@@ -6,6 +6,7 @@ import base64
 import html
 import json
 import math
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -109,8 +110,6 @@ def write_report(config, tasks, results, videos, wall_time_s: float) -> dict[str
     if _ok(results.get("workspace", {"error": ""})):
         rows_goal += goals.workspace_goals(results["workspace"])
 
-    from quadarm.reproduce import copy_figures
-
     folders = sorted({(out / t.out.relative_to(out).parts[0]) for t in tasks})
     folders += [p for p in (out / "A-table2").glob("*hz-*") if p.is_dir()]
     figures = copy_figures([out / "A-table2", *folders], out / "figures")
@@ -134,6 +133,18 @@ def write_report(config, tasks, results, videos, wall_time_s: float) -> dict[str
         _html(config, tasks, results, rows_goal, tables, videos, errors, wall_time_s)
     )
     return summary
+
+
+def copy_figures(src_dirs: list[Path], dst: Path) -> list[Path]:
+    """Copy every PNG/SVG of the experiment folders into ``dst`` (prefixed by folder name)."""
+    dst.mkdir(parents=True, exist_ok=True)
+    copied = []
+    for d in src_dirs:
+        for f in sorted(d.glob("*.png")) + sorted(d.glob("*.svg")):
+            target = dst / f"{d.name}_{f.name}"
+            shutil.copyfile(f, target)
+            copied.append(target)
+    return copied
 
 
 def _goal_table_md(rows: list[dict[str, Any]]) -> str:

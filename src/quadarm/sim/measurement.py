@@ -39,7 +39,6 @@ class GroundTruth:
 
     t: float
     com_W: np.ndarray
-    com_vel_W: np.ndarray
     p_base_W: np.ndarray
     R_base_to_world: np.ndarray
     feet_W: np.ndarray  # (4, 3) foot centres

@@ -35,7 +35,6 @@ class Plant:
         self.config = config if config is not None else PlantConfig()
         self.robot = RobotModel(self.desc)  # used only to build the keyframe and the mapping
         spec = build_spec(self.desc, self.config)
-        self.map_probe = self.robot  # for users wanting the matching controller model
         self._spec = spec
         model0 = spec.compile()
         self.map = StateMap(self.robot, model0)
@@ -65,7 +64,6 @@ class Plant:
         self._torque_std = np.full(self.n, sc.torque_std_arm_nm)
         self._torque_std[legs] = sc.torque_std_legs_nm
         self._noise = sc.enabled
-        self.last_command = np.zeros(self.n)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -74,7 +72,6 @@ class Plant:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(keyframe).id)
         self.set_payload(0.0)
         self.actuator.reset()
-        self.last_command[:] = 0.0
         mujoco.mj_forward(self.model, self.data)
 
     @property
@@ -131,7 +128,6 @@ class Plant:
 
     def apply(self, tau_command: np.ndarray) -> np.ndarray:
         """Send torque commands [Nm] (actuated order); returns the actuator output torques."""
-        self.last_command[:] = tau_command
         out = self.actuator.update(np.asarray(tau_command, dtype=float))
         self.data.ctrl[self.map.mj_u_idx] = out
         return out
@@ -158,15 +154,9 @@ class Plant:
         """Whole-body CoM (trunk subtree: legs, arm, payload), base pose, feet, contacts."""
         d = self.data
         tid = self.trunk_id
-        # subtree linear velocity: cvel-based CoM velocity of the trunk's subtree
-        com_vel = np.zeros(3)
-        if self.model.nv:
-            mujoco.mj_subtreeVel(self.model, d)
-            com_vel = d.subtree_linvel[tid].copy()
         return GroundTruth(
             t=float(d.time),
             com_W=d.subtree_com[tid].copy(),
-            com_vel_W=com_vel,
             p_base_W=d.qpos[:3].copy(),
             R_base_to_world=d.xmat[tid].reshape(3, 3).copy(),
             feet_W=d.site_xpos[self.foot_site_ids].copy(),
