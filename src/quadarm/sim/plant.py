@@ -109,8 +109,6 @@ class Plant:
             qd += rng.normal(0.0, sc.encoder_rate_std_rad_s, self.n)
             tau += rng.normal(0.0, 1.0, self.n) * self._torque_std
             gyro += rng.normal(0.0, sc.gyro_std_rad_s, 3)
-            dq = np.empty(4)
-            mujoco.mju_axisAngle2Quat(dq, rng.normal(0.0, 1.0, 3) + 1e-12, 0.0)
             rv = rng.normal(0.0, sc.orientation_std_rad, 3)
             mujoco.mju_quatIntegrate(quat_wxyz, rv, 1.0)
         R = quat_to_matrix_wxyz(quat_wxyz)
