@@ -41,7 +41,7 @@ def main() -> None:
     ap.add_argument("--json", default=None)
     a = ap.parse_args()
 
-    plant, robot, wbc = build_system(RobotSetup())
+    plant, robot, wbc = build_system(RobotSetup(world="oracle"))
     ref_fn = StandingReference(robot, plant.measure(), ArmTrajectory(home_arm(robot)))
     wbc.reset(plant.measure())
 

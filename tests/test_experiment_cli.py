@@ -88,13 +88,16 @@ def _scalar_fields(config_cls: type) -> set[str]:
         default = f.default if f.default is not dataclasses.MISSING else f.default_factory()  # type: ignore[misc]
         if isinstance(default, bool | int | float | str):
             out.add(f.name)
+        elif default is None and str(f.type).endswith("| None"):  # left to the world
+            out.add(f.name)
     return out
 
 
 @pytest.mark.parametrize("name", names())
 def test_every_config_field_has_a_flag(name: str, capsys) -> None:  # type: ignore[no-untyped-def]
     config_cls = get_experiment(name).Config
-    expected = _scalar_fields(config_cls) | {"robot", "mount"}
+    setup = {"robot", "mount", "world", "model_error", "base_state", "floor_friction"}
+    expected = _scalar_fields(config_cls) | setup
     assert set(parameters(config_cls)) == expected
     command = experiment_commands()[name]
     flags = {"video", "meshes", "out", "overwrite"}

@@ -10,10 +10,12 @@ from quadarm.experiments.registry import run_experiment
 def test_hand_is_held_in_the_world_while_walking(tmp_path: Path) -> None:
     """HyQ + HyArm, 9 s (6 s of crawl at 0.10 m/s), oracle base pose: the goal's thresholds,
     1 cm RMS and 3 cm max of hand position error, and no fall (60 s measured: 3.3 / 8.6 mm)."""
-    m = run_experiment("hand-hold", {"duration_s": 9.0}, tmp_path / "hh")
+    m = run_experiment("hand-hold", {"duration_s": 9.0, "world": "oracle"}, tmp_path / "hh")
     assert not m["fell"]
     assert m["hand_pos_error_rms_m"] <= 0.01, m["hand_pos_error_rms_m"]
     assert m["hand_pos_error_max_m"] <= 0.03, m["hand_pos_error_max_m"]
     assert m["hand_rot_error_rms_rad"] <= 0.05, m["hand_rot_error_rms_rad"]  # the cup's tilt
     assert m["steps"] >= 8 and m["distance_m"] > 0.3
     assert (tmp_path / "hh" / "fig_hand_hold.png").exists()
+    # the oracle's base pose is the plant's, its orientation with 1 mrad of white noise
+    assert m["world"] == "oracle" and m["hand_pos_error_from_base_estimate_rms_m"] <= 0.003

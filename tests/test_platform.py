@@ -12,7 +12,7 @@ from quadarm.planning.arm_trajectories import ArmTrajectory
 
 
 def _standing(seconds: float, step_at: float | None = None, step=(0.0, 0.02, 0.0)):
-    plant, robot, wbc = build_system(RobotSetup())
+    plant, robot, wbc = build_system(RobotSetup(world="oracle"))
     ref = StandingReference(robot, plant.measure(), ArmTrajectory(home_arm(robot)))
     wbc.reset(plant.measure())
     c0 = ref.ref.com_W.copy()

@@ -39,7 +39,7 @@ def _record(*configs: RealSensorConfig) -> tuple[list[list], np.ndarray, np.ndar
         )
         plant.step()
         q_true.append(plant.data.qpos[plant.map.mj_q_idx].copy())
-        tau_true.append(plant.actuator.output.copy())
+        tau_true.append(plant.actuator.output - plant.torque_error)  # the joints' torque
         for s, o in zip(sensors, out, strict=True):
             o.append(s.measure(plant))
     return out, np.array(q_true), np.array(tau_true), states
@@ -69,6 +69,22 @@ def test_torque_sensors_have_a_constant_offset_and_white_noise() -> None:
     offset = RealSensors(plant, cfg).torque_offset  # the same seed draws the same offsets
     np.testing.assert_allclose(err.mean(axis=0), offset, atol=4 * 0.5 / np.sqrt(TICKS))
     np.testing.assert_allclose((err - offset)[:, :12].std(), 0.5, rtol=0.1)
+    # the torque loop is closed on the reading: the joint is off by −offset, the reading
+    # follows the loop's output
+    np.testing.assert_array_equal(plant.torque_error, offset)
+
+
+def test_offset_in_the_reading_only_when_the_loop_tracks_the_true_torque() -> None:
+    cfg = RealSensorConfig(
+        torque_noise_std_legs_nm=0.5, torque_offset_std_legs_nm=2.0, seed=2,
+        torque_loop_on_sensor=False,
+    )  # fmt: skip
+    plant = _plant()
+    (reads,), _, tau_true, _ = _record(cfg)
+    assert not plant.torque_error.any()
+    err = np.array([m.tau for m in reads]) - tau_true
+    offset = RealSensors(plant, cfg).torque_offset
+    np.testing.assert_allclose(err.mean(axis=0), offset, atol=4 * 0.5 / np.sqrt(TICKS))
 
 
 def test_imu_true_values_are_the_plants() -> None:

@@ -23,7 +23,7 @@ def test_chunks_and_partial_last_chunk(tmp_path) -> None:
 
 
 def test_failure_midway_leaves_a_readable_log(tmp_path) -> None:
-    plant, robot, wbc = build_system(RobotSetup())
+    plant, robot, wbc = build_system(RobotSetup(world="oracle"))
     ref = StandingReference(robot, plant.measure(), ArmTrajectory(home_arm(robot)))
 
     class CableCut:  # a scheduled plant event that fails

@@ -40,14 +40,17 @@ def test_quick_reproduction_report(tmp_path, capsys) -> None:
         assert float(np.std(img[..., :3])) > 0.02, png.name
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["quick"] is True and not metrics["errors"]
-    # every goal is judged, and only the known ones are not met in the quick run: the 10-12 s
-    # walks average < 0.10 m/s (the first half step weighs more; the full 60 s meets it) and the
-    # two workspace claims the model does not support (docs/workspace.md)
+    # every goal is judged, and only the known ones are not met in the quick run (realistic
+    # world, seed 0): the 10 s walk with the arm moving averages < 0.10 m/s (the first half
+    # step weighs more; the full 60 s meets it), the 12 s walk with 5 kg has a stability margin
+    # under 0.02 m (estimated base, model error), and the two workspace claims the model does
+    # not support (docs/workspace.md)
     not_met = sorted(r["quantity"] for r in metrics["goals"] if r["met"] is False)
+    assert metrics["world"] == "realistic"
     assert not_met == sorted(
         [
             "mean forward speed [m/s]",
-            "mean forward speed [m/s]",
+            "min stability margin [m]",
             "elbow-up uniform front/above/below (uniformity)",
             "elbow-down-aligned larger in front than elbow-up [m³]",
         ]
@@ -75,7 +78,11 @@ def test_plan_comes_from_the_experiments_paper_cases(tmp_path) -> None:
         "B-tde": "B-tracking-tde", "B-pd": "B-tracking-pd", "C": "C-payload",
         "workspace": "workspace",
     }  # fmt: skip
-    assert dict(tasks[0].overrides) == {"duration_s": 10.0, "arm_motion": "sine"}
+    assert dict(tasks[0].overrides) == {
+        "duration_s": 10.0,
+        "arm_motion": "sine",
+        "world": "realistic",
+    }
     videos = {v.key: [str(Path(p).relative_to(tmp_path)) for p in dict(v.overrides)["logs"]]
               for v in video_plan(cfg, tasks)}  # fmt: skip
     assert videos == {

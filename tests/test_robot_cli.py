@@ -3,6 +3,7 @@ log names, ``--no-meshes`` down to the plant, and bad robots refused with one li
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 import subprocess
@@ -96,7 +97,8 @@ def test_no_meshes_reaches_the_plant() -> None:
 
     config = parse(["static-arm", "--no-meshes"]).config()
     bare = get_experiment("static-arm").build(config).plant.model
-    dressed = Plant(build_description(), PlantConfig()).model
+    dressed_cfg = dataclasses.replace(config.setup.plant_config(seed=config.seed), meshes=True)
+    dressed = Plant(build_description(), dressed_cfg).model
     assert _visual_geoms(bare) == 0 and _visual_geoms(dressed) > 0
     np.testing.assert_array_equal(bare.body_mass, dressed.body_mass)
     assert _visual_geoms(plant_model(meshes=False)) == 0

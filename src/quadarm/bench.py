@@ -25,6 +25,10 @@ and after the ticks one bare ``mj_step`` from each saved state is timed in a blo
 physics-only loop runs). ``mj_step_interleaved_median_us`` is the same step timed right after
 each tick instead, with the caches as the Python tick leaves them.
 
+Both scenarios run in the oracle world (the plant's base state, no model error): the tick here
+is the controller's; the base-state estimator of the realistic world is measured on its own by
+``benchmarks/bench_base_ekf.py``.
+
 Times are medians and 99th percentiles over the measured ticks [µs]; the instrumentation adds
 ≈ 1 µs per tick (about 20 clock reads). ``realtime_factor`` is simulated time over wall time of
 the measured ticks (the mean tick, not the median).
@@ -239,7 +243,7 @@ def run_ticks(
                 qp_ok=out.qp_ok, qp_fallback=out.qp_fallback, qp_time_s=out.qp_time_s,
                 cone_margin_N=out.cone_margin_N, payload_true_kg=gt.payload_kg,
                 payload_est_kg=ctrl.payload_estimate_kg, stability_margin_m=margin,
-                qpos_true=data.qpos,
+                qpos_true=data.qpos, base_vel_W=data.qvel[:3],
             )  # fmt: skip
             stamps[12] = clock()
             plant.step()
@@ -270,7 +274,7 @@ def stand_scenario(robot: str) -> tuple[Plant, WholeBodyController, ReferenceFn,
     from quadarm.experiments.common import RobotSetup, StandingReference, build_system, home_arm
     from quadarm.planning.arm_trajectories import ArmTrajectory
 
-    plant, model, wbc = build_system(RobotSetup(robot=robot))
+    plant, model, wbc = build_system(RobotSetup(robot=robot, world="oracle"))
     return (
         plant,
         wbc,
@@ -290,7 +294,7 @@ def walk_scenario(
 
     # the reproduction's walk on this robot: its derived speed (hyq-hyarm: the paper's case)
     case = robot_overrides(robot, "walk", (("arm_motion", "sine"), ("duration_s", 60.0)))
-    config = make_config("walk", {**dict(case), "robot": robot})
+    config = make_config("walk", {**dict(case), "robot": robot, "world": "oracle"})
     setup = get_experiment("walk").build(config)
     start = round(config.crawl.start_s / setup.plant.dt)
     return setup.plant, setup.controller, setup.reference, setup.stability_margin, start

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from quadarm.errors import check_range
+from quadarm.errors import ConfigError, check_range
 from quadarm.experiments.paper import PaperCase
 from quadarm.experiments.registry import get_experiment
 from quadarm.robots.registry import PAPER_ROBOT
@@ -46,6 +46,7 @@ class ReproduceConfig:
             against the paper, and the workspace comparison (of the HyArm's mounts) is left out.
         meshes: dress the robot in its visual meshes in the runs and the videos (False: the
             collision shapes; faster to build, the same metrics).
+        world: the world every case runs in (realistic or oracle; docs/worlds.md).
     """
 
     out: Path
@@ -54,9 +55,14 @@ class ReproduceConfig:
     workers: int = 2
     robot: str = "hyq-hyarm"
     meshes: bool = True
+    world: str = "realistic"
 
     def __post_init__(self) -> None:
         check_range("workers (--workers)", self.workers, 1, 64)
+        from quadarm.experiments.world import WORLDS
+
+        if self.world not in WORLDS:
+            raise ConfigError(f"world={self.world!r} is unknown; valid: {', '.join(WORLDS)}")
         from quadarm.experiments.common import default_mount
 
         default_mount(self.robot)  # an unknown robot is refused before anything runs
@@ -95,7 +101,8 @@ def plan(config: ReproduceConfig) -> list[Task]:
     workspace comparison."""
     out = config.out
     tasks = [
-        Task(case.key, "experiment", name, robot_overrides(config.robot, name, case.overrides),
+        Task(case.key, "experiment", name,
+             (*robot_overrides(config.robot, name, case.overrides), ("world", config.world)),
              out / case.folder, case, config.meshes)
         for name in RUN_ORDER
         for case in get_experiment(name).paper_cases(config.quick)

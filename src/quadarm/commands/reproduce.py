@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 
 @dataclass(frozen=True)
@@ -26,6 +27,10 @@ class ReproduceCmd:
     meshes: bool = True
     """dress the robot in its visual meshes in the runs and videos (--no-meshes: collision
     shapes, faster; the same metrics)"""
+    world: Literal["realistic", "oracle"] = "realistic"
+    """realistic (base-state estimator on real sensors, model error 0.05, floor friction 0.7;
+    docs/worlds.md) or oracle (the plant's base state, no model error: the first release's
+    conditions)"""
     robots: str = ""
     """several robots, each in <out>/<robot>/, plus one cross-robot table (robots.md):
     `all` (the tested registry) or a comma-separated list"""
@@ -44,7 +49,7 @@ class ReproduceCmd:
         t0 = time.perf_counter()
         cfg = ReproduceConfig(out=out.resolve(), quick=self.quick, video=self.video,
                               workers=self.workers, robot=self.robot,
-                              meshes=self.meshes)  # fmt: skip
+                              meshes=self.meshes, world=self.world)  # fmt: skip
         summary = reproduce(cfg)
         print(
             f"goals: {summary['goals_met']} met, {summary['goals_not_met']} not met; "
@@ -71,7 +76,7 @@ class ReproduceCmd:
             print(f"robot {name}")
             cfg = ReproduceConfig(out=(out / name).resolve(), quick=self.quick,
                                   video=self.video, workers=self.workers, robot=name,
-                                  meshes=self.meshes)  # fmt: skip
+                                  meshes=self.meshes, world=self.world)  # fmt: skip
             rows.append(robot_row(name, reproduce(cfg)))
         table = write_table(rows, out, self.quick)
         print(table.read_text())

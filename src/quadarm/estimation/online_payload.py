@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from quadarm.errors import ConfigError
 from quadarm.estimation.payload import PayloadConfig, PayloadEstimate, PayloadEstimator
 from quadarm.interfaces import Measurement
 from quadarm.model.robot_model import RobotModel
@@ -22,7 +23,19 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 class OnlinePayloadEstimator:
     """Per-tick payload estimate from encoders, torque sensors and the IMU."""
 
-    def __init__(self, desc: RobotDescription, config: PayloadConfig | None = None) -> None:
+    def __init__(
+        self,
+        desc: RobotDescription,
+        config: PayloadConfig | None = None,
+        tare: tuple[float, float] | None = None,
+    ) -> None:
+        if tare is not None and not (0.0 <= tare[0] < tare[1]):
+            raise ConfigError(f"tare window {tare!r} must be 0 ≤ start < end [s]")
+        self.tare = tare
+        self.bias_kg = 0.0  # subtracted once the tare window has ended
+        self._tare_sum = 0.0
+        self._tare_n = 0
+        self._tared = False
         self.model = RobotModel(desc)  # payload 0: τ_ID is "the arm without payload"
         self.estimator = PayloadEstimator(
             config if config is not None else PayloadConfig(rated_payload_kg=desc.rated_payload_kg)
@@ -34,6 +47,14 @@ class OnlinePayloadEstimator:
 
     def reset(self, mass_kg: float = 0.0) -> None:
         self.estimator.reset(mass_kg)
+        self.bias_kg = self._tare_sum = 0.0
+        self._tare_n = 0
+        self._tared = False
+
+    @property
+    def tared(self) -> bool:
+        """Whether the tare's bias is being subtracted."""
+        return self._tared
 
     def update(self, _robot: RobotModel, meas: Measurement) -> float:
         """New filtered estimate [kg] (the controller's model is updated by the caller)."""
@@ -48,4 +69,12 @@ class OnlinePayloadEstimator:
         self._J_B[:3] = R.T @ J_W[:3]
         self._J_B[3:] = R.T @ J_W[3:]
         self.last = self.estimator.update(self._J_B, tau_id, meas.tau[self.arm], R)
-        return float(self.last.mass_kg)
+        mass = float(self.last.mass_kg)
+        if self.tare is not None and not self._tared:
+            if meas.t >= self.tare[1] and self._tare_n > 0:
+                self.bias_kg = self._tare_sum / self._tare_n
+                self._tared = True
+            elif meas.t >= self.tare[0]:
+                self._tare_sum += mass
+                self._tare_n += 1
+        return mass - self.bias_kg

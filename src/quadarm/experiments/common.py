@@ -12,6 +12,7 @@ from quadarm.control.state import model_state
 from quadarm.control.tde import TdeConfig
 from quadarm.control.wholebody import WholeBodyController
 from quadarm.errors import ConfigError
+from quadarm.experiments.world import WORLD_DEFAULTS, WORLDS, BaseState, World, WorldDefaults
 from quadarm.interfaces import Measurement, PayloadEstimatorRole, Reference
 from quadarm.model.robot_model import RobotModel
 from quadarm.planning.arm_trajectories import ArmTrajectory
@@ -19,6 +20,7 @@ from quadarm.robots.description import RobotDescription, build_description
 from quadarm.robots.registry import load_robot, resolve
 from quadarm.sim.config import PlantConfig
 from quadarm.sim.plant import Plant
+from quadarm.sim.sensing import EstimatedSensing, SensingConfig, make_estimated_sensing
 
 #: Rated payload [kg] of a description that does not state one (HyArm's, Section III-B).
 DEFAULT_RATED_PAYLOAD_KG = 10.0
@@ -53,6 +55,16 @@ class RobotSetup:
         platform: platform controller gains (left at the defaults: the robot's derived ones,
             :mod:`quadarm.control.tuning`).
         tde: time-delay arm controller settings (defaults: the robot's derived M̄).
+        world: realistic (base-state estimator on real sensors, model error 0.05, floor
+            friction 0.7 against the QP's 0.6) or oracle (the plant's base state, the plant is
+            the model, floor friction 1.0); see docs/worlds.md.
+        model_error: F, the plant's link masses, CoMs and inertias differ from the
+            controller's model by a ±F seeded draw (default: the world's, 0.05 or 0).
+        base_state: what the controller's base pose and velocity come from: estimator (real
+            sensors and the EKF) or truth (the plant's values) (default: the world's).
+        floor_friction: the plant's floor friction coefficient (default: the world's, 0.7 or
+            1.0; the GRF QP keeps its own μ).
+        sensing: real sensors and EKF settings of the estimator (Python only).
     """
 
     robot: str = "hyq-hyarm"
@@ -60,12 +72,57 @@ class RobotSetup:
     plant: PlantConfig = field(default_factory=PlantConfig)
     platform: PlatformConfig = field(default_factory=PlatformConfig)
     tde: TdeConfig = field(default_factory=TdeConfig)
+    world: World = "realistic"
+    model_error: float | None = None
+    base_state: BaseState | None = None
+    floor_friction: float | None = None
+    sensing: SensingConfig = field(default_factory=SensingConfig)
 
     def __post_init__(self) -> None:
         if self.mount is None:
             object.__setattr__(self, "mount", default_mount(self.robot))
         else:
             default_mount(self.robot)  # refuses an unknown robot
+        if self.world not in WORLDS:
+            raise ConfigError(f"world={self.world!r} is unknown; valid: {', '.join(WORLDS)}")
+        if self.base_state not in (None, "estimator", "truth"):
+            raise ConfigError(f"base_state={self.base_state!r} is unknown; valid: estimator, truth")
+        self.plant_config()  # checks model_error and floor_friction
+
+    @property
+    def defaults(self) -> WorldDefaults:
+        """What the world sets where this setup leaves a value unset."""
+        return WORLD_DEFAULTS[self.world]
+
+    @property
+    def uses_estimator(self) -> bool:
+        """Whether the controller's base state comes from the EKF on real sensors."""
+        base = self.base_state if self.base_state is not None else self.defaults.base_state
+        return base == "estimator"
+
+    def plant_config(self, seed: int | None = None) -> PlantConfig:
+        """The plant of this setup in its world: ``plant`` with the model error and floor
+        friction set (an explicit value here, else one set in ``plant`` away from its default,
+        else the world's) and, where given, the seed."""
+        p = self.plant
+        d = self.defaults
+        nominal = PlantConfig()
+        error = self.model_error
+        if error is None:
+            error = p.model_error if p.model_error != nominal.model_error else d.model_error
+        mu = self.floor_friction
+        if mu is None:
+            explicit = p.floor_friction != nominal.floor_friction
+            mu = p.floor_friction if explicit else d.floor_friction
+        return replace(
+            p, model_error=error, floor_friction=mu, seed=p.seed if seed is None else seed
+        )
+
+
+def make_sensing(setup: RobotSetup, plant: Plant) -> EstimatedSensing | None:
+    """The estimator of ``setup``'s world on ``plant`` (``None``: the controller is given the
+    plant's base state)."""
+    return make_estimated_sensing(plant, setup.sensing) if setup.uses_estimator else None
 
 
 def describe(setup: RobotSetup) -> RobotDescription:
@@ -105,8 +162,7 @@ def build_system(
     from quadarm.control.tuning import tuning
 
     desc, platform_cfg, tde_cfg = robot_configs(setup)
-    plant_cfg = setup.plant if seed is None else replace(setup.plant, seed=seed)
-    plant = Plant(desc, plant_cfg)
+    plant = Plant(desc, setup.plant_config(seed))
     robot = RobotModel(desc)
     if optimization:
         platform: PlatformController | JointPdStance = PlatformController(robot, platform_cfg)

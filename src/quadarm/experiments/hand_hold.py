@@ -8,8 +8,11 @@ about the vertical (a level cup: one spare DoF for the trunk's sway); along the 
 advances with the trunk's average progress (the
 base position low-passed with a 1 s time constant), i.e. at the walking speed, so a crawl that
 is a little slower than commanded does not carry the hand out of reach. Every tick the target is
-put in the trunk frame with the measured base pose (the base pose is known: this experiment
-needs world localisation, so it runs in the oracle world), one differential-IK step
+put in the trunk frame with the base pose the controller has — the plant's in the oracle world
+(a world-frame task needs world localisation, so the goals are for ``--world oracle``), the
+estimator's odometry in the realistic one, where the world error is reported split into the
+hand's tracking about the estimated base and the base estimate's error carried to the hand —
+then one differential-IK step
 (:class:`~quadarm.control.hand_ik.HandIK`, pink + DAQP) gives the arm's joint reference, and the
 paper's time-delay controller tracks it. The legs crawl as in experiment D with the arm not
 swinging. Metrics compare the plant's true hand pose with the target (docs/metrics.md).
@@ -134,8 +137,9 @@ class HandReference:
             T0_level_B.rotation, meas.R_base_to_world.T @ np.array([0.0, 0.0, 1.0])
         )
         self.log_t: list[float] = []
-        self.log_err: list[tuple[float, float, float]] = []
+        self.log_err: list[tuple[float, ...]] = []
         self._site = plant.ee_site_id
+        self._trunk = plant.trunk_id
 
     def target_W(self, t: float = np.inf) -> Any:
         p = self.T0_W.translation + self.progress * self.heading
@@ -160,8 +164,22 @@ class HandReference:
         rot = float(np.linalg.norm(pin.log3(R_true.T @ target_W.rotation)))
         up_true, up_target = R_true.T[:, 2], target_W.rotation.T[:, 2]  # world z in hand axes
         tilt = float(np.arccos(np.clip(up_true @ up_target, -1.0, 1.0)))
+        # the hand where the controller believes it is: the true hand in the true trunk frame,
+        # placed with the estimated base pose (equal to p_true when the base state is exact)
+        R_base = d.xmat[self._trunk].reshape(3, 3)
+        p_believed = meas.p_base_W + meas.R_base_to_world @ (
+            R_base.T @ (p_true - d.xpos[self._trunk])
+        )
         self.log_t.append(t)
-        self.log_err.append((float(np.linalg.norm(p_true - target_W.translation)), tilt, rot))
+        self.log_err.append(
+            (
+                float(np.linalg.norm(p_true - target_W.translation)),
+                tilt,
+                rot,
+                float(np.linalg.norm(p_believed - target_W.translation)),
+                float(np.linalg.norm(p_true - p_believed)),
+            )
+        )
         return ref
 
 
@@ -198,9 +216,10 @@ class HandHold(Experiment):
         ref: HandReference = setup.reference  # type: ignore[assignment]
         walk_cfg = setup.extras["walk_config"]
         t = np.array(ref.log_t)
-        err = np.array(ref.log_err).reshape(-1, 3)
+        err = np.array(ref.log_err).reshape(-1, 5)
         sel = t >= walk_cfg.crawl.start_s
         pos, tilt, rot = err[sel, 0], err[sel, 1], err[sel, 2]
+        about_estimate, drift = err[sel, 3], err[sel, 4]
         out = walk_metrics(walk_cfg, log, stats, setup.extras["planner"], setup.extras["yaw0"])
         out.update(
             {
@@ -212,7 +231,10 @@ class HandHold(Experiment):
                 "hand_rot_error_rms_rad": _rms(tilt if ref.free_axis is not None else rot),
                 "hand_rot_error_full_rms_rad": _rms(rot),
                 "hand_yaw_free": ref.free_axis is not None,
-                "world": "oracle",
+                # the world error split (realistic world): the hand's tracking about the
+                # estimated base, and the base estimate's error carried to the hand
+                "hand_pos_error_about_estimate_rms_m": _rms(about_estimate),
+                "hand_pos_error_from_base_estimate_rms_m": _rms(drift),
             }
         )
         return out
@@ -225,9 +247,13 @@ class HandHold(Experiment):
 
         ref: HandReference = setup.reference  # type: ignore[assignment]
         t = np.array(ref.log_t)
-        err = np.array(ref.log_err).reshape(-1, 3)
+        err = np.array(ref.log_err).reshape(-1, 5)
         fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-        ax[0].plot(t, err[:, 0] * 1e3)
+        ax[0].plot(t, err[:, 0] * 1e3, label="in the world")
+        if np.any(err[:, 4] > 0):
+            ax[0].plot(t, err[:, 3] * 1e3, alpha=0.7, label="about the estimated base")
+            ax[0].plot(t, err[:, 4] * 1e3, alpha=0.7, label="base estimate's error at the hand")
+        ax[0].legend(fontsize=8)
         ax[0].set_ylabel("hand position error [mm]")
         ax[1].plot(t, err[:, 1])
         ax[1].plot(t, err[:, 2], alpha=0.5, label="whole rotation")

@@ -22,6 +22,7 @@ from quadarm.experiments.events import EventQueue, PlantEvent
 from quadarm.interfaces import ControlOutput, GroundTruth, Measurement, Reference
 from quadarm.io.recorder import Recorder
 from quadarm.sim.plant import Plant
+from quadarm.sim.sensing import EstimatedSensing
 
 #: The trunk counts as fallen when it touches the ground, tilts past this angle [rad] …
 FALL_TILT_RAD = 0.5
@@ -38,12 +39,21 @@ def fall_height_m(standing_height_m: float) -> float:
     return FALL_HEIGHT_FRACTION * float(standing_height_m)
 
 
-def signals(plant: Plant) -> dict[str, tuple[int, ...]]:
+def signals(plant: Plant, estimator: bool = False) -> dict[str, tuple[int, ...]]:
     """The logged signals and their shapes, from the plant's description (``log.h5``'s
-    columns; ``qpos_true`` is the plant's MuJoCo qpos, ground truth, for replays)."""
+    columns; ``qpos_true`` is the plant's MuJoCo qpos, ground truth, for replays).
+    ``estimator``: add the base-state estimate (``base_*_est``) and the contact it used."""
     desc = plant.desc
     n = len(desc.actuated_joints)
     n_feet = len(desc.legs)
+    extra: dict[str, tuple[int, ...]] = {}
+    if estimator:
+        extra = {
+            "base_pos_est_W": (3,),
+            "base_vel_est_W": (3,),
+            "base_rpy_est": (3,),
+            "contact_est": (n_feet,),
+        }
     return {
         "t": (),
         "com_W": (3,),
@@ -67,6 +77,8 @@ def signals(plant: Plant) -> dict[str, tuple[int, ...]]:
         "payload_est_kg": (),
         "stability_margin_m": (),
         "qpos_true": (plant.model.nq,),
+        "base_vel_W": (3,),
+        **extra,
     }
 
 
@@ -117,6 +129,7 @@ def run_closed_loop(
     progress: bool | None = None,
     stability_margin: MarginFn | None = None,
     attrs: dict[str, object] | None = None,
+    sensing: EstimatedSensing | None = None,
 ) -> LoopStats:
     """Run ``duration`` seconds of the closed loop, logging every tick to ``log_path``.
 
@@ -130,6 +143,9 @@ def run_closed_loop(
             the first tick with ``t ≥ event.t_s`` (see :mod:`quadarm.experiments.events`).
         progress: show a progress bar (default: when stderr is a terminal).
         stability_margin: ``(reference, ground truth) → margin [m]`` logged every tick.
+        sensing: the base-state estimator on real sensors; the controller and the reference
+            then see only its output (given the gait schedule's stance of the previous tick);
+            ``None``: the plant's own measurement (the oracle's base state).
     """
     stats = LoopStats()
     n_ticks = round(duration / plant.dt)
@@ -138,18 +154,21 @@ def run_closed_loop(
     show = sys.stderr.isatty() if progress is None else progress
     queue = EventQueue(events)
     fall_height = fall_height_m(plant.data.qpos[2])
-    meas = plant.measure()
+    meas = plant.measure() if sensing is None else sensing.reset(plant)
     controller.reset(meas)
+    stance: np.ndarray | None = None
     t_wall = time.perf_counter()
+    columns = signals(plant, estimator=sensing is not None)
     with (
-        Recorder(log_path, signals(plant), attrs={**(attrs or {}), "completed": False}) as rec,
+        Recorder(log_path, columns, attrs={**(attrs or {}), "completed": False}) as rec,
         _Progress(show, label, n_ticks) as bar,
     ):
         for k in range(n_ticks):
             t = plant.time
             queue.apply_due(t, plant)
-            meas = plant.measure()
+            meas = plant.measure() if sensing is None else sensing.measure(plant, stance)
             ref = reference(t, meas)
+            stance = ref.stance
             out: ControlOutput = controller.compute(meas, ref)
             plant.apply(out.tau)
             ratio = np.abs(out.tau) / effort
@@ -158,7 +177,16 @@ def run_closed_loop(
             stats.qp_failures += int(out.qp_fallback)
             gt = plant.ground_truth()
             margin = np.nan if stability_margin is None else stability_margin(ref, gt)
+            est: dict[str, Any] = {}
+            if sensing is not None:
+                est = {
+                    "base_pos_est_W": meas.p_base_W,
+                    "base_vel_est_W": meas.v_base_W,
+                    "base_rpy_est": rpy_from_matrix(meas.R_base_to_world),
+                    "contact_est": sensing.contact,
+                }
             rec.record(
+                **est,
                 t=t,
                 com_W=gt.com_W,
                 com_des_W=ref.com_W,
@@ -181,6 +209,7 @@ def run_closed_loop(
                 payload_est_kg=controller.payload_estimate_kg,
                 stability_margin_m=margin,
                 qpos_true=plant.data.qpos,
+                base_vel_W=plant.data.qvel[:3],
             )
             plant.step()
             stats.ticks = k + 1

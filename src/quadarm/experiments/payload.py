@@ -20,6 +20,12 @@ if TYPE_CHECKING:
     from quadarm.experiments.loop import LoopStats
 
 
+#: The tare averages the estimate over ``TARE_WINDOW_S`` ending ``TARE_BEFORE_S`` before the
+#: attachment [s] (the arm holds the pose it then holds the payload in).
+TARE_WINDOW_S = 1.0
+TARE_BEFORE_S = 0.25
+
+
 @dataclass(frozen=True)
 class PayloadExperimentConfig:
     """Experiment C.
@@ -28,7 +34,11 @@ class PayloadExperimentConfig:
         mass_kg: attached point mass [kg], 0 … the arm's rating (HyArm: 10 kg).
         attach_time_s: when it is attached [s] (paper: 3.75 s).
         duration_s: simulated time [s].
-        seed: sensor-noise seed.
+        seed: sensor-noise seed (and the model-error draw's).
+        tare: tare the estimator with the arm unloaded, at the pose it then holds, over the
+            1 s ending 0.25 s before the attachment (the estimate the controller uses is
+            then the tared one; ``abs_error_untared_kg`` reports the raw one beside it);
+            default: the world's (realistic: on, oracle: off).
         setup: robot, plant and controller settings.
     """
 
@@ -36,6 +46,7 @@ class PayloadExperimentConfig:
     attach_time_s: float = 3.75
     duration_s: float = 10.0
     seed: int = 0
+    tare: bool | None = None
     setup: RobotSetup = field(default_factory=RobotSetup)
 
     def __post_init__(self) -> None:
@@ -82,13 +93,22 @@ class Payload(Experiment):
         figures=("C-payload/fig10_payload.png",),
     )
 
+    @staticmethod
+    def tares(config: PayloadExperimentConfig) -> bool:
+        """Whether this run tares the estimator (the config's choice, else the world's)."""
+        return config.setup.defaults.tare if config.tare is None else config.tare
+
     def build(self, config: PayloadExperimentConfig) -> Setup:
         from quadarm.estimation.online_payload import OnlinePayloadEstimator
         from quadarm.experiments.common import StandingReference, build_system, home_arm
         from quadarm.experiments.events import PayloadAttach
         from quadarm.planning.arm_trajectories import ArmTrajectory
 
-        estimator = OnlinePayloadEstimator(describe(config.setup))
+        t = config.attach_time_s
+        # after the start's first 0.25 s (the filter settling) where the attachment is early
+        window = (max(t - TARE_BEFORE_S - TARE_WINDOW_S, 0.25), t - TARE_BEFORE_S)
+        tare = window if self.tares(config) else None
+        estimator = OnlinePayloadEstimator(describe(config.setup), tare=tare)
         plant, robot, controller = build_system(
             config.setup, True, "tde", config.seed, payload_estimator=estimator
         )
@@ -96,7 +116,7 @@ class Payload(Experiment):
         return Setup(
             plant, robot, controller, reference, config.duration_s,
             events=(PayloadAttach(config.attach_time_s, config.mass_kg),),
-            label=f"payload {config.mass_kg} kg",
+            label=f"payload {config.mass_kg} kg", extras={"estimator": estimator},
         )  # fmt: skip
 
     def metrics(
@@ -107,6 +127,7 @@ class Payload(Experiment):
         last = t >= t[-1] - 2.0
         pre = (t >= config.attach_time_s - 1.0) & (t < config.attach_time_s)
         estimated = float(np.mean(est[last]))
+        bias = float(setup.extras["estimator"].bias_kg)  # 0 without the tare
         # the CoM the platform balances includes the estimate: model CoM vs plant ground truth
         com_gap = np.linalg.norm(log["com_model_W"][last] - log["com_W"][last], axis=1)
         robot_no_payload = type(robot)(robot.desc)
@@ -117,6 +138,9 @@ class Payload(Experiment):
             "true_mass_kg": config.mass_kg,
             "estimated_mass_kg": estimated,
             "abs_error_kg": abs(estimated - config.mass_kg),
+            "abs_error_untared_kg": abs(estimated + bias - config.mass_kg),
+            "tare": self.tares(config),
+            "tare_bias_kg": bias,
             "settling_time_s": settling_time(t, est, config.mass_kg, config.attach_time_s),
             "pre_attach_abs_error_kg": float(np.mean(np.abs(est[pre])))
             if pre.any()

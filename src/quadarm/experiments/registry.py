@@ -2,7 +2,8 @@
 
 A name maps to an :class:`~quadarm.experiments.base.Experiment` (its module is imported on
 first use). Parameters are the config's scalar fields under their own names (``freq_hz``,
-``optimization``, ``seed`` …) plus ``robot`` and ``mount`` (which set ``setup``); the CLI flags
+``optimization``, ``seed`` …) plus the :data:`SETUP_PARAMETERS` ``robot``, ``mount``, ``world``,
+``model_error``, ``base_state``, ``floor_friction`` (which set ``setup``); the CLI flags
 are the same names in kebab case (``--freq-hz``). Values given as strings are converted to the
 field's type.
 """
@@ -29,7 +30,14 @@ EXPERIMENTS: dict[str, str | Experiment] = {
 }
 
 #: Parameters that set the config's ``setup`` (a :class:`RobotSetup`), not a field of its own.
-SETUP_PARAMETERS: tuple[str, ...] = ("robot", "mount")
+SETUP_PARAMETERS: tuple[str, ...] = (
+    "robot",
+    "mount",
+    "world",
+    "model_error",
+    "base_state",
+    "floor_friction",
+)
 
 
 def register(experiment: Experiment) -> None:
@@ -59,7 +67,8 @@ class Parameter:
     """One settable value of an experiment's config.
 
     Attributes:
-        name: config field name (``freq_hz``), or ``robot`` / ``mount`` for the setup.
+        name: config field name (``freq_hz``), or one of :data:`SETUP_PARAMETERS` (``robot``,
+            ``world`` …) for the setup.
         type: its resolved type (``float``, ``bool``, ``Literal["tde", "pd"]``, ``str | None`` …).
         default: the config's default.
         help: the field's description from the config's docstring.
@@ -80,8 +89,9 @@ _SCALARS = (bool, int, float, str)
 
 
 def parameters(config_cls: type) -> dict[str, Parameter]:
-    """The config's scalar fields (a default that is a bool, int, float or str), then
-    ``robot`` and ``mount`` where the config has a ``setup``: what a flag or a sweep sets."""
+    """The config's scalar fields (a default that is a bool, int, float or str, or ``None`` for
+    a field typed ``X | None`` with X one of those), then
+    the :data:`SETUP_PARAMETERS` where the config has a ``setup``: what a flag or a sweep sets."""
     hints = typing.get_type_hints(config_cls)
     docs = attribute_docs(config_cls)
     out: dict[str, Parameter] = {}
@@ -97,7 +107,7 @@ def parameters(config_cls: type) -> dict[str, Parameter]:
             continue  # required fields are not parameters
         if f.name == "setup":
             setup_default = default
-        elif isinstance(default, _SCALARS):
+        elif isinstance(default, _SCALARS) or (default is None and _optional_scalar(hints[f.name])):
             out[f.name] = Parameter(f.name, hints[f.name], default, docs.get(f.name, ""))
     if setup_default is not None:
         setup_hints = typing.get_type_hints(type(setup_default))
@@ -107,6 +117,14 @@ def parameters(config_cls: type) -> dict[str, Parameter]:
             default = setup_field.default  # the declared default (None for mount)
             out[name] = Parameter(name, setup_hints[name], default, setup_docs.get(name, ""))
     return out
+
+
+def _optional_scalar(kind: Any) -> bool:
+    """``X | None`` with X a bool, int, float, str or Literal (a value "left to the world")."""
+    args = [a for a in typing.get_args(kind) if a is not type(None)]
+    if len(args) != 1 or len(typing.get_args(kind)) != 2:
+        return False
+    return args[0] in _SCALARS or typing.get_origin(args[0]) is typing.Literal
 
 
 def attribute_docs(cls: type) -> dict[str, str]:
@@ -145,6 +163,9 @@ def _convert(param: Parameter, raw: Any) -> Any:
     optional = type(None) in typing.get_args(kind)
     if optional and text.lower() in ("", "none"):
         return None
+    if optional:  # ``float | None`` converts as ``float``
+        rest = [a for a in typing.get_args(kind) if a is not type(None)]
+        kind = rest[0] if len(rest) == 1 else kind
     if kind is bool:
         if text.lower() in ("1", "true", "yes", "on"):
             return True

@@ -114,6 +114,7 @@ def write_report(config, tasks, results, videos, wall_time_s: float) -> dict[str
 
     summary = {
         "robot": robot,
+        "world": getattr(config, "world", "realistic"),
         "quick": config.quick,
         "wall_time_s": wall_time_s,
         "experiments": results,
@@ -173,6 +174,19 @@ def drop_paper_columns(md: str) -> str:
     return "\n".join(out) + "\n"
 
 
+def _world_line(config: Any) -> str:
+    if getattr(config, "world", "realistic") == "oracle":
+        return (
+            "oracle — the controller is given the plant's base pose and velocity, and the "
+            "plant is the controller's model (the first release's conditions; docs/worlds.md)"
+        )
+    return (
+        "realistic — base state from the invariant EKF on real sensors (IMU, quantised "
+        "encoders, torque sensors), plant links ±5 % off the controller's model, floor friction "
+        "0.7 against the QP's 0.6, payload estimator tared (docs/worlds.md)"
+    )
+
+
 def _robot_line(config: Any) -> str:
     robot = getattr(config, "robot", PAPER_ROBOT)
     if robot == PAPER_ROBOT:
@@ -190,6 +204,7 @@ def _markdown(config, sections: list[Section], rows, videos, errors, wall) -> st
     parts = [
         "# quadarm: reproduction of *Towards a Multi-legged Mobile Manipulator*\n\n",
         f"Robot: {_robot_line(config)}\n\n",
+        f"World: {_world_line(config)}\n\n",
         f"Run: {mode}, wall time {wall:.0f} s. Goals: {met} met, {not_met} not met.\n",
     ]
     if errors:
@@ -234,6 +249,7 @@ def _html(config, sections: list[Section], rows, videos, errors, wall) -> str:  
     body = [
         "<h1>quadarm: reproduction of <em>Towards a Multi-legged Mobile Manipulator</em></h1>",
         f"<p>Robot: {html.escape(_robot_line(config))}</p>",
+        f"<p>World: {html.escape(_world_line(config))}</p>",
         f"<p>Run: {mode}; wall time {wall:.0f} s. Goals: <b>{met} met</b>, "
         f"<b>{not_met} not met</b>.</p>",
     ]

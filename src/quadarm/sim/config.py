@@ -129,6 +129,12 @@ class PlantConfig:
         pushes: timed pushes on the trunk.
         meshes: dress the robot in its visual meshes (videos, viewer); ``False`` for speed.
             Visual only: the physics is the same either way (tests/test_visuals.py).
+        model_error: F [-]: the plant's link masses, CoMs and inertias differ from the
+            controller's model by a draw seeded with ``seed`` (:mod:`quadarm.sim.model_error`);
+            0: the plant is the model.
+        payload_offset_m: the payload's CoM from the end-effector frame, in that frame [m]
+            (the payload estimator assumes a point mass at the tip: (0, 0, 0)).
+        payload_size_m: edge of the payload as a solid cube [m]; 0: a point mass.
     """
 
     dt: float = 1e-3
@@ -141,9 +147,20 @@ class PlantConfig:
     seed: int = 0
     pushes: tuple[Push, ...] = ()
     meshes: bool = True
+    model_error: float = 0.0
+    payload_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    payload_size_m: float = 0.0
 
     def __post_init__(self) -> None:
         check_range("dt", self.dt, 1e-4, 1e-2, "s")
+        check_range("model_error", self.model_error, 0.0, 0.5)
+        check_range("payload_size_m", self.payload_size_m, 0.0, 0.5, "m")
+        off = np.asarray(self.payload_offset_m, dtype=float)
+        if off.shape != (3,) or not np.all(np.isfinite(off)) or np.linalg.norm(off) > 0.5:
+            raise ConfigError(
+                f"payload_offset_m={self.payload_offset_m!r} must be 3 finite numbers within "
+                "0.5 m of the end effector"
+            )
         check_range("floor_friction", self.floor_friction, 0.05, 3.0)
         check_range("armature", self.armature, 0.0, 1.0, "kg·m²")
         if self.seed < 0:

@@ -17,6 +17,7 @@ from quadarm.robots.visuals import robot_visuals
 from quadarm.sim.actuators import make_actuator
 from quadarm.sim.config import PlantConfig
 from quadarm.sim.mapping import StateMap, quat_to_matrix_wxyz, quat_wxyz_to_xyzw
+from quadarm.sim.model_error import ModelErrorDraw, perturb_model
 from quadarm.sim.scene import (
     EE_SITE,
     PAYLOAD_BODY,
@@ -54,6 +55,14 @@ class Plant:
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         self._scratch = mujoco.MjData(self.model)
+        self.payload_id = self.model.body(PAYLOAD_BODY).id
+        #: what the model-error draw changed (``None``: the plant is the controller's model)
+        self.model_error: ModelErrorDraw | None = None
+        if self.config.model_error > 0.0:
+            self.model_error = perturb_model(
+                self.model, self.config.model_error, self.config.seed, skip=(self.payload_id,)
+            )
+            mujoco.mj_setConst(self.model, self._scratch)
         m = self.model
         self.dt = float(m.opt.timestep)
         self.n = len(self.desc.actuated_joints)
@@ -64,7 +73,6 @@ class Plant:
         )
         self._rng = np.random.default_rng(self.config.seed)
         self.trunk_id = m.body(self.desc.trunk_link).id
-        self.payload_id = m.body(PAYLOAD_BODY).id
         self.payload_geom = m.geom("payload").id
         self.floor_geom = m.geom("floor").id
         self._is_trunk_geom = m.geom_bodyid == self.trunk_id
@@ -79,6 +87,9 @@ class Plant:
         self._torque_std = np.full(self.n, sc.torque_std_arm_nm)
         self._torque_std[legs] = sc.torque_std_legs_nm
         self._noise = sc.enabled
+        #: the joints' true torque is the actuator output minus this [Nm, actuated order]: a
+        #: torque loop closed on an offset sensor (set by :class:`~quadarm.sim.sensors.RealSensors`)
+        self.torque_error = np.zeros(self.n)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -94,11 +105,15 @@ class Plant:
         return float(self.data.time)
 
     def set_payload(self, mass_kg: float) -> None:
-        """Set the point mass rigidly attached at the end effector [kg], during a run too."""
+        """Set the payload rigidly attached at the end effector [kg], during a run too: a point
+        mass at the tip (as in the controller's model), or a solid cube of
+        ``config.payload_size_m`` at ``config.payload_offset_m`` from the tip."""
         check_range("payload mass", float(mass_kg), 0.0, self.desc.rated_payload_kg, "kg")
         m = self.model
         m.body_mass[self.payload_id] = mass_kg
-        m.body_inertia[self.payload_id] = 0.0  # a point mass, as in the controller's model
+        m.body_ipos[self.payload_id] = self.config.payload_offset_m
+        m.body_inertia[self.payload_id] = mass_kg * self.config.payload_size_m**2 / 6.0
+        m.geom_pos[self.payload_geom] = self.config.payload_offset_m  # the marker with it
         m.geom_rgba[self.payload_geom, 3] = 0.9 if mass_kg > 0 else 0.0
         mujoco.mj_setConst(m, self._scratch)  # refresh derived constants (subtree masses …)
 
@@ -140,10 +155,11 @@ class Plant:
         )
 
     def apply(self, tau_command: np.ndarray) -> np.ndarray:
-        """Send torque commands [Nm] (actuated order); returns the actuator output torques."""
+        """Send torque commands [Nm] (actuated order); returns the actuator output torques
+        (the joints get the output − :attr:`torque_error`)."""
         qd = self.data.qvel[self.map.mj_v_idx]  # the motors' speed (torque–speed envelope)
         out = self.actuator.update(np.asarray(tau_command, dtype=float), qd)
-        self.data.ctrl[self.map.mj_u_idx] = out
+        self.data.ctrl[self.map.mj_u_idx] = out - self.torque_error
         return out
 
     def step(self, n: int = 1) -> None:

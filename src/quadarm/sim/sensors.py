@@ -67,6 +67,11 @@ class RealSensorConfig:
         velocity_filter_order: 1 or 2.
         torque_noise_std_legs_nm, torque_noise_std_arm_nm: torque sensor white noise [Nm].
         torque_offset_std_legs_nm, torque_offset_std_arm_nm: per-run offset, 1σ [Nm].
+        torque_loop_on_sensor: the joint's torque loop (hydraulic) or current loop (electric)
+            is closed on this sensor's reading, as on the robots: the loop drives the reading
+            to the command, so the offset becomes an error of the joint's true torque (the
+            plant applies its output − offset) and the reading is the loop's output + noise.
+            ``False``: the loop tracks the true torque and the offset is in the reading only.
         delay_samples: ticks between a reading and its delivery (every channel).
         seed: seed of the draws (the plant's seed where the caller passes none).
         block: ticks of noise drawn per vectorised call.
@@ -82,6 +87,7 @@ class RealSensorConfig:
     torque_noise_std_arm_nm: float = 0.2
     torque_offset_std_legs_nm: float = 1.0
     torque_offset_std_arm_nm: float = 0.3
+    torque_loop_on_sensor: bool = True
     delay_samples: int = 0
     seed: int = 0
     block: int = 1000
@@ -174,6 +180,10 @@ class RealSensors:
         off[:n_legs] = cfg.torque_offset_std_legs_nm
         #: The run's torque sensor offsets [Nm], actuated order.
         self.torque_offset = off * self._rng_tau.standard_normal(n)
+        # the reading's offset from the true torque is ``torque_offset`` either way; with the
+        # loop on the sensor it is the joint that is off, by −offset
+        plant.torque_error[:] = self.torque_offset if cfg.torque_loop_on_sensor else 0.0
+        self._reading_offset = 0.0 if cfg.torque_loop_on_sensor else self.torque_offset
         self._tau_std = std
         self._step = cfg.encoder_step_rad
         self._lp = (
@@ -235,7 +245,7 @@ class RealSensors:
         raw = (q - self._q_prev) * (1.0 / self.dt)
         self._q_prev = q
         qd = raw if self._lp is None else self._lp.update(raw)
-        tau = plant.actuator.output + self.torque_offset + tau_noise
+        tau = plant.actuator.output + self._reading_offset + tau_noise
         a = self._acc_adr
         imu = self.imu.sample(float(d.time), d.qvel[3:6], d.sensordata[a : a + 3])
         # delay line
