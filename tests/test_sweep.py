@@ -104,6 +104,9 @@ def test_bad_value_fails_before_any_run(tmp_path: Path, monkeypatch) -> None:
         run_sweep("no-such-experiment", {}, tmp_path / "s", progress=False)
     with pytest.raises(ConfigError, match="--plot"):
         SweepCmd("static-arm", ("freq_hz=0.5",), plot="com_y_rms_p2p_m:seed").run()
+    with pytest.raises(ConfigError, match=r"seed=-1 must be ≥ 0 \(sweep combination seed=-1"):
+        run_sweep("walk", {"seed": ["0", "-1"]}, tmp_path / "s", progress=False)
+    assert not (tmp_path / "s").exists()  # refused before a folder or a worker
 
 
 def test_robot_and_mount_are_parameters(monkeypatch) -> None:
@@ -198,17 +201,29 @@ def test_sweep_matches_single_runs(tmp_path: Path) -> None:
     assert arrow.column("optimization").to_pylist() == [True, False, True, False]
 
 
-def test_failed_run_does_not_stop_the_sweep(tmp_path: Path, capsys) -> None:
-    """Through the CLI command, on an existing (1-worker, loopback) cluster via --scheduler:
-    run 0 fails on its worker (a negative seed, refused when its plant is built) and run 1
-    completes."""
+def test_failed_run_does_not_stop_the_sweep(tmp_path: Path, capsys, monkeypatch) -> None:
+    """Through the CLI command, on an existing (1-worker, in-process, loopback) cluster via
+    --scheduler: run 0 fails on its worker (its build raises, as a plant that cannot be made
+    would) and run 1 completes. Values the configs can check (a negative seed) are refused
+    before the cluster is used (test_bad_value_fails_before_any_run)."""
     from dask.distributed import LocalCluster
 
+    from quadarm.errors import ConfigError as _ConfigError
+    from quadarm.experiments.static_arm import StaticArm
+
+    build = StaticArm.build
+
+    def failing_build(self, config):  # type: ignore[no-untyped-def]
+        if config.seed == 7:
+            raise _ConfigError("seed=7 cannot be built (test)")
+        return build(self, config)
+
+    monkeypatch.setattr(StaticArm, "build", failing_build)
     out = tmp_path / "sweep"
-    params = ["seed=-1,0", "freq_hz=2.0", "duration_s=0.6", "motion_start_s=0", "settle_s=0"]
+    params = ["seed=7,0", "freq_hz=2.0", "duration_s=0.6", "motion_start_s=0", "settle_s=0"]
     first = run_ids(parse_params(params))[0]
     with LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+        n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
         dashboard_address=None,
     ) as cluster:  # fmt: skip
         cmd = SweepCmd("static-arm", tuple(params), scheduler=cluster.scheduler_address, out=out)
@@ -217,6 +232,6 @@ def test_failed_run_does_not_stop_the_sweep(tmp_path: Path, capsys) -> None:
     assert "2 runs (1 failed)" in printed and "sweep.parquet" in printed
     rows = list(csv.DictReader((out / "sweep.csv").open()))
     assert rows[0]["run_id"] == first and "ConfigError" in rows[0]["error"]
-    assert "seed=-1" in rows[0]["error"] and rows[0]["com_y_rms_p2p_m"] == ""
+    assert "seed=7" in rows[0]["error"] and rows[0]["com_y_rms_p2p_m"] == ""
     assert rows[1]["error"] == "" and float(rows[1]["sim_time_s"]) == pytest.approx(0.6)
     assert (out / "sweep_com_y_rms_p2p_m_vs_seed.png").stat().st_size > 5_000

@@ -196,7 +196,11 @@ def make_config(name: str, overrides: dict[str, Any]) -> Any:
     if setup_values:
         setup_cls = typing.get_type_hints(config_cls)["setup"]
         values["setup"] = setup_cls(**setup_values)
-    return config_cls(**values)
+    config = config_cls(**values)
+    setup, seed = getattr(config, "setup", None), getattr(config, "seed", None)
+    if setup is not None and isinstance(seed, int):
+        setup.plant_config(seed=seed)  # the plant of this seed is valid (seed ≥ 0 …)
+    return config
 
 
 def with_meshes(config: Any, meshes: bool) -> Any:
