@@ -98,23 +98,24 @@ def walk_figure(  # type: ignore[no-untyped-def]
     stem: Path,
     leg_joints: Mapping[str, Sequence[str]],
 ) -> list[Path]:
-    """Top view (CoM, support triangles at each lift-off, footholds) and leg torques vs limits.
+    """Top view (CoM, support triangles at each lift-off, footholds); leg torques against their
+    limits as one envelope per leg over the run (the largest |τ|/limit of the leg's joints,
+    max over 0.25 s windows) and every leg joint over two gait cycles in the middle of the run;
+    with the base-state estimator, its errors over time.
 
     ``effort`` holds the leg joints' torque limits [Nm] and ``leg_joints`` their names per leg,
-    in the logged order (legs first in ``tau_cmd``). Shown: every joint of the front two legs
-    and the second joint (hip flexion) of the others.
+    in the logged order (legs first in ``tau_cmd``).
     """
-    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(9, 8), gridspec_kw={"height_ratios": [1.3, 1]})
+    estimator = "base_pos_est_W" in log
+    rows = 4 if estimator else 3
+    fig, axes = plt.subplots(
+        rows, 1, figsize=(9, 3.2 * rows), gridspec_kw={"height_ratios": [1.4] + [1] * (rows - 1)}
+    )
+    ax = axes[0]
     com = log["com_W"]
     ax.plot(com[:, 0], com[:, 1], color="tab:blue", lw=1.2, label="CoM (actual)")
-    ax.plot(
-        log["com_des_W"][:, 0],
-        log["com_des_W"][:, 1],
-        color="tab:red",
-        lw=0.8,
-        ls="--",
-        label="CoM (desired)",
-    )
+    ax.plot(log["com_des_W"][:, 0], log["com_des_W"][:, 1], color="tab:red", lw=0.8, ls="--",
+            label="CoM (desired)")  # fmt: skip
     for _t, _leg, stance_feet, _target in planner.liftoffs:
         tri = np.vstack([stance_feet[:, :2], stance_feet[:1, :2]])
         ax.plot(tri[:, 0], tri[:, 1], color="0.6", lw=0.5)
@@ -129,17 +130,51 @@ def walk_figure(  # type: ignore[no-untyped-def]
     ax.grid(alpha=0.3)
     t = log["t"]
     ratio = np.abs(log["tau_cmd"][:, : effort.size]) / effort
-    k = 0
-    for leg_i, (leg, joints) in enumerate(leg_joints.items()):
-        for j, joint in enumerate(joints):
-            if j == 1 or leg_i < 2:
-                ax2.plot(t, ratio[:, k], lw=0.6, label=f"{leg} {_short(joint, leg)}")
-            k += 1
+    sizes = [len(j) for j in leg_joints.values()]
+    bounds = np.cumsum([0, *sizes])
+    # envelope per leg: max over the leg's joints, then over 0.25 s windows
+    dt = float(t[1] - t[0]) if t.size > 1 else 1e-3
+    w = max(1, round(0.25 / dt))
+    n_win = max(1, t.size // w)
+    ax2 = axes[1]
+    for i, leg in enumerate(leg_joints):
+        leg_max = ratio[:, bounds[i] : bounds[i + 1]].max(axis=1)
+        env = leg_max[: n_win * w].reshape(n_win, w).max(axis=1)
+        ax2.step(t[: n_win * w : w], env, where="post", lw=0.9, label=leg)
     ax2.axhline(1.0, color="r", lw=1, ls="--", label="limit")
     ax2.set_xlabel("time [s]")
-    ax2.set_ylabel("|τ| / limit")
-    ax2.set_title("leg torques against their limits (commanded)", fontsize=10)
-    ax2.legend(loc="upper right", fontsize=7, ncol=4)
+    ax2.set_ylabel("max |τ| / limit")
+    ax2.set_title("leg torques against their limits: envelope per leg (commanded)", fontsize=10)
+    ax2.legend(loc="lower right", fontsize=7, ncol=5)
     ax2.grid(alpha=0.3)
+    ax3 = axes[2]
+    cycle = float(planner.config.cycle_s)
+    mid = 0.5 * (t[0] + t[-1]) if t.size else 0.0
+    zoom = (t >= mid - cycle) & (t <= mid + cycle)
+    k = 0
+    for leg, joints in leg_joints.items():
+        for joint in joints:
+            ax3.plot(t[zoom], ratio[zoom, k], lw=0.7, label=f"{leg} {_short(joint, leg)}")
+            k += 1
+    ax3.axhline(1.0, color="r", lw=1, ls="--")
+    ax3.set_xlabel("time [s]")
+    ax3.set_ylabel("|τ| / limit")
+    ax3.set_title(f"every leg joint over two gait cycles ({2 * cycle:.1f} s)", fontsize=10)
+    ax3.legend(loc="upper right", fontsize=6, ncol=6)
+    ax3.grid(alpha=0.3)
+    if estimator:
+        ax4 = axes[3]
+        v_err = np.linalg.norm(log["base_vel_est_W"] - log["base_vel_W"], axis=1)
+        p_err = np.linalg.norm(log["base_pos_est_W"][:, :2] - log["base_pos_W"][:, :2], axis=1)
+        ax4.plot(t, v_err * 1e3, lw=0.5, color="tab:orange", label="‖v̂ − v‖ [mm/s]")
+        ax4.set_ylabel("velocity error [mm/s]")
+        ax4b = ax4.twinx()
+        ax4b.plot(t, p_err * 1e3, lw=1.2, color="tab:purple", label="horizontal ‖p̂ − p‖ [mm]")
+        ax4b.set_ylabel("position drift [mm]")
+        ax4.set_xlabel("time [s]")
+        ax4.set_title("base-state estimator against the plant", fontsize=10)
+        lines = ax4.get_lines() + ax4b.get_lines()
+        ax4.legend(lines, [str(ln.get_label()) for ln in lines], loc="upper left", fontsize=8)
+        ax4.grid(alpha=0.3)
     fig.tight_layout()
     return save(fig, stem)
