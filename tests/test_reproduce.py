@@ -46,7 +46,10 @@ def test_quick_reproduction_report(tmp_path, capsys) -> None:
     # under 0.02 m (estimated base, model error), and the two workspace claims the model does
     # not support (docs/workspace.md)
     not_met = sorted(r["quantity"] for r in metrics["goals"] if r["met"] is False)
-    assert metrics["world"] == "realistic"
+    assert metrics["world"] == "realistic" and metrics["seeds"] == 1 and metrics["oracle"]
+    assert "| oracle world |" in (out / "report.md").read_text()
+    oracle_c = metrics["experiments"]["C@oracle"]
+    assert oracle_c["world"] == "oracle" and oracle_c["base_state"] == "truth"
     assert not_met == sorted(
         [
             "mean forward speed [m/s]",
@@ -71,13 +74,29 @@ def test_plan_comes_from_the_experiments_paper_cases(tmp_path) -> None:
     cfg = ReproduceConfig(out=tmp_path, quick=True, video=True)
     tasks = plan(cfg)
     folders = {t.key: str(t.out.relative_to(tmp_path)) for t in tasks}
-    assert folders == {
+    cases = {
         "D": "D-walk", "D-payload": "D-walk-payload",
         **{f"A-{f}-{w}": f"A-table2/{f}hz-{w}" for f in ("0.5", "0.6", "0.7")
            for w in ("with", "without")},
         "B-tde": "B-tracking-tde", "B-pd": "B-tracking-pd", "C": "C-payload",
-        "workspace": "workspace",
     }  # fmt: skip
+    # quick: one seed in the realistic world, then the oracle world's column
+    assert folders == {
+        **cases,
+        **{f"{k}@oracle": f"oracle/{v}" for k, v in cases.items()},
+        "workspace": "workspace",
+    }
+    oracle = [t for t in tasks if t.variant == "oracle"]
+    assert all(dict(t.overrides)["world"] == "oracle" for t in oracle)
+    # the full run: five seeds (seed 0 in the main folders), each seed in its own folder
+    full = plan(ReproduceConfig(out=tmp_path, quick=False, video=False))
+    seeds = sorted({dict(t.overrides).get("seed", 0) for t in full if t.variant != "oracle"
+                    and t.kind == "experiment"})  # fmt: skip
+    assert seeds == [0, 1, 2, 3, 4]
+    c3 = next(t for t in full if t.key == "C@seed3")
+    assert c3.out == tmp_path / "seeds" / "seed3" / "C-payload"
+    assert dict(c3.overrides)["seed"] == 3 and dict(c3.overrides)["world"] == "realistic"
+    assert len(plan(ReproduceConfig(out=tmp_path, quick=True, oracle=False))) == len(cases) + 1
     assert dict(tasks[0].overrides) == {
         "duration_s": 10.0,
         "arm_motion": "sine",
@@ -92,7 +111,7 @@ def test_plan_comes_from_the_experiments_paper_cases(tmp_path) -> None:
     walk = get_experiment("walk")
     ok = {"mean_speed_mps": 0.11, "fell": False, "min_stability_margin_m": 0.03,
           "max_leg_torque_ratio": 0.8, "lateral_drift_m": 0.01, "qp_failures": 0}  # fmt: skip
-    d, d_payload = (t for t in tasks if t.name == "walk")
+    d, d_payload = (t for t in tasks if t.name == "walk" and not t.variant)
     rows = walk.paper_goals(
         [CaseResult(d.case, {"error": "boom"}, d.out), CaseResult(d_payload.case, ok, d.out)]
     )

@@ -47,6 +47,12 @@ class ReproduceConfig:
         meshes: dress the robot in its visual meshes in the runs and the videos (False: the
             collision shapes; faster to build, the same metrics).
         world: the world every case runs in (realistic or oracle; docs/worlds.md).
+        seeds: seeds of every case in ``world`` (0 … seeds − 1; the seed draws the sensor
+            noise, the IMU biases and the model error); the report gives each goal's value as
+            the mean over the seeds ± their standard deviation and judges the mean. Default:
+            5 for the full run, 1 with ``quick``. Figures and videos show seed 0.
+        oracle: also run every case once (seed 0) in the oracle world, shown as the report's
+            second column (only where ``world`` is realistic).
     """
 
     out: Path
@@ -56,8 +62,12 @@ class ReproduceConfig:
     robot: str = "hyq-hyarm"
     meshes: bool = True
     world: str = "realistic"
+    seeds: int | None = None
+    oracle: bool = True
 
     def __post_init__(self) -> None:
+        if self.seeds is not None:
+            check_range("seeds (--seeds)", self.seeds, 1, 100)
         check_range("workers (--workers)", self.workers, 1, 64)
         from quadarm.experiments.world import WORLDS
 
@@ -66,6 +76,16 @@ class ReproduceConfig:
         from quadarm.experiments.common import default_mount
 
         default_mount(self.robot)  # an unknown robot is refused before anything runs
+
+    @property
+    def n_seeds(self) -> int:
+        """The seeds every case runs with in ``world``."""
+        return self.seeds if self.seeds is not None else (1 if self.quick else 5)
+
+    @property
+    def with_oracle(self) -> bool:
+        """Whether the oracle world runs as the second column."""
+        return self.oracle and self.world != "oracle"
 
     @property
     def paper_robot(self) -> bool:
@@ -85,6 +105,9 @@ class Task:
         out: its run folder (a video: its file).
         case: the paper case it runs (experiments only).
         meshes: the plant with its visual meshes (experiments and videos).
+        variant: ``""`` for the main world's seed 0 (figures, videos, the cross-robot table),
+            ``seedN`` for its other seeds, ``oracle`` for the oracle column; the key then ends
+            in ``@variant``.
     """
 
     key: str
@@ -94,19 +117,34 @@ class Task:
     out: Path
     case: PaperCase | None = None
     meshes: bool = True
+    variant: str = ""
+
+
+def variant_dir(out: Path, variant: str) -> Path:
+    """Where a variant's case folders go: ``out`` (seed 0), ``out/seeds/seedN``, ``out/oracle``."""
+    if not variant:
+        return out
+    return out / "oracle" if variant == "oracle" else out / "seeds" / variant
 
 
 def plan(config: ReproduceConfig) -> list[Task]:
-    """The simulations of a reproduction: every paper case of every experiment, then the
-    workspace comparison."""
+    """The simulations of a reproduction: every paper case of every experiment (in the main
+    world for each seed, then once in the oracle world), then the workspace comparison."""
     out = config.out
-    tasks = [
-        Task(case.key, "experiment", name,
-             (*robot_overrides(config.robot, name, case.overrides), ("world", config.world)),
-             out / case.folder, case, config.meshes)
-        for name in RUN_ORDER
-        for case in get_experiment(name).paper_cases(config.quick)
-    ]  # fmt: skip
+    variants = [("", config.world, 0)]
+    variants += [(f"seed{s}", config.world, s) for s in range(1, config.n_seeds)]
+    if config.with_oracle:
+        variants.append(("oracle", "oracle", 0))
+    tasks = []
+    for variant, world, seed in variants:
+        base = variant_dir(out, variant)
+        for name in RUN_ORDER:
+            for case in get_experiment(name).paper_cases(config.quick):
+                overrides = (*robot_overrides(config.robot, name, case.overrides),
+                             ("world", world), *((("seed", seed),) if seed else ()))  # fmt: skip
+                key = case.key + (f"@{variant}" if variant else "")
+                tasks.append(Task(key, "experiment", name, overrides, base / case.folder, case,
+                                  config.meshes, variant))  # fmt: skip
     if not config.paper_robot:
         return tasks
     samples = 2**16 if config.quick else 2**21

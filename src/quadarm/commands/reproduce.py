@@ -31,6 +31,12 @@ class ReproduceCmd:
     """realistic (base-state estimator on real sensors, model error 0.05, floor friction 0.7;
     docs/worlds.md) or oracle (the plant's base state, no model error: the first release's
     conditions)"""
+    seeds: int | None = None
+    """seeds per case in --world (goals judged on the mean, ± std shown; default 5, 1 with
+    --quick)"""
+    oracle: bool = True
+    """also run each case once in the oracle world, the report's second column (--no-oracle
+    to skip)"""
     robots: str = ""
     """several robots, each in <out>/<robot>/, plus one cross-robot table (robots.md):
     `all` (the tested registry) or a comma-separated list"""
@@ -49,7 +55,8 @@ class ReproduceCmd:
         t0 = time.perf_counter()
         cfg = ReproduceConfig(out=out.resolve(), quick=self.quick, video=self.video,
                               workers=self.workers, robot=self.robot,
-                              meshes=self.meshes, world=self.world)  # fmt: skip
+                              meshes=self.meshes, world=self.world, seeds=self.seeds,
+                              oracle=self.oracle)  # fmt: skip
         summary = reproduce(cfg)
         print(
             f"goals: {summary['goals_met']} met, {summary['goals_not_met']} not met; "
@@ -76,7 +83,8 @@ class ReproduceCmd:
             print(f"robot {name}")
             cfg = ReproduceConfig(out=(out / name).resolve(), quick=self.quick,
                                   video=self.video, workers=self.workers, robot=name,
-                                  meshes=self.meshes, world=self.world)  # fmt: skip
+                                  meshes=self.meshes, world=self.world,
+                                  seeds=self.seeds, oracle=self.oracle)  # fmt: skip
             rows.append(robot_row(name, reproduce(cfg)))
         table = write_table(rows, out, self.quick)
         print(table.read_text())

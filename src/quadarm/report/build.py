@@ -7,6 +7,7 @@ import html
 import json
 import math
 import shutil
+import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -15,6 +16,7 @@ from quadarm.experiments.paper import CaseResult, PaperSection
 from quadarm.experiments.registry import get_experiment
 from quadarm.io.results import write_metrics
 from quadarm.report import goals
+from quadarm.report.variants import annotate, mean_results, split_results
 from quadarm.robots.registry import PAPER_ROBOT
 
 WORKSPACE = PaperSection(
@@ -81,6 +83,28 @@ def _sections(
     return sections
 
 
+def _annotate_sections(
+    sections: list[Section],
+    tasks: list[Any],
+    main: dict[str, Any],
+    variants: dict[str, dict[str, Any]],
+    seeds: int,
+) -> None:
+    """Each goal row's spread over the seeds and the oracle world's value (report/variants.py);
+    the per-seed and oracle tables' figures go to a scratch folder."""
+    extra = {k: v for k, v in main.items() if k == "workspace"}  # one run for every variant
+
+    def rows_of(results: dict[str, Any], tmp: Path) -> list[list[dict[str, Any]]]:
+        return [sec.rows for sec in _sections(tmp, tasks, {**results, **extra}, {})]
+
+    with tempfile.TemporaryDirectory(prefix="quadarm-report-") as tmp:
+        per_seed = [rows_of(main, Path(tmp))]
+        per_seed += [rows_of(variants.get(f"seed{s}", {}), Path(tmp)) for s in range(1, seeds)]
+        oracle = rows_of(variants["oracle"], Path(tmp)) if "oracle" in variants else None
+    for i, sec in enumerate(sections):
+        annotate(sec.rows, [rows[i] for rows in per_seed], None if oracle is None else oracle[i])
+
+
 def _failed_row(section: str, key: str, result: dict[str, Any]) -> dict[str, Any]:
     """A goal row for a run that failed: not met, with the error."""
     return goals._row(
@@ -93,7 +117,12 @@ def write_report(config, tasks, results, videos, wall_time_s: float) -> dict[str
     out: Path = config.out
     errors = {k: v["error"] for k, v in results.items() if not _ok(v)}
     tables: dict[str, Any] = {}
-    sections = _sections(out, tasks, results, tables)
+    seeds = int(getattr(config, "n_seeds", 1))
+    main, variants = split_results(results)
+    tasks = [t for t in tasks if not getattr(t, "variant", "")]  # seed 0: folders, figures
+    sections = _sections(out, tasks, mean_results(main, variants, seeds), tables)
+    if seeds > 1 or "oracle" in variants:
+        _annotate_sections(sections, tasks, main, variants, seeds)
     robot = getattr(config, "robot", PAPER_ROBOT)
     if robot != PAPER_ROBOT:  # the paper's values and goals are the paper robot's
         for s in sections:
@@ -115,6 +144,8 @@ def write_report(config, tasks, results, videos, wall_time_s: float) -> dict[str
     summary = {
         "robot": robot,
         "world": getattr(config, "world", "realistic"),
+        "seeds": seeds,
+        "oracle": "oracle" in variants,
         "quick": config.quick,
         "wall_time_s": wall_time_s,
         "experiments": results,
@@ -148,11 +179,27 @@ def copy_figures(src_dirs: list[Path], dst: Path) -> list[Path]:
     return copied
 
 
+def _goal_columns(rows: list[dict[str, Any]]) -> list[tuple[str, str]]:
+    """(header, row key) of a goal table: ours, its spread over seeds and the oracle world's
+    value where the rows have them, the paper, the goal, met."""
+    cols = [("quantity", "quantity"), ("ours", "ours")]
+    if any("spread" in r for r in rows):
+        cols.append(("spread over seeds", "spread"))
+    if any("oracle" in r for r in rows):
+        cols.append(("oracle world", "oracle"))
+    return [*cols, ("paper", "paper"), ("goal", "goal"), ("met", "met")]
+
+
+def _met_text(met: bool | None, bold: str = "**") -> str:
+    return "—" if met is None else ("met" if met else f"{bold}not met{bold}")
+
+
 def _goal_table_md(rows: list[dict[str, Any]]) -> str:
-    lines = ["| quantity | ours | paper | goal | met |", "|---|---|---|---|---|"]
+    cols = _goal_columns(rows)
+    lines = ["| " + " | ".join(h for h, _ in cols) + " |", "|" + "---|" * len(cols)]
     for r in rows:
-        met = "—" if r["met"] is None else ("met" if r["met"] else "**not met**")
-        lines.append(f"| {r['quantity']} | {r['ours']} | {r['paper']} | {r['goal']} | {met} |")
+        cells = [_met_text(r["met"]) if k == "met" else str(r.get(k, "")) for _, k in cols]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -176,15 +223,26 @@ def drop_paper_columns(md: str) -> str:
 
 def _world_line(config: Any) -> str:
     if getattr(config, "world", "realistic") == "oracle":
-        return (
+        text = (
             "oracle — the controller is given the plant's base pose and velocity, and the "
             "plant is the controller's model (the first release's conditions; docs/worlds.md)"
         )
-    return (
-        "realistic — base state from the invariant EKF on real sensors (IMU, quantised "
-        "encoders, torque sensors), plant links ±5 % off the controller's model, floor friction "
-        "0.7 against the QP's 0.6, payload estimator tared (docs/worlds.md)"
+    else:
+        text = (
+            "realistic — base state from the invariant EKF on real sensors (IMU, quantised "
+            "encoders, torque sensors), plant links ±5 % off the controller's model, floor "
+            "friction 0.7 against the QP's 0.6, payload estimator tared (docs/worlds.md)"
+        )
+    n = int(getattr(config, "n_seeds", 1))
+    text += (
+        f". Seeds 0–{n - 1}: tables and goals from the mean over the seeds, the spread is their "
+        "standard deviation; figures and videos show seed 0"
+        if n > 1
+        else ". Seed 0"
     )
+    if getattr(config, "with_oracle", False):
+        text += "; the oracle world's value (seed 0) beside each goal"
+    return text + "."
 
 
 def _robot_line(config: Any) -> str:
@@ -268,18 +326,19 @@ def _html(config, sections: list[Section], rows, videos, errors, wall) -> str:  
             body.append(_table_html(section.table_md))
         sec = section.rows
         if sec:
+            cols = _goal_columns(sec)
             body.append(
-                "<table><tr><th>quantity</th><th>ours</th><th>paper</th><th>goal</th>"
-                "<th>met</th></tr>"
+                "<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h, _ in cols) + "</tr>"
             )
             for r in sec:
                 cls = "" if r["met"] is None else ("ok" if r["met"] else "bad")
-                met_s = "—" if r["met"] is None else ("met" if r["met"] else "not met")
-                body.append(
-                    f"<tr><td>{_cell(r['quantity'])}</td><td>{_cell(r['ours'])}</td>"
-                    f"<td>{_cell(r['paper'])}</td><td>{_cell(r['goal'])}</td>"
-                    f"<td class={cls}>{met_s}</td></tr>"
-                )
+                cells = [
+                    f"<td class={cls}>{_met_text(r['met'], '')}</td>"
+                    if k == "met"
+                    else f"<td>{_cell(r.get(k, ''))}</td>"
+                    for _, k in cols
+                ]
+                body.append("<tr>" + "".join(cells) + "</tr>")
             body.append("</table>")
         body.append('<div class="figs">' + "".join(_img(out / f) for f in info.figures) + "</div>")
     if videos:
