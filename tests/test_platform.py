@@ -77,3 +77,37 @@ def test_rms_peak_to_peak_of_a_sine() -> None:
     t = np.arange(0, 10, 1e-3)
     y = 0.003 * np.sin(2 * np.pi * 0.5 * t) + 0.1
     assert rms_peak_to_peak(t, y, 2.0, 2.0) == pytest.approx(0.006, rel=1e-4)
+
+
+@pytest.mark.parametrize("compensate", [True, False])
+def test_stance_ik_targets_follow_the_arm_only_when_compensating(compensate: bool) -> None:
+    """The stance legs' PD references are the IK of the trunk pose that puts the CoM at its
+    reference: with the arm turned 0.5 rad the CoM offset in the trunk frame changes, so the
+    compensated targets move; with ``stance_ik_compensation=False`` the offset is the first
+    tick's and the targets stay (the same IK problem: only the warm-started IK's iterations
+    move them, by micro-radians)."""
+    from dataclasses import replace
+
+    from quadarm.control.platform import PlatformController
+    from quadarm.control.state import model_state
+    from quadarm.experiments.common import robot_configs
+
+    setup = RobotSetup()
+    _, cfg, _ = robot_configs(setup)
+    plant, robot, _ = build_system(setup)
+    ctrl = PlatformController(robot, replace(cfg, stance_ik_compensation=compensate))
+    meas = plant.measure()
+    ref = StandingReference(robot, meas, ArmTrajectory(home_arm(robot))).ref
+    legs = robot.leg_slice
+    ctrl.reset(meas.q[legs])
+    first = ctrl.compute(model_state(robot, meas), ref, meas.q[legs], meas.qd[legs]).q_legs_des
+    q = meas.q.copy()
+    q[robot.arm_slice.start] += 0.5  # SAA: the arm's CoM moves, the trunk and feet do not
+    moved = replace(meas, q=q)
+    s = model_state(robot, moved)
+    again = ctrl.compute(s, ref, q[legs], meas.qd[legs]).q_legs_des
+    shift = np.abs(again - first).max()
+    if compensate:
+        assert shift > 1e-3, shift
+    else:
+        assert shift < 1e-4, shift

@@ -46,6 +46,13 @@ class PlatformConfig:
             of their limits inside the GRF QP (leaving the rest to the joint PD); ``None``
             disables it (the paper's QP). Beyond the paper: walking with a 5 kg payload the
             unconstrained QP asked up to 2.8× HFE's 150 Nm (measured).
+        stance_ik_compensation: the joint PD references of the stance legs are the leg IK of
+            the *compensated* trunk pose, the one that puts the CoM (arm and payload included,
+            its current offset in the trunk frame) at the desired CoM. Beyond the paper, which
+            says only that the joint PD has low gains (Section IV-C). ``False``: the IK of the
+            trunk pose with the CoM offset frozen at the first tick after a reset, so the PD
+            targets do not follow the arm's CoM and the PD pulls against the GRF feed-forward
+            when the arm moves (see docs/experiment-a.md, the ablation table).
     """
 
     gains: CentroidalGains = field(default_factory=CentroidalGains)
@@ -56,6 +63,7 @@ class PlatformConfig:
     kd_swing: float = 4.0
     leg_gravity: bool = True
     torque_limit_ratio: float | None = 0.9
+    stance_ik_compensation: bool = True
 
     def __post_init__(self) -> None:
         for name in ("kp_stance", "kd_stance", "kp_swing", "kd_swing"):
@@ -91,11 +99,13 @@ class PlatformController:
             robot.leg_slice
         ].reshape(self.n_feet, 3)
         self._stance: np.ndarray | None = None
+        self._com_B0: np.ndarray | None = None  # CoM offset at the first tick (uncompensated)
 
     def reset(self, q_legs: np.ndarray) -> None:
         self._q_des = np.asarray(q_legs, dtype=float).reshape(self.n_feet, 3).copy()
         self._previous = None
         self._stance = None
+        self._com_B0 = None
 
     def compute(self, s: ModelState, ref: Reference, q_legs: np.ndarray, qd_legs: np.ndarray):
         cfg = self.config
@@ -134,6 +144,10 @@ class PlatformController:
 
         # joint PD references: IK of the desired trunk pose with the feet at their targets
         com_B = s.R.T @ (s.com_W - s.q[:3])
+        if not cfg.stance_ik_compensation:
+            if self._com_B0 is None:
+                self._com_B0 = com_B
+            com_B = self._com_B0
         p_base_des = ref.com_W - ref.R_base_W @ com_B
         feet_B_des = (feet_ref - p_base_des) @ ref.R_base_W  # rows: R_desᵀ (p − p_base)
         self._q_des, _ = self.ik.solve(feet_B_des, self._q_des)
