@@ -55,3 +55,41 @@ def test_fitted_motions_stay_in_range_and_below_the_speed_limit(name: str) -> No
         assert (
             2 * math.pi * s.freq_hz * abs(s.amplitude) <= FIT_SPEED_FRACTION * lim.velocity + 1e-12
         )
+
+
+def test_approach_is_a_quintic_at_rest_at_both_ends() -> None:
+    """The move from the start pose: position against the closed-form quintic, velocity and
+    acceleration against central differences of the position, rest at both ends, then the hold
+    pose with the sinusoid on top unchanged."""
+    import numpy as np
+
+    from quadarm.planning.arm_trajectories import Approach, ArmTrajectory
+
+    start = np.array([-1.55, -0.5, 0.0, 1.5, 1.0, 0.6])
+    hold = start + np.array([0.97, 0.1, 0.0, -0.2, 0.0, 0.0])
+    sine = JointSine(0, 0.5, 0.7, 1.0)
+    traj = ArmTrajectory(hold, (sine,), Approach(tuple(start), 1.0))
+    plain = ArmTrajectory(hold, (sine,))
+    for t in (0.0, 1.0):
+        q, qd, qdd = traj(t)
+        assert np.allclose(q, start if t == 0.0 else hold) and np.allclose(qd, 0.0)
+        assert np.allclose(qdd[1:], 0.0)
+    h = 1e-5
+    for t in (0.13, 0.5, 0.77):
+        tau = t / 1.0
+        q, qd, qdd = traj(t)
+        assert np.allclose(q, start + (10 * tau**3 - 15 * tau**4 + 6 * tau**5) * (hold - start))
+        assert np.allclose(qd, (traj(t + h)[0] - traj(t - h)[0]) / (2 * h), atol=1e-7)
+        assert np.allclose(qdd, (traj(t + h)[1] - traj(t - h)[1]) / (2 * h), atol=1e-5)
+    for t in (1.0, 1.3, 4.2):
+        assert all(np.allclose(a, b) for a, b in zip(traj(t), plain(t), strict=True))
+
+
+def test_approach_refuses_a_sinusoid_that_starts_during_it() -> None:
+    import numpy as np
+
+    from quadarm.errors import ConfigError
+    from quadarm.planning.arm_trajectories import Approach, ArmTrajectory
+
+    with pytest.raises(ConfigError, match="approach"):
+        ArmTrajectory(np.zeros(2), (JointSine(0, 0.1, 1.0, 0.5),), Approach((0.1, 0.0), 1.0))

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from quadarm.errors import ConfigError
+
 
 @dataclass(frozen=True)
 class JointSine:
@@ -29,22 +31,63 @@ class JointSine:
     t0: float = 0.0
 
 
-class ArmTrajectory:
-    """Hold pose ``q_hold`` (n_arm,) with :class:`JointSine` motions added on some joints."""
+@dataclass(frozen=True)
+class Approach:
+    """A move from ``q_start`` at t = 0 to the hold pose at ``t_end`` [s]: the quintic
+    ``s(τ) = 10τ³ − 15τ⁴ + 6τ⁵`` (τ = t / t_end), at rest (zero velocity and acceleration) at
+    both ends. Peak speed 1.875 |Δq| / t_end, peak acceleration 5.77 |Δq| / t_end².
 
-    def __init__(self, q_hold: np.ndarray, sines: tuple[JointSine, ...] = ()) -> None:
+    Attributes:
+        q_start: the pose at t = 0 [rad] (n_arm,).
+        t_end: when the hold pose is reached [s] (> 0).
+    """
+
+    q_start: tuple[float, ...]
+    t_end: float
+
+
+class ArmTrajectory:
+    """Hold pose ``q_hold`` (n_arm,) with :class:`JointSine` motions added on some joints;
+    with ``approach``, the arm first moves from ``approach.q_start`` to ``q_hold`` (the
+    sinusoids must start at or after ``approach.t_end``)."""
+
+    def __init__(
+        self,
+        q_hold: np.ndarray,
+        sines: tuple[JointSine, ...] = (),
+        approach: Approach | None = None,
+    ) -> None:
         self.q_hold = np.asarray(q_hold, dtype=float).copy()
         self.sines = sines
         n = len(q_hold)
         self._q = np.zeros(n)
         self._qd = np.zeros(n)
         self._qdd = np.zeros(n)
+        self.approach = approach
+        if approach is not None:
+            if len(approach.q_start) != n or not approach.t_end > 0:
+                raise ConfigError(f"approach {approach}: needs {n} start angles and t_end > 0 s")
+            if any(s.t0 < approach.t_end for s in sines):
+                raise ConfigError(
+                    f"a sinusoid starts before the approach ends at {approach.t_end} s; valid: "
+                    "start times ≥ the approach's end"
+                )
+            self._dq = self.q_hold - np.asarray(approach.q_start, dtype=float)
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         q, qd, qdd = self._q, self._qd, self._qdd
         q[:] = self.q_hold
         qd[:] = 0.0
         qdd[:] = 0.0
+        a = self.approach
+        if a is not None and t < a.t_end:
+            tau = max(t, 0.0) / a.t_end
+            p = tau**3 * (10 - 15 * tau + 6 * tau**2)
+            ds = 30 * tau**2 * (1 - tau) ** 2 / a.t_end
+            dds = 60 * tau * (1 - tau) * (1 - 2 * tau) / a.t_end**2
+            q -= (1 - p) * self._dq
+            qd[:] = ds * self._dq
+            qdd[:] = dds * self._dq
         for s in self.sines:
             if t < s.t0:
                 continue
