@@ -7,7 +7,15 @@ import json
 import subprocess
 import sys
 
+import numpy as np
+import pytest
+
+from conftest import ARM_ROBOTS, desc
 from quadarm.cli import main
+from quadarm.errors import ConfigError
+from quadarm.experiments.static_arm import StaticArmConfig, arm_trajectory
+from quadarm.planning.arm_trajectories import FIT_MARGIN_RAD, JointSine, fit_sines
+from quadarm.robots.description import HOME_ARM, STATIC_ARM_POSE
 
 
 def test_table2_short(tmp_path, capsys) -> None:
@@ -24,6 +32,9 @@ def test_table2_short(tmp_path, capsys) -> None:
         assert with_opt < 0.5 * without, (with_opt, without)
         paper_with = PAPER_TABLE_II[float(r["freq_hz"])][0]
         assert with_opt <= paper_with, f"{r['freq_hz']} Hz: {with_opt:.4f} m > paper {paper_with}"
+        # the baseline within a factor 1.5 of the paper's (the home variant's is 3–5×)
+        paper_without = PAPER_TABLE_II[float(r["freq_hz"])][1]
+        assert paper_without / 1.5 <= without <= 1.5 * paper_without, (without, paper_without)
         assert r["fell"] == "False"
     assert (out / "fig8_com_y.png").stat().st_size > 10_000
     case = json.loads((out / "0.7hz-with" / "metrics.json").read_text())
@@ -59,3 +70,53 @@ def test_bad_frequency_with_the_old_flag() -> None:
     note, error = res.stderr.strip().splitlines()
     assert note == "quadarm: deprecated: --freq, use --freq-hz"
     assert "--freq-hz" in error and "2.0 Hz" in error
+
+
+def test_the_paper_pose_swings_within_table_i() -> None:
+    """hyq-hyarm's experiment-A pose: SAA ±0.5 rad about −0.08 rad inside Table I's SAA range
+    (−1.57 … 0.52 rad, 0.02 rad off the limits), the other joints at home, reached from home
+    during the first second."""
+    d = desc()
+    traj, info = arm_trajectory(StaticArmConfig(), d)
+    assert info == {"arm_pose": "paper", "swing_centre_rad": -0.08, "swing_amplitude_rad": 0.5}
+    assert STATIC_ARM_POSE == {**HOME_ARM, "saa": -0.08}
+    c, a = info["swing_centre_rad"], info["swing_amplitude_rad"]
+    assert -1.57 + FIT_MARGIN_RAD <= c - a and c + a <= 0.52 - FIT_MARGIN_RAD
+    home = np.array([HOME_ARM[k] for k in ("saa", "sfe", "hr", "efe", "wr", "wfe")])
+    assert np.allclose(traj(0.0)[0], home)
+    t = np.arange(1.0, 12.0, 1e-3)
+    saa = np.array([traj(x)[0][0] for x in t])
+    assert saa.min() == pytest.approx(c - a) and saa.max() == pytest.approx(c + a, abs=1e-6)
+    assert np.allclose(traj(5.0)[0][1:], home[1:])
+
+
+def test_the_home_variant_is_the_earlier_swing() -> None:
+    d = desc()
+    traj, info = arm_trajectory(StaticArmConfig(arm_pose="home"), d)
+    home = np.array([d.home[j] for j in d.arm_joints])
+    assert np.array_equal(traj.q_hold, home) and traj.approach is None
+    assert traj.sines == fit_sines((JointSine(0, 0.5, 0.7, 1.0),), d)
+    assert info["arm_pose"] == "home" and info["swing_centre_rad"] == pytest.approx(-1.05)
+
+
+@pytest.mark.parametrize("name", [r for r in ARM_ROBOTS if r != "hyq-hyarm"])
+def test_robots_without_a_documented_pose_swing_from_home(name: str) -> None:
+    d = desc(None, name)
+    assert not d.static_arm_pose
+    paper, info = arm_trajectory(StaticArmConfig(), d)
+    home, _ = arm_trajectory(StaticArmConfig(arm_pose="home"), d)
+    assert info["arm_pose"] == "home"
+    assert np.array_equal(paper.q_hold, home.q_hold) and paper.sines == home.sines
+
+
+def test_a_swing_that_leaves_the_range_is_refused_in_one_line() -> None:
+    d = desc()
+    with pytest.raises(ConfigError, match=r"--amplitude-rad.*valid: ≤ 0\.580 rad") as exc:
+        arm_trajectory(StaticArmConfig(amplitude_rad=0.6), d)
+    assert "\n" not in str(exc.value)
+    with pytest.raises(ConfigError, match="motion_start_s"):
+        arm_trajectory(StaticArmConfig(motion_start_s=0.2), d)
+    with pytest.raises(ConfigError, match="arm_q has 2 angles"):
+        arm_trajectory(StaticArmConfig(arm_q=(0.0, 0.0)), d)
+    with pytest.raises(ConfigError, match="arm pose"):
+        StaticArmConfig(arm_pose="sideways")  # type: ignore[arg-type]

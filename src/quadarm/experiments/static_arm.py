@@ -7,22 +7,28 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 
-from quadarm.errors import check_range
+from quadarm.errors import ConfigError, UnknownNameError, check_range
 from quadarm.experiments.base import Experiment, Log, Setup
 from quadarm.experiments.common import RobotSetup
 from quadarm.experiments.paper import CaseResult, PaperCase, PaperSection, PaperTable, PaperVideo
 
 if TYPE_CHECKING:
     from quadarm.experiments.loop import LoopStats
+    from quadarm.planning.arm_trajectories import ArmTrajectory
+    from quadarm.robots.description import RobotDescription
 
 #: The paper's Table II [m]: RMS of the peak-to-peak CoM-Y oscillation.
 PAPER_TABLE_II = {0.5: (0.0058, 0.0141), 0.6: (0.0060, 0.0142), 0.7: (0.0070, 0.0144)}
 #: Table II's frequencies [Hz].
 PAPER_FREQS_HZ = (0.5, 0.6, 0.7)
+#: The arm poses experiment A can swing from (see :class:`StaticArmConfig`).
+ARM_POSES = ("paper", "home")
+#: Shortest move [s] from the home pose to a different experiment pose (before the swing).
+MIN_APPROACH_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -37,6 +43,14 @@ class StaticArmConfig:
         settle_s: metrics ignore this long after the motion starts [s].
         optimization: the platform controller (True) or the joint-PD-only baseline (False).
         seed: sensor-noise seed.
+        arm_pose: ``paper``: the robot's documented experiment-A pose, SAA swinging ±A about
+            its centre, the other joints held (hyq-hyarm: centre −0.08 rad, the others at home;
+            docs/experiment-a.md); the arm moves there from home before the swing, during the
+            first ``motion_start_s``. A robot without one swings as ``home``. ``home``: SAA
+            swings from the home pose to home + 2A (hyq-hyarm: −1.55 … −0.55 rad, the setup of
+            earlier releases), the other joints at home.
+        arm_q: an explicit pose instead [rad], one angle per arm joint, SAA's the swing's
+            centre (empty: ``arm_pose``; for analyses, not a flag).
         setup: robot, plant and controller settings.
     """
 
@@ -47,11 +61,17 @@ class StaticArmConfig:
     settle_s: float = 2.0
     optimization: bool = True
     seed: int = 0
+    arm_pose: Literal["paper", "home"] = "paper"
+    arm_q: tuple[float, ...] = ()
     setup: RobotSetup = field(default_factory=RobotSetup)
 
     def __post_init__(self) -> None:
         check_range("freq_hz (--freq-hz)", self.freq_hz, 0.05, 2.0, "Hz")
-        # SAA swings from home (−1.55) to home + 2A; Table I's upper limit is 0.52 rad
+        if self.arm_pose not in ARM_POSES:
+            raise UnknownNameError(
+                f"unknown arm pose {self.arm_pose!r} (--arm-pose); valid: {', '.join(ARM_POSES)}"
+            )
+        # the swing's fit within SAA's range is checked against the robot (arm_trajectory)
         check_range("amplitude_rad (--amplitude-rad)", self.amplitude_rad, 0.0, 1.0, "rad")
         check_range("motion_start_s", self.motion_start_s, 0.0, 60.0, "s")
         check_range("settle_s", self.settle_s, 0.0, 60.0, "s")
@@ -71,9 +91,86 @@ def rms_peak_to_peak(t: np.ndarray, y: np.ndarray, t_from: float, period: float)
     return float(np.sqrt(np.mean(np.square(p2p))))
 
 
+def arm_trajectory(
+    config: StaticArmConfig, desc: RobotDescription
+) -> tuple[ArmTrajectory, dict[str, Any]]:
+    """Experiment A's arm reference on ``desc`` and what it swings: ``{arm_pose (the pose
+    used: paper, home or explicit), swing_centre_rad, swing_amplitude_rad}`` (SAA's [rad]).
+
+    ``paper`` and an explicit ``arm_q``: SAA follows ``c − A cos 2πf(t − t0)`` (at rest at
+    c − A when it starts; :class:`JointSine`) about the pose's centre c, after a move from home
+    to the pose over ``[0, motion_start_s]``; a swing that leaves SAA's range (0.02 rad off the
+    limits) or asks more than half its speed limit is refused. ``home``: the swing from home of
+    :func:`fit_sines` (turned or shortened to fit the robot's arm)."""
+    from quadarm.planning.arm_trajectories import (
+        FIT_MARGIN_RAD,
+        FIT_SPEED_FRACTION,
+        Approach,
+        ArmTrajectory,
+        JointSine,
+        fit_sines,
+    )
+
+    saa = 0  # the first arm joint
+    home = np.array([desc.home[j] for j in desc.arm_joints])
+    if desc.n_arm == 0:  # a robot without an arm stands still
+        return ArmTrajectory(home), {"arm_pose": "none", "swing_centre_rad": float("nan"),
+                                     "swing_amplitude_rad": 0.0}  # fmt: skip
+    f, a, t0 = config.freq_hz, config.amplitude_rad, config.motion_start_s
+    if config.arm_q:
+        if len(config.arm_q) != desc.n_arm:
+            raise ConfigError(
+                f"arm_q has {len(config.arm_q)} angles; valid: {desc.n_arm}, one per arm joint "
+                f"({', '.join(desc.arm_joints)})"
+            )
+        pose, used = np.array(config.arm_q, dtype=float), "explicit"
+    elif config.arm_pose == "paper" and desc.static_arm_pose:
+        pose, used = np.array([desc.static_arm_pose[j] for j in desc.arm_joints]), "paper"
+    else:
+        (sine,) = fit_sines((JointSine(saa, a, f, t0),), desc)
+        info = {"arm_pose": "home", "swing_centre_rad": float(home[saa] + sine.amplitude),
+                "swing_amplitude_rad": abs(sine.amplitude)}  # fmt: skip
+        return ArmTrajectory(home, (sine,)), info
+    lower = np.array([desc.limits[j].lower for j in desc.arm_joints])
+    upper = np.array([desc.limits[j].upper for j in desc.arm_joints])
+    outside = np.flatnonzero((pose < lower) | (pose > upper))
+    if outside.size:
+        j = outside[0]
+        raise ConfigError(
+            f"experiment A's arm pose puts {desc.arm_joints[j]} at {pose[j]:.3f} rad; valid: "
+            f"{lower[j]:.3f} … {upper[j]:.3f} rad"
+        )
+    c = float(pose[saa])
+    room = min(c - lower[saa], upper[saa] - c) - FIT_MARGIN_RAD
+    fast = FIT_SPEED_FRACTION * desc.limits[desc.arm_joints[saa]].velocity / (2 * np.pi * f)
+    if a > min(room, fast):
+        raise ConfigError(
+            f"amplitude_rad (--amplitude-rad) {a} rad: the SAA swing about {c:.2f} rad at {f} Hz "
+            f"leaves SAA's range {lower[saa]:.2f} … {upper[saa]:.2f} rad (less {FIT_MARGIN_RAD}) "
+            f"or half its speed limit; valid: ≤ {max(min(room, fast), 0.0):.3f} rad"
+        )
+    q_hold = pose.copy()
+    q_hold[saa] = c - a
+    approach = None
+    if not np.allclose(q_hold, home, atol=1e-9):
+        if t0 < MIN_APPROACH_S:
+            raise ConfigError(
+                f"motion_start_s {t0} s: the arm moves from home to experiment A's pose before "
+                f"the swing; valid: ≥ {MIN_APPROACH_S} s"
+            )
+        approach = Approach(tuple(home), t0)
+    info = {"arm_pose": used, "swing_centre_rad": c, "swing_amplitude_rad": a}
+    return ArmTrajectory(q_hold, (JointSine(saa, a, f, t0),), approach), info
+
+
 def static_arm_metrics(
-    config: StaticArmConfig, log: dict[str, np.ndarray], stats: LoopStats
+    config: StaticArmConfig,
+    log: dict[str, np.ndarray],
+    stats: LoopStats,
+    swing: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
+    """The run's metrics (docs/metrics.md); ``swing``: what :func:`arm_trajectory` says it
+    swings (its keys are added)."""
     t = log["t"]
     t_from = config.motion_start_s + config.settle_s
     sel = t >= t_from
@@ -82,6 +179,7 @@ def static_arm_metrics(
         "experiment": "static-arm",
         "freq_hz": config.freq_hz,
         "amplitude_rad": config.amplitude_rad,
+        **(swing or {}),
         "optimization": config.optimization,
         "com_y_rms_p2p_m": rms_peak_to_peak(t, log["com_W"][:, 1], t_from, 1.0 / config.freq_hz),
         "com_y_rms_p2p_desired_m": rms_peak_to_peak(
@@ -138,30 +236,23 @@ class StaticArm(Experiment):
     )
 
     def build(self, config: StaticArmConfig) -> Setup:
-        from quadarm.experiments.common import StandingReference, build_system, home_arm
-        from quadarm.planning.arm_trajectories import ArmTrajectory, JointSine, fit_sines
+        from quadarm.experiments.common import StandingReference, build_system, describe
 
+        arm, swing = arm_trajectory(config, describe(config.setup))  # refuses before building
         plant, robot, controller = build_system(
             config.setup, config.optimization, "tde", config.seed
         )
-        saa = 0  # the first arm joint
-        arm = ArmTrajectory(
-            home_arm(robot),
-            fit_sines(
-                (JointSine(saa, config.amplitude_rad, config.freq_hz, config.motion_start_s),),
-                plant.desc,
-            )
-            if plant.desc.n_arm  # a robot without an arm stands still
-            else (),
-        )
         reference = StandingReference(robot, plant.measure(), arm)
         label = f"static-arm {config.freq_hz} Hz {_with(config.optimization)} opt."
-        return Setup(plant, robot, controller, reference, config.duration_s, label=label)
+        return Setup(
+            plant, robot, controller, reference, config.duration_s, label=label,
+            extras={"swing": swing},
+        )  # fmt: skip
 
     def metrics(
         self, config: StaticArmConfig, log: Log, stats: LoopStats, setup: Setup
     ) -> dict[str, Any]:
-        return static_arm_metrics(config, log, stats)
+        return static_arm_metrics(config, log, stats, setup.extras.get("swing"))
 
     def figures(self, config: StaticArmConfig, log: Log, setup: Setup, out_dir: Path) -> None:
         from quadarm.report.figures import com_y_figure

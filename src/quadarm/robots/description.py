@@ -36,6 +36,16 @@ HOME_LEG = {"front": (-0.2, 0.75, -1.5), "hind": (-0.2, -0.75, 1.5)}
 #: Jacobian is well conditioned (σ_min 0.136; with WR = 0 the wrist is singular, σ_min 0.003,
 #: and eq. (20)'s inverse loses the payload's weight).
 HOME_ARM = {"saa": -1.55, "sfe": -0.5, "hr": 0.0, "efe": 1.5, "wr": 1.0, "wfe": 0.6}
+#: Arm pose of experiment A on the paper's robot (Section VI-A, Table II) [rad]: SAA is the
+#: centre of its ±A swing, the other joints are held there. Every choice and its source is in
+#: docs/experiment-a.md: the paper gives the joint (SAA) and the amplitude (0.5 rad), Table I's
+#: SAA range −1.57 … 0.52 bounds the centre of a ±0.5 rad sinusoid to −1.05 … 0.0 (0.02 rad off
+#: the limits) and says nothing else about the pose, so the held joints stay at
+#: :data:`HOME_ARM` and the centre is the one open value: calibrated on Table II's 0.7 Hz
+#: *without*-optimization cell alone (0.0144 m; ``quadarm analyze table2-sensitivity
+#: --calibrate``), it lands 0.08 rad from SAA's zero (the arm to the right side of the trunk,
+#: swinging ±29° about it).
+STATIC_ARM_POSE = {**HOME_ARM, "saa": -0.08}
 
 
 @dataclass(frozen=True)
@@ -65,6 +75,9 @@ class RobotDescription:
         source: where the description comes from.
         m_bar: the arm's documented M̄ of the time-delay controller [kg·m²] (eq. 17), or
             ``None``: derived from the model (:mod:`quadarm.control.tuning`).
+        static_arm_pose: arm joint → angle [rad] of the robot's documented experiment-A pose
+            (SAA: the centre of the swing; the others held), or empty: the experiment swings
+            SAA from the home pose (hyq-hyarm: :data:`STATIC_ARM_POSE`).
     """
 
     urdf: str
@@ -96,6 +109,7 @@ class RobotDescription:
     actuator_keys: dict[str, str] = field(default_factory=lambda: {"legs": "hyq", "arm": "hyarm"})
     source: str = "HyQ: example-robot-data; HyArm: quadarm (hyarm-parameters.md)"
     m_bar: tuple[float, ...] | None = None
+    static_arm_pose: dict[str, float] = field(default_factory=dict)
 
     def __hash__(self) -> int:  # dict fields: hash by identity of the content that matters
         return hash((self.name, self.mount, self.urdf))

@@ -27,6 +27,7 @@ from quadarm.robots.compose import Composed, compose, from_file
 from quadarm.robots.description import (
     HOME_ARM,
     HOME_LEG,
+    STATIC_ARM_POSE,
     RobotDescription,
     limits_from_tree,
 )
@@ -52,6 +53,7 @@ class RobotEntry:
     urdf: str = ""  # a composite file of example-robot-data; "" = composed by quadarm
     default_mount: str = ""  # "" = the base's front-top mount
     home: dict[str, float] = field(default_factory=dict)
+    static_arm_pose: dict[str, float] = field(default_factory=dict)  # experiment A's, if any
 
 
 def _hyq_home() -> dict[str, float]:
@@ -73,6 +75,7 @@ BUILTIN: dict[str, RobotEntry] = {
             "the paper's robot: IIT HyQ with the 6-DoF hydraulic HyArm (elbow-up)",
             default_mount="elbow-up",
             home=_hyq_home(),
+            static_arm_pose={hyarm.ARM_PREFIX + k: v for k, v in STATIC_ARM_POSE.items()},
         ),
         RobotEntry(
             "b1-z1",
@@ -190,7 +193,10 @@ def _build_file(entry: RobotEntry) -> RobotDescription:
     base, arm = BASES[entry.base], ARMS[entry.arm or ""]
     comp = from_file(entry.urdf, base, arm, entry.name)
     mount = _file_mount(comp)
-    _CACHE[key] = finish(entry.name, comp, base, arm, mount, dict(entry.home), {})
+    _CACHE[key] = finish(
+        entry.name, comp, base, arm, mount, dict(entry.home), {},
+        static_arm_pose=entry.static_arm_pose,
+    )  # fmt: skip
     return _CACHE[key]
 
 
@@ -200,7 +206,10 @@ def _build(entry: RobotEntry, mount: Mount) -> RobotDescription:
         base = BASES[entry.base]
         arm = NO_ARM if entry.arm is None else ARMS[entry.arm]
         comp = compose(base, arm, mount)
-        _CACHE[key] = finish(entry.name, comp, base, arm, mount, dict(entry.home), {})
+        _CACHE[key] = finish(
+            entry.name, comp, base, arm, mount, dict(entry.home), {},
+            static_arm_pose=entry.static_arm_pose,
+        )  # fmt: skip
     return _CACHE[key]
 
 
@@ -235,8 +244,10 @@ def finish(
     home: dict[str, float],
     overrides: dict[str, Any],
     seed_legs: dict[str, float] | None = None,
+    static_arm_pose: dict[str, float] | None = None,
 ) -> RobotDescription:
-    """Derive what the entry does not give (home pose, rating) and validate the robot."""
+    """Derive what the entry does not give (home pose, rating) and validate the robot;
+    ``static_arm_pose``: the robot's documented experiment-A arm pose (none: home)."""
     comp.tree.set("name", name.replace("+", "_").replace("-", "_"))
     urdf = _to_text(comp)
     legs = LEGS
@@ -288,6 +299,7 @@ def finish(
         arm_base_link=comp.arm_base_link,
         rated_payload_kg=rated,
         m_bar=arm.m_bar,
+        static_arm_pose=dict(static_arm_pose or {}),
         actuators={"legs": base.actuator, "arm": arm.actuator if arm.joints else "none"},
         actuator_keys={
             "legs": base.actuator_key,
