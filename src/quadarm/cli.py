@@ -36,7 +36,8 @@ class ExperimentGroup:
 
 @dataclass(frozen=True)
 class AnalyzeGroup:
-    """Offline analyses: tde-stability (the time-delay controller's stability condition)."""
+    """Offline analyses: tde-stability (the time-delay controller's stability condition),
+    table2-sensitivity (Table II's CoM-Y oscillation against experiment A's arm pose)."""
 
 
 COMMANDS: dict[str, object] = {

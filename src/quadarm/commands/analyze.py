@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Literal
 
 
@@ -52,5 +53,98 @@ class TdeStabilityCmd:
         return 0 if res["condition_holds"] else 1
 
 
+@dataclass(frozen=True)
+class Table2SensitivityCmd:
+    """Table II's CoM-Y peak to peak against experiment A's arm pose and SAA swing centre:
+    rigid trunk (the whole-body CoM over the swing, trunk held) over every centre the swing
+    fits in and over each held joint, closed-loop runs at a few centres; writes
+    table2_sensitivity.json and .png/.svg into --out (docs/experiment-a.md)."""
+
+    robot: str = "hyq-hyarm"
+    """robot: a name of `quadarm robots` (hyq-hyarm, b1-z1, anymal-kinova, BASE+ARM) or .toml"""
+    amplitude_rad: float = 0.5
+    """SAA amplitude [rad] (paper: 0.5)"""
+    freq_hz: float = 0.7
+    """frequency of the closed-loop runs [Hz]"""
+    centres: int = 43
+    """rigid-trunk centres, evenly over the range the swing fits in"""
+    closed_loop: int = 5
+    """closed-loop centres, evenly, plus the pose's own (each with and without optimization;
+    0: none)"""
+    duration_s: float = 12.0
+    """simulated time of each closed-loop run [s]"""
+    joint_samples: int = 25
+    """rigid-trunk samples of each held joint across its range"""
+    calibrate: bool = False
+    """also find the centre at which the closed-loop 0.7 Hz value without optimization equals
+    the paper's 0.0144 m (bisection, about 12 runs)"""
+    out: Path | None = None
+    """output folder (default runs/table2-sensitivity-<UTC time>)"""
+    overwrite: bool = False
+    """clear a non-empty --out first"""
+    json: bool = False
+    """print the result as JSON"""
+
+    def run(self) -> int:
+        from quadarm.analysis.table2_sensitivity import (
+            SensitivityConfig,
+            analyze,
+            calibrate_centre,
+        )
+        from quadarm.analysis.table2_sensitivity_plots import sensitivity_figure
+        from quadarm.io.results import run_dir, write_metrics
+
+        config = SensitivityConfig(
+            robot=self.robot,
+            amplitude_rad=self.amplitude_rad,
+            freq_hz=self.freq_hz,
+            centres=self.centres,
+            closed_loop=self.closed_loop,
+            duration_s=self.duration_s,
+            joint_samples=self.joint_samples,
+        )
+        out = run_dir("table2-sensitivity", self.out, self.overwrite)
+        res = analyze(config)
+        if self.calibrate:
+            res["calibration"] = calibrate_centre(
+                self.robot, duration_s=self.duration_s, amplitude_rad=self.amplitude_rad
+            )
+        write_metrics(out / "table2_sensitivity.json", res)
+        sensitivity_figure(res, out / "table2_sensitivity")
+        if self.json:
+            print(json.dumps({**res, "out_dir": str(out)}, indent=2))
+            return 0
+        saa = res["saa"]
+        pose = res["pose_rad"]
+        print(f"{res['robot']} ({res['mount']} mount), {saa} ±{res['amplitude_rad']} rad")
+        print(
+            "experiment pose: "
+            + ", ".join(f"{j} {v:.2f}" for j, v in pose.items())
+            + ("" if res["pose_is_documented"] else " (home: the robot documents none)")
+        )
+        lo, hi = res["centre_range_rad"]
+        rigid = res["rigid_by_centre"]["experiment pose"]["p2p_m"]
+        print(
+            f"rigid-trunk CoM-Y p2p over centres {lo:.2f} … {hi:.2f} rad: "
+            f"{1e3 * max(rigid):.1f} … {1e3 * min(rigid):.1f} mm"
+        )
+        for row in res["closed_loop"]:
+            print(
+                f"  closed loop {res['freq_hz']} Hz, centre {row['centre_rad']:+.3f} rad: "
+                f"without {1e3 * row['without']:.1f} mm, with {1e3 * row['with']:.1f} mm"
+            )
+        if "calibration" in res:
+            cal = res["calibration"]
+            print(
+                f"calibrated centre {cal['centre_rad']:.2f} rad: without "
+                f"{1e3 * cal['value_m']:.2f} mm (paper {1e3 * cal['target_m']:.1f} mm)"
+            )
+        print(f"written: {out}/table2_sensitivity.json, .png, .svg")
+        return 0
+
+
 #: ``quadarm analyze NAME``: dispatched by :func:`quadarm.cli.main`.
-ANALYSES: dict[str, type] = {"tde-stability": TdeStabilityCmd}
+ANALYSES: dict[str, type] = {
+    "tde-stability": TdeStabilityCmd,
+    "table2-sensitivity": Table2SensitivityCmd,
+}
