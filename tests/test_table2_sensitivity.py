@@ -82,7 +82,8 @@ def test_calibration_finds_the_crossing(monkeypatch) -> None:
 def test_the_command_writes_the_figure_and_the_numbers(tmp_path, capsys) -> None:
     out = tmp_path / "sens"
     args = ["analyze", "table2-sensitivity", "--centres", "5", "--joint-samples", "3",
-            "--closed-loop", "1", "--duration-s", "5", "--out", str(out), "--json"]  # fmt: skip
+            "--pose-samples", "20", "--closed-loop", "1", "--duration-s", "5", "--out", str(out),
+            "--json"]  # fmt: skip
     assert main(args) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["pose_rad"]["arm_saa"] == -0.08 and res["home_variant_centre_rad"] == -1.05

@@ -55,6 +55,8 @@ class SensitivityConfig:
             run with and without optimization; 0: none).
         duration_s: simulated time of each closed-loop run [s] (Table II's: 12).
         joint_samples: rigid-trunk samples of each held joint across its range.
+        pose_samples: random held poses (uniform in the joint ranges, seed 0) searched for the
+            smallest rigid-trunk value clear of the floor, at the ``home`` variant's centre.
     """
 
     robot: str = "hyq-hyarm"
@@ -64,6 +66,7 @@ class SensitivityConfig:
     closed_loop: int = 5
     duration_s: float = 12.0
     joint_samples: int = 25
+    pose_samples: int = 4000
 
     def __post_init__(self) -> None:
         check_range("amplitude_rad (--amplitude-rad)", self.amplitude_rad, 0.01, 1.0, "rad")
@@ -72,6 +75,7 @@ class SensitivityConfig:
         check_range("closed_loop (--closed-loop)", self.closed_loop, 0, 50)
         check_range("duration_s (--duration-s)", self.duration_s, 4.0, 600.0, "s")
         check_range("joint_samples (--joint-samples)", self.joint_samples, 2, 1000)
+        check_range("pose_samples (--pose-samples)", self.pose_samples, 0, 1_000_000)
 
 
 def experiment_pose(desc: RobotDescription, amplitude_rad: float) -> np.ndarray:
@@ -141,6 +145,38 @@ class RigidTrunk:
             z = min(float(r.data.oMf[f].translation[2]) for f in self._frames)
             clearance = min(clearance, z - self.floor_z)
         return float(np.ptp(ys)), float(clearance)
+
+
+def smallest_rigid(
+    rigid: RigidTrunk,
+    desc: RobotDescription,
+    centre: float,
+    amplitude: float,
+    samples: int,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """The held pose (uniform random samples in the joint ranges) with the smallest rigid-trunk
+    CoM-Y peak to peak at ``centre`` among those whose arm stays ``FLOOR_CLEARANCE_M`` above
+    the floor (screened on 9 swing samples, reported on the full swing)."""
+    lower = np.array([desc.limits[j].lower for j in desc.arm_joints])
+    upper = np.array([desc.limits[j].upper for j in desc.arm_joints])
+    rng = np.random.default_rng(seed)
+    best, best_pose = np.inf, None
+    for _ in range(samples):
+        p = rng.uniform(lower, upper)
+        v, clearance = rigid.swing(p, centre, amplitude, samples=9)
+        if clearance >= FLOOR_CLEARANCE_M and v < best:
+            best, best_pose = v, p
+    if best_pose is None:
+        return {"centre_rad": centre, "p2p_m": float("nan"), "pose_rad": None}
+    best_pose[0] = centre  # the swing's centre (the sample's own SAA angle is not used)
+    v, clearance = rigid.swing(best_pose, centre, amplitude)
+    return {
+        "centre_rad": centre,
+        "p2p_m": v,
+        "clearance_m": clearance,
+        "pose_rad": dict(zip(desc.arm_joints, best_pose.tolist(), strict=True)),
+    }
 
 
 def closed_loop_p2p(
@@ -275,6 +311,12 @@ def analyze(config: SensitivityConfig) -> dict[str, Any]:
             row["with" if opt else "without"] = float(m["com_y_rms_p2p_m"])
             row["fell_" + ("with" if opt else "without")] = bool(m["fell"])
         closed.append(row)
+    home_c = home_variant_centre(desc, a, config.freq_hz)
+    smallest = (
+        smallest_rigid(rigid, desc, float(np.clip(home_c, lo, hi)), a, config.pose_samples)
+        if config.pose_samples
+        else None
+    )
     paper = PAPER_TABLE_II.get(round(config.freq_hz, 1))
     return {
         "robot": desc.name,
@@ -285,7 +327,8 @@ def analyze(config: SensitivityConfig) -> dict[str, Any]:
         "centre_range_rad": [lo, hi],
         "pose_rad": dict(zip(joints, (float(v) for v in pose), strict=True)),
         "pose_is_documented": bool(desc.static_arm_pose),
-        "home_variant_centre_rad": home_variant_centre(desc, a, config.freq_hz),
+        "home_variant_centre_rad": home_c,
+        "smallest_rigid_at_home_centre": smallest,
         "centres_rad": centres.tolist(),
         "rigid_by_centre": by_centre,
         "rigid_by_joint": by_joint,

@@ -48,6 +48,16 @@ def sensitivity_figure(res: dict[str, Any], stem: Path) -> list[Path]:
             ms=6,
             label=f"closed loop with optimization, {res['freq_hz']} Hz",
         )
+    small = res.get("smallest_rigid_at_home_centre")
+    if small and small["pose_rad"]:
+        ax.plot(
+            small["centre_rad"],
+            1e3 * small["p2p_m"],
+            "kx",
+            ms=9,
+            mew=2,
+            label="rigid trunk, smallest over random held poses clear of the floor",
+        )
     if res["paper_without_m"] is not None:
         ax.axhline(
             1e3 * res["paper_without_m"],

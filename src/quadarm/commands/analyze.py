@@ -75,6 +75,9 @@ class Table2SensitivityCmd:
     """simulated time of each closed-loop run [s]"""
     joint_samples: int = 25
     """rigid-trunk samples of each held joint across its range"""
+    pose_samples: int = 4000
+    """random held poses searched for the smallest rigid-trunk value clear of the floor at the
+    home variant's centre (0: no search)"""
     calibrate: bool = False
     """also find the centre at which the closed-loop 0.7 Hz value without optimization equals
     the paper's 0.0144 m (bisection, about 12 runs)"""
@@ -102,6 +105,7 @@ class Table2SensitivityCmd:
             closed_loop=self.closed_loop,
             duration_s=self.duration_s,
             joint_samples=self.joint_samples,
+            pose_samples=self.pose_samples,
         )
         out = run_dir("table2-sensitivity", self.out, self.overwrite)
         res = analyze(config)
@@ -128,6 +132,15 @@ class Table2SensitivityCmd:
             f"rigid-trunk CoM-Y p2p over centres {lo:.2f} … {hi:.2f} rad: "
             f"{1e3 * max(rigid):.1f} … {1e3 * min(rigid):.1f} mm"
         )
+        small = res["smallest_rigid_at_home_centre"]
+        if small and small["pose_rad"]:
+            print(
+                f"smallest rigid-trunk p2p at the home variant's centre "
+                f"{small['centre_rad']:.2f} rad over {self.pose_samples} held poses clear of "
+                f"the floor: {1e3 * small['p2p_m']:.1f} mm ("
+                + ", ".join(f"{j} {v:.2f}" for j, v in small["pose_rad"].items())
+                + ")"
+            )
         for row in res["closed_loop"]:
             print(
                 f"  closed loop {res['freq_hz']} Hz, centre {row['centre_rad']:+.3f} rad: "
