@@ -1,7 +1,8 @@
 """What each of the platform controller's additions beyond the paper buys, on Table II and on
 walking (the ablation table of docs/experiment-a.md).
 
-    python benchmarks/ablation_platform.py [--walk-s 20] [--static-s 12] [--json out.json]
+    python benchmarks/ablation_platform.py [--walk-s 20] [--static-s 12] [--world oracle|realistic]
+        [--json out.json]
 
 The additions (each a :class:`~quadarm.control.platform.PlatformConfig` switch, on by default):
 
@@ -9,7 +10,8 @@ The additions (each a :class:`~quadarm.control.platform.PlatformConfig` switch, 
 * ``leg_gravity``: the legs' own gravity torques in eq. (7);
 * ``torque_limit_ratio``: leg torque-limit rows in the GRF QP (``None``: off).
 
-For hyq-hyarm (oracle conditions: ground-truth base state, no model error, seed 0), each
+For hyq-hyarm (``--world oracle``, the default: ground-truth base state, no model error;
+seed 0), each
 variant — all on, one off at a time, all off (the paper's controller) — runs experiment A at
 0.7 Hz with the optimization, on the paper pose (the default) and on the ``home`` variant, and
 experiment D (crawl, arm swinging, ``--walk-s`` seconds), without and with 5 kg attached at
@@ -52,8 +54,11 @@ def _run(name: str, config: Any) -> dict[str, Any]:
         return run(get_experiment(name), config, Path(tmp) / "run", progress=False)
 
 
+WORLD = "oracle"  # set by --world
+
+
 def _setup(platform: PlatformConfig | None = None) -> RobotSetup:
-    s = RobotSetup()
+    s = RobotSetup(world=WORLD)  # type: ignore[arg-type]
     s = replace(s, plant=replace(s.plant, meshes=False))
     return s if platform is None else replace(s, platform=platform)
 
@@ -63,9 +68,12 @@ def main() -> None:
     ap.add_argument("--walk-s", type=float, default=20.0)
     ap.add_argument("--static-s", type=float, default=12.0)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--world", choices=("oracle", "realistic"), default="oracle")
     a = ap.parse_args()
+    global WORLD
+    WORLD = a.world
 
-    _, base, _ = robot_configs(RobotSetup())
+    _, base, _ = robot_configs(_setup())
     poses = ("paper", "home")
     without = {
         p: _run(

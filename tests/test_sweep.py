@@ -220,7 +220,8 @@ def test_failed_run_does_not_stop_the_sweep(tmp_path: Path, capsys, monkeypatch)
 
     monkeypatch.setattr(StaticArm, "build", failing_build)
     out = tmp_path / "sweep"
-    params = ["seed=7,0", "freq_hz=2.0", "duration_s=0.6", "motion_start_s=0", "settle_s=0"]
+    params = ["seed=7,0", "freq_hz=2.0", "duration_s=0.6", "motion_start_s=0", "settle_s=0",
+              "arm_pose=home"]  # fmt: skip
     first = run_ids(parse_params(params))[0]
     with LocalCluster(
         n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",

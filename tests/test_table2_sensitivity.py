@@ -67,7 +67,16 @@ def test_calibration_finds_the_crossing(monkeypatch) -> None:
     """The bisection against a value linear in the centre (root at −0.3137 rad)."""
     calls = []
 
-    def fake(robot, pose, freq_hz, optimization, duration_s=12.0, amplitude_rad=0.5, setup=None):
+    def fake(
+        robot,
+        pose,
+        freq_hz,
+        optimization,
+        duration_s=12.0,
+        amplitude_rad=0.5,
+        setup=None,
+        world="oracle",
+    ):
         calls.append(float(pose[0]))
         return {"com_y_rms_p2p_m": 0.01 - 0.05 * (pose[0] + 0.3137)}
 

@@ -22,7 +22,7 @@ from __future__ import annotations
 import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
@@ -30,6 +30,7 @@ import pinocchio as pin
 from quadarm.errors import ConfigError, check_range
 from quadarm.experiments.common import RobotSetup, describe
 from quadarm.experiments.static_arm import PAPER_TABLE_II, StaticArmConfig
+from quadarm.experiments.world import WORLDS
 from quadarm.model.robot_model import RobotModel
 from quadarm.planning.arm_trajectories import FIT_MARGIN_RAD
 from quadarm.robots.description import RobotDescription
@@ -57,6 +58,8 @@ class SensitivityConfig:
         joint_samples: rigid-trunk samples of each held joint across its range.
         pose_samples: random held poses (uniform in the joint ranges, seed 0) searched for the
             smallest rigid-trunk value clear of the floor, at the ``home`` variant's centre.
+        world: the closed-loop runs' world (docs/worlds.md); ``oracle`` (the plant's base
+            state, no model error) is the one hyq-hyarm's centre was calibrated in.
     """
 
     robot: str = "hyq-hyarm"
@@ -67,8 +70,13 @@ class SensitivityConfig:
     duration_s: float = 12.0
     joint_samples: int = 25
     pose_samples: int = 4000
+    world: Literal["realistic", "oracle"] = "oracle"
 
     def __post_init__(self) -> None:
+        if self.world not in WORLDS:
+            raise ConfigError(
+                f"world {self.world!r} (--world) is unknown; valid: {', '.join(WORLDS)}"
+            )
         check_range("amplitude_rad (--amplitude-rad)", self.amplitude_rad, 0.01, 1.0, "rad")
         check_range("freq_hz (--freq-hz)", self.freq_hz, 0.05, 2.0, "Hz")
         check_range("centres (--centres)", self.centres, 2, 1000)
@@ -187,9 +195,10 @@ def closed_loop_p2p(
     duration_s: float = 12.0,
     amplitude_rad: float = 0.5,
     setup: RobotSetup | None = None,
+    world: str = "oracle",
 ) -> dict[str, Any]:
-    """Experiment A at ``pose`` (SAA: the centre): its metrics (``com_y_rms_p2p_m`` …); the
-    run's files go to a temporary folder."""
+    """Experiment A at ``pose`` (SAA: the centre) in ``world`` (unless ``setup`` is given): its
+    metrics (``com_y_rms_p2p_m`` …); the run's files go to a temporary folder."""
     from quadarm.experiments.runner import run
     from quadarm.experiments.static_arm import EXPERIMENT
 
@@ -199,7 +208,7 @@ def closed_loop_p2p(
         duration_s=duration_s,
         optimization=optimization,
         arm_q=tuple(float(v) for v in pose),
-        setup=setup or RobotSetup(robot=robot),
+        setup=setup or RobotSetup(robot=robot, world=world),  # type: ignore[arg-type]
     )
     config = replace(
         config, setup=replace(config.setup, plant=replace(config.setup.plant, meshes=False))
@@ -215,6 +224,7 @@ def calibrate_centre(
     duration_s: float = 12.0,
     amplitude_rad: float = 0.5,
     tol_rad: float = 0.005,
+    world: str = "oracle",
 ) -> dict[str, Any]:
     """The SAA centre [rad] (rounded to 0.01) at which the closed-loop *without*-optimization
     CoM-Y value at ``freq_hz`` equals ``target_m`` (default: Table II's 0.7 Hz cell), the held
@@ -230,7 +240,9 @@ def calibrate_centre(
         p = pose.copy()
         p[0] = c
         v = float(
-            closed_loop_p2p(robot, p, freq_hz, False, duration_s, amplitude_rad)["com_y_rms_p2p_m"]
+            closed_loop_p2p(robot, p, freq_hz, False, duration_s, amplitude_rad, world=world)[
+                "com_y_rms_p2p_m"
+            ]
         )
         evals.append((c, v))
         return v
@@ -307,7 +319,9 @@ def analyze(config: SensitivityConfig) -> dict[str, Any]:
         p[0] = float(c)
         row: dict[str, Any] = {"centre_rad": float(c)}
         for opt in (True, False):
-            m = closed_loop_p2p(config.robot, p, config.freq_hz, opt, config.duration_s, a)
+            m = closed_loop_p2p(
+                config.robot, p, config.freq_hz, opt, config.duration_s, a, world=config.world
+            )
             row["with" if opt else "without"] = float(m["com_y_rms_p2p_m"])
             row["fell_" + ("with" if opt else "without")] = bool(m["fell"])
         closed.append(row)
@@ -321,6 +335,7 @@ def analyze(config: SensitivityConfig) -> dict[str, Any]:
     return {
         "robot": desc.name,
         "mount": desc.mount.name,
+        "world": config.world,
         "amplitude_rad": a,
         "freq_hz": config.freq_hz,
         "saa": joints[0],

@@ -78,6 +78,9 @@ class Table2SensitivityCmd:
     pose_samples: int = 4000
     """random held poses searched for the smallest rigid-trunk value clear of the floor at the
     home variant's centre (0: no search)"""
+    world: Literal["realistic", "oracle"] = "oracle"
+    """the closed-loop runs' world (docs/worlds.md; hyq-hyarm's centre was calibrated in
+    oracle)"""
     calibrate: bool = False
     """also find the centre at which the closed-loop 0.7 Hz value without optimization equals
     the paper's 0.0144 m (bisection, about 12 runs)"""
@@ -106,12 +109,16 @@ class Table2SensitivityCmd:
             duration_s=self.duration_s,
             joint_samples=self.joint_samples,
             pose_samples=self.pose_samples,
+            world=self.world,
         )
         out = run_dir("table2-sensitivity", self.out, self.overwrite)
         res = analyze(config)
         if self.calibrate:
             res["calibration"] = calibrate_centre(
-                self.robot, duration_s=self.duration_s, amplitude_rad=self.amplitude_rad
+                self.robot,
+                duration_s=self.duration_s,
+                amplitude_rad=self.amplitude_rad,
+                world=self.world,
             )
         write_metrics(out / "table2_sensitivity.json", res)
         sensitivity_figure(res, out / "table2_sensitivity")
@@ -120,7 +127,10 @@ class Table2SensitivityCmd:
             return 0
         saa = res["saa"]
         pose = res["pose_rad"]
-        print(f"{res['robot']} ({res['mount']} mount), {saa} ±{res['amplitude_rad']} rad")
+        print(
+            f"{res['robot']} ({res['mount']} mount), {saa} ±{res['amplitude_rad']} rad, "
+            f"closed loop in the {res['world']} world"
+        )
         print(
             "experiment pose: "
             + ", ".join(f"{j} {v:.2f}" for j, v in pose.items())
