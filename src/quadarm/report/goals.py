@@ -194,7 +194,26 @@ def walk_goals(m: dict[str, Any], label: str) -> list[Row]:
             m["lateral_drift_m"] <= 0.1,
         ),
         _row(e, "QP failures", str(m["qp_failures"]), "—", "0", m["qp_failures"] == 0),
+        *estimator_goals(m, e),
     ]
+
+
+def estimator_goals(m: dict[str, Any], e: str) -> list[Row]:
+    """The base-state estimator's walking goals, where it ran (the realistic world): velocity
+    RMSE ≤ 0.02 m/s, horizontal drift ≤ 2 % of the distance walked, yaw drift ≤ 0.02 rad/min."""
+    if "base_velocity_rmse_mps" not in m:
+        return []
+    minutes = max(float(m.get("sim_time_s", 60.0)) / 60.0, 1e-9)
+    yaw_rate = float(m["yaw_drift_rad"]) / minutes
+    frac = float(m["base_position_drift_fraction"])
+    return [
+        _row(e, "estimator: base velocity RMSE [m/s]", _f(m["base_velocity_rmse_mps"], 4), "—",
+             "≤ 0.02", m["base_velocity_rmse_mps"] <= 0.02),
+        _row(e, "estimator: horizontal drift / distance walked", _f(frac, 3), "—", "≤ 0.02",
+             frac <= 0.02),
+        _row(e, "estimator: yaw drift [rad/min]", _f(yaw_rate, 4), "—", "≤ 0.02",
+             yaw_rate <= 0.02),
+    ]  # fmt: skip
 
 
 def workspace_goals(ws: dict[str, dict[str, Any]]) -> list[Row]:
