@@ -55,6 +55,7 @@ class LegKinematics:
         self._gravity = m.gravity  # a reference: its linear part is set per call
         self.feet_B = np.zeros((self.n_legs, 3))
         self.J = np.zeros((self.n_legs, 3, 3))
+        self.Jw = np.zeros((self.n_legs, 3, 3))  # angular Jacobians of the feet (lower legs)
         self.g_leg = np.zeros(3 * self.n_legs)
         self._cols = self.v_idx.reshape(self.n_legs, 3)
 
@@ -81,11 +82,24 @@ class LegKinematics:
         pin.computeJointJacobians(m, d, self._q)
         pin.updateFramePlacements(m, d)
         for k, f in enumerate(self.frame_ids):  # one row block per foot (4 feet)
-            self.J[k] = pin.getFrameJacobian(m, d, f, LWA)[:3, self._cols[k]]
+            Jk = pin.getFrameJacobian(m, d, f, LWA)[:, self._cols[k]]
+            self.J[k] = Jk[:3]
+            self.Jw[k] = Jk[3:]
         self._gravity.linear = g_B
         self.g_leg = pin.computeGeneralizedGravity(m, d, self._q)[self.v_idx]
         self.feet_B = np.array([d.oMf[f].translation for f in self.frame_ids])
         return self.feet_B
+
+    def foot_velocities_B(
+        self, qd_legs: np.ndarray, w_B: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Each foot's velocity relative to the trunk origin, ``ω × s_i + J_i q̇_i`` [m/s], and
+        its angular velocity, ``ω + J_ω,i q̇_i`` [rad/s] (both (n_legs, 3), trunk frame), for
+        the trunk rate ``w_B`` [rad/s] and leg rates (3·n_legs,) [rad/s], with the last
+        :meth:`update`. A foot fixed on the ground has ``−Rᵀ v``: the trunk's velocity over it."""
+        qd = np.asarray(qd_legs).reshape(self.n_legs, 3, 1)
+        v = np.cross(w_B, self.feet_B) + np.matmul(self.J, qd)[:, :, 0]
+        return v, w_B + np.matmul(self.Jw, qd)[:, :, 0]
 
     def foot_forces_B(self, tau_legs: np.ndarray) -> np.ndarray:
         """Ground reaction on each foot (n_legs, 3) in the trunk frame [N] from the leg torques
@@ -127,6 +141,7 @@ class ContactEstimator:
         n = len(desc.legs)
         self.forces_W = np.zeros((n, 3))
         self.contact = np.ones(n, dtype=bool)
+        self.foot_radius = float(desc.foot_radius)
 
     def update(
         self,
@@ -147,6 +162,38 @@ class ContactEstimator:
         self.forces_W = self.kin.foot_forces_B(tau_legs) @ R.T
         self.contact = contact_mask(stance, self.forces_W[:, 2], self.threshold_N)
         return self.contact
+
+    def foot_motion(
+        self,
+        qd_legs: np.ndarray,
+        w_B: np.ndarray,
+        R_base_to_world: np.ndarray,
+        radius_m: float,
+        creep: float,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The stance-foot model's inputs, with the last :meth:`update`.
+
+        Args:
+            qd_legs: leg joint rates (3·n_legs,) [rad/s], actuated order.
+            w_B: trunk rate (3,) [rad/s], trunk frame.
+            R_base_to_world: the trunk orientation (the estimator's).
+            radius_m: foot sphere radius [m] (0: no rolling).
+            creep: contact creep c [m/s/N] (0: none).
+
+        Returns:
+            each foot's speed relative to the trunk, ``‖ω × s_i + J_i q̇_i‖`` (n_legs,) [m/s],
+            and the velocity of its centre on the ground (n_legs, 3) [m/s], world frame:
+            rolling ``r ω_W × ẑ`` (the sphere of radius r rolls with its lower leg's rate
+            ``ω_W = R (ω + J_ω,i q̇_i)``) plus creep ``−c f_t`` (the tangential force
+            :attr:`forces_W` yields the contact).
+        """
+        R = np.asarray(R_base_to_world)
+        v_rel, w_foot = self.kin.foot_velocities_B(qd_legs, w_B)
+        w_W = w_foot @ R.T
+        drift = np.zeros_like(w_W)
+        drift[:, 0] = radius_m * w_W[:, 1] - creep * self.forces_W[:, 0]
+        drift[:, 1] = -radius_m * w_W[:, 0] - creep * self.forces_W[:, 1]
+        return np.linalg.norm(v_rel, axis=1), drift
 
 
 __all__ = ["ContactEstimator", "LegKinematics", "contact_mask"]
