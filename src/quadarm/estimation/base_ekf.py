@@ -75,6 +75,7 @@ _R, _V, _P, _D = slice(0, 3), slice(3, 6), slice(6, 9), 9
 _BG, _BA = slice(21, 24), slice(24, 27)
 _BITS = 1 << np.arange(N_FEET)  # stance pattern → integer
 _ALL = np.ones(N_FEET, dtype=bool)
+_FEET_DIAG = np.arange(_D, _D + 3 * N_FEET)  # the feet's diagonal of P
 _XYZW = np.array([1, 2, 3, 0])  # MuJoCo's w x y z → x y z w
 _dposv = lapack.dposv  # Cholesky solve of the SPD innovation covariance
 #: Maps a vector x (3,) to its skew matrix [x]× flattened (9,): ``x @ _SKEW``.
@@ -100,6 +101,9 @@ class EkfConfig:
         gyro_bias_walk: gyro bias random walk [rad/s²/√Hz].
         acc_bias_walk: accelerometer bias random walk [m/s³/√Hz].
         foot_slip: stance-foot velocity noise density [m/s/√Hz] (slip, rolling, compliance).
+        foot_slip_per_speed: growth of that density with the foot's speed relative to the
+            trunk, ``σ_d,i² = σ_d² + (k ‖ṡ_i‖)²`` [1/√Hz] (applied where
+            :meth:`InvariantEkf.propagate` is given the speeds).
         kinematics_std_m: kinematic-model error of a foot position [m].
         encoder_std_rad: encoder error std [rad] (propagated through the leg Jacobian).
         init_tilt_std_rad, init_yaw_std_rad: initial roll/pitch and yaw std [rad].
@@ -113,6 +117,7 @@ class EkfConfig:
     gyro_bias_walk: float = 1.5e-8
     acc_bias_walk: float = 1.8e-4
     foot_slip: float = 2e-3
+    foot_slip_per_speed: float = 0.3
     kinematics_std_m: float = 1e-3
     encoder_std_rad: float = 2.3e-5
     init_tilt_std_rad: float = 1e-3
@@ -296,8 +301,15 @@ class InvariantEkf:
         self._mask = int(self.contact @ _BITS)
 
     # ------------------------------------------------------------------ one tick
-    def propagate(self, imu: ImuSample) -> None:
-        """IMU step: mean (semi-implicit) and covariance (``Φ P Φᵀ + Q_d``)."""
+    def propagate(
+        self,
+        imu: ImuSample,
+        foot_speed: np.ndarray | None = None,
+        foot_drift_W: np.ndarray | None = None,
+    ) -> None:
+        """IMU step: mean (semi-implicit) and covariance (``Φ P Φᵀ + Q_d``); ``foot_speed``
+        (4,) [m/s]: each foot's speed relative to the trunk (its slip density grows with it);
+        ``foot_drift_W`` (4, 3) [m/s]: the stance feet's predicted velocity (rolling, creep)."""
         dt = imu.dt
         if dt != self._dt:
             self._set_dt(dt)
@@ -312,10 +324,16 @@ class InvariantEkf:
         P = Phi @ self.P @ Phi.T
         P[:21, :21] += self._q_gyro * (L @ L.T)  # G Q Gᵀ of the gyro noise: σ_g² L Lᵀ
         P.flat[:: DIM + 1] += self._q_diag[self._mask]  # acc, bias walks, stance-foot slip
+        k = self.config.foot_slip_per_speed
+        if foot_speed is not None and k > 0.0:
+            extra = np.where(self.contact, (k * np.asarray(foot_speed)) ** 2 * dt, 0.0)
+            P[_FEET_DIAG, _FEET_DIAG] += np.repeat(extra, 3)
         self.P = P
         # mean: v⁺ = v + dt (R f + g), p⁺ = p + dt v⁺, R⁺ = R Exp(ω dt)
         T[0] += R @ ((imu.acc_B - b[3:]) * dt) + self._g_dt
         T[1] += dt * T[0]
+        if foot_drift_W is not None:
+            T[2:] += np.where(self.contact[:, None], foot_drift_W * dt, 0.0)
         mujoco.mju_quatIntegrate(self._quat, imu.gyro_B - b[:3], dt)
         mujoco.mju_quat2Mat(self._R_flat, self._quat)
 
