@@ -29,10 +29,13 @@ import numpy as np
 
 from quadarm.errors import check_range
 from quadarm.estimation.base_ekf import EkfConfig, InvariantEkf
+from quadarm.estimation.ekf_kernel import FastTick, leg_chains
 from quadarm.estimation.legs import ContactEstimator
 from quadarm.interfaces import ImuMeasurement, Measurement
 from quadarm.sim.plant import Plant
 from quadarm.sim.sensors import RealSensorConfig, RealSensors
+
+_ALL = np.ones(4, dtype=bool)
 
 
 @dataclass(frozen=True)
@@ -47,15 +50,25 @@ class SensingConfig:
         force_contact: confirm the schedule's stance with the foot force (``False``: the
             schedule alone).
         contact_fraction: force threshold as a fraction of a foot's share of the weight.
+        rolling: the stance feet's centres move as their spheres roll with the lower legs
+            (:meth:`~quadarm.estimation.legs.ContactEstimator.foot_motion`).
+        foot_creep: velocity of a stance foot per newton of tangential force [m/s/N] (the
+            plant's soft contacts creep; 0: none). The default was measured on the plant's floor.
+        fast: run the compiled per-tick kernel (:mod:`quadarm.estimation.ekf_kernel`);
+            ``False``: the NumPy/Pinocchio reference it is tested against.
     """
 
     sensors: RealSensorConfig = field(default_factory=RealSensorConfig)
     ekf: EkfConfig | None = None
     force_contact: bool = True
     contact_fraction: float = 0.1
+    rolling: bool = True
+    foot_creep: float = 4e-4
+    fast: bool = True
 
     def __post_init__(self) -> None:
         check_range("sensing.contact_fraction", self.contact_fraction, 0.0, 1.0)
+        check_range("sensing.foot_creep", self.foot_creep, 0.0, 0.1, "m/s/N")
 
 
 class EstimatedSensing:
@@ -78,17 +91,28 @@ class EstimatedSensing:
         self.n_leg_joints = plant.desc.n_leg_joints
         self.contact = np.ones(len(plant.desc.legs), dtype=bool)
         self.last: ImuMeasurement | None = None
+        self._kernel: FastTick | None = None
+        chain = leg_chains(self.contact_estimator.kin) if cfg.fast else None
+        if chain is not None:
+            radius = self.contact_estimator.foot_radius if cfg.rolling else 0.0
+            self._kernel = FastTick(
+                self.ekf, self.contact_estimator, chain, cfg.force_contact, radius, cfg.foot_creep
+            )
 
     def reset(self, plant: Plant) -> Measurement:
         """Start sensors and estimator at the plant's current state; the first measurement."""
         self.sensors.reset(plant)
         raw = self.sensors.measure(plant)
         gt = plant.ground_truth()
+        return self.start(raw, gt.R_base_to_world, plant.data.qvel[:3], gt.p_base_W)
+
+    def start(
+        self, raw: ImuMeasurement, R: np.ndarray, v: np.ndarray, p: np.ndarray
+    ) -> Measurement:
+        """Start the estimator (not the sensors) from the reading ``raw`` at the base pose
+        ``R``, velocity ``v`` [m/s] and position ``p`` [m] (world frame); the estimate."""
         start = replace(
-            raw,
-            p_base_W=gt.p_base_W,
-            R_base_to_world=gt.R_base_to_world,
-            v_base_W=plant.data.qvel[:3].copy(),
+            raw, p_base_W=np.array(p), R_base_to_world=np.array(R), v_base_W=np.array(v)
         )
         self.ekf.reset(start)
         self.contact[:] = True
@@ -98,22 +122,29 @@ class EstimatedSensing:
     def measure(self, plant: Plant, stance: np.ndarray | None = None) -> Measurement:
         """One tick: read the sensors, decide the contacts, run the EKF; the estimated
         measurement. ``stance``: the schedule's stance flags (``None``: all feet)."""
-        raw = self.sensors.measure(plant)
+        return self.update(self.sensors.measure(plant), stance)
+
+    def update(self, raw: ImuMeasurement, stance: np.ndarray | None = None) -> Measurement:
+        """The estimator's part of :meth:`measure` for a reading ``raw`` already taken (replays
+        of recorded readings, benchmarks)."""
         self.last = raw
-        sched = np.ones_like(self.contact) if stance is None else np.asarray(stance, dtype=bool)
-        if self.config.force_contact:
-            n = self.n_leg_joints
-            self.contact = self.contact_estimator.update(raw.q[:n], raw.tau[:n], self.ekf.R, sched)
-        else:
-            self.contact = sched.copy()
-        self.ekf.propagate(raw.imu)
-        feet = (
-            self.contact_estimator.kin.feet_B  # computed by the contact estimator this tick
-            if self.config.force_contact
-            else self.ekf.legs.feet(raw.q[: self.n_leg_joints])
-        )
-        self.ekf.correct(feet, self.contact)
+        sched = _ALL if stance is None else np.asarray(stance, dtype=bool)
+        if self._kernel is not None:
+            return self._kernel.step(raw, sched, self.contact)
+        self._update_reference(raw, sched)
         return self.ekf.estimate(raw)
+
+    def _update_reference(self, raw: ImuMeasurement, sched: np.ndarray) -> None:
+        """The NumPy/Pinocchio implementation of one tick (the fast kernel's reference)."""
+        n = self.n_leg_joints
+        ce, ekf, cfg = self.contact_estimator, self.ekf, self.config
+        contact = ce.update(raw.q[:n], raw.tau[:n], ekf.R, sched)  # kinematics and forces
+        self.contact[:] = contact if cfg.force_contact else sched
+        w = raw.imu.gyro_B - ekf.b[:3]
+        radius = ce.foot_radius if cfg.rolling else 0.0
+        speed, drift = ce.foot_motion(raw.qd[:n], w, ekf.R, radius, cfg.foot_creep)
+        ekf.propagate(raw.imu, speed, drift)
+        ekf.correct(ce.kin.feet_B, self.contact)
 
 
 def make_estimated_sensing(plant: Plant, config: SensingConfig | None = None) -> EstimatedSensing:
