@@ -4,11 +4,20 @@
 
 A standing HyQ + HyArm (platform + TDE controllers on ground truth) is settled for 0.5 s; then
 ``ticks`` sensor readings (HyQ's sensors: KVH IMU, 80 000-count encoders, torque noise) are
-recorded with the schedule's stance (all feet). Each figure is the median over ``repeats``
-passes of the time per tick of: ``InvariantEkf.update`` on the recorded readings (leg FK
-included: the estimator's whole cost), its parts (``propagate``, leg FK, ``correct``,
-``estimate``), ``RealSensors.measure`` and ``ContactEstimator.update`` (leg Jacobians, gravity
-torques and foot forces).
+recorded with the schedule's stance (all feet: four measured feet, the correction's largest
+case). Each figure is the median over ``repeats`` passes of the time per tick of:
+
+* ``sensing_fast_us``: :meth:`EstimatedSensing.update` with the compiled kernel — the
+  estimator's whole per-tick cost, ``EstimatedSensing.measure`` minus ``RealSensors.measure``
+  (kinematics, contact, foot model, propagate, correct, the output ``Measurement``; the goal is
+  ≤ 20 µs);
+* ``sensing_reference_us``: the same with the NumPy/Pinocchio reference (``fast=False``);
+* the reference's parts: ``InvariantEkf.update`` (leg FK + propagate + correct + estimate),
+  ``propagate``, leg FK, ``correct``, ``estimate``, ``ContactEstimator.update`` (leg Jacobians,
+  gravity torques and foot forces), and ``RealSensors.measure``.
+
+The first call of the kernel loads (or, after a change, compiles) it: one warm-up pass runs
+before the timed ones.
 """
 
 from __future__ import annotations
@@ -25,6 +34,7 @@ from quadarm.estimation.base_ekf import EkfConfig, InvariantEkf
 from quadarm.estimation.legs import ContactEstimator
 from quadarm.experiments.common import RobotSetup, StandingReference, build_system, home_arm
 from quadarm.planning.arm_trajectories import ArmTrajectory
+from quadarm.sim.sensing import SensingConfig, make_estimated_sensing
 from quadarm.sim.sensors import RealSensors
 
 
@@ -76,6 +86,14 @@ def main() -> None:
 
     reset()
     res: dict[str, float] = {}
+    for fast in (True, False):
+        sensing = make_estimated_sensing(plant, SensingConfig(fast=fast))
+        sensing.start(start, gt.R_base_to_world, np.zeros(3), gt.p_base_W)
+        for m in raws[:10]:  # warm-up: loads the compiled kernel
+            sensing.update(m, stance)
+        sensing.start(start, gt.R_base_to_world, np.zeros(3), gt.p_base_W)
+        key = "sensing_fast_us" if fast else "sensing_reference_us"
+        res[key] = _median_us(lambda m, s=sensing: s.update(m, stance), raws, a.repeats)
     res["ekf_update_us"] = _median_us(lambda m: ekf.update(m, stance), raws, a.repeats)
     reset()
     res["propagate_us"] = _median_us(lambda m: ekf.propagate(m.imu), raws, a.repeats)
