@@ -20,10 +20,14 @@ Error: ``η = X̂ X⁻¹ ≈ exp(ξ)``, ``ξ = (ξ_R, ξ_v, ξ_p, ξ_d1 … ξ_d
 ``ζ = b̂ − b`` (6); covariance P (27×27) of ``(ξ, ζ)``.
 
 Process (H20 eqs. 19–22, 40–41): ``Ṙ = R[ω̃ − b_g − n_g]×``, ``v̇ = R(ã − b_a − n_a) + g``,
-``ṗ = v``, ``ḋ_i = R n_d,i`` (stance foot slip), ``ḃ = n_b`` (random walk). The mean is
+``ṗ = v``, ``ḋ_i = u_i + R n_d,i`` (stance foot slip), ``ḃ = n_b`` (random walk). ``u_i`` is a
+known input, zero in H20: the velocity of the measured point of a stance foot that rolls (the
+centre of a foot sphere rolling with its lower leg,
+:meth:`~quadarm.estimation.legs.ContactEstimator.foot_motion`, ≲ 2 cm/s). The mean is
 propagated with the semi-implicit step of the plant's integrator,
 
-    v⁺ = v + dt (R (ã − b_a) + g),   p⁺ = p + dt v⁺,   R⁺ = R Exp((ω̃ − b_g) dt),
+    v⁺ = v + dt (R (ã − b_a) + g),   p⁺ = p + dt v⁺,   d_i⁺ = d_i + dt u_i,
+    R⁺ = R Exp((ω̃ − b_g) dt),
 
 (with the IMU sample of :class:`~quadarm.interfaces.ImuSample`: ``ã`` the step's mean specific
 force, ``ω̃`` the rate it turned with). The error dynamics ``d/dt (ξ, ζ) = A (ξ, ζ) + G w`` have
@@ -32,7 +36,9 @@ force, ``ω̃`` the rate it turned with). The error dynamics ``d/dt (ξ, ζ) = A
     A = [[A₀, −L R̂, −E_v R̂], [0, 0, 0]],   A₀: ξ̇_v = [g]× ξ_R, ξ̇_p = ξ_v,
     L = [I; [v̂]×; [p̂]×; [d̂_1]×; …; [d̂_4]×]   (21×3),  E_v selects the ξ_v rows,
 
-i.e. the bias columns are ``−Ad_X̂`` applied to the bias (H20 eq. 41), and the noise enters
+i.e. the bias columns are ``−Ad_X̂`` applied to the bias (H20 eq. 41); ``u_i`` computed with R̂
+adds ``ξ̇_d,i = [u_i]× ξ_R`` to the error dynamics, ≲ 2e-5 m/s per mrad of orientation error,
+left out so that A₀ stays constant. The noise enters
 through ``Ad_X̂``: ``G Q Gᵀ`` is ``σ_g² L Lᵀ`` plus ``σ_a² I`` on ξ_v and ``σ_d² I`` on the stance
 feet (isotropic noises are unchanged by R̂). Discretised: ``Φ = exp(A₀ dt)`` exactly for the
 constant block (``[g]× dt`` and ``½[g]× dt²``), first order for the bias columns, and
@@ -75,7 +81,6 @@ _R, _V, _P, _D = slice(0, 3), slice(3, 6), slice(6, 9), 9
 _BG, _BA = slice(21, 24), slice(24, 27)
 _BITS = 1 << np.arange(N_FEET)  # stance pattern → integer
 _ALL = np.ones(N_FEET, dtype=bool)
-_FEET_DIAG = np.arange(_D, _D + 3 * N_FEET)  # the feet's diagonal of P
 _XYZW = np.array([1, 2, 3, 0])  # MuJoCo's w x y z → x y z w
 _dposv = lapack.dposv  # Cholesky solve of the SPD innovation covariance
 #: Maps a vector x (3,) to its skew matrix [x]× flattened (9,): ``x @ _SKEW``.
@@ -101,9 +106,6 @@ class EkfConfig:
         gyro_bias_walk: gyro bias random walk [rad/s²/√Hz].
         acc_bias_walk: accelerometer bias random walk [m/s³/√Hz].
         foot_slip: stance-foot velocity noise density [m/s/√Hz] (slip, rolling, compliance).
-        foot_slip_per_speed: growth of that density with the foot's speed relative to the
-            trunk, ``σ_d,i² = σ_d² + (k ‖ṡ_i‖)²`` [1/√Hz] (applied where
-            :meth:`InvariantEkf.propagate` is given the speeds).
         kinematics_std_m: kinematic-model error of a foot position [m].
         encoder_std_rad: encoder error std [rad] (propagated through the leg Jacobian).
         init_tilt_std_rad, init_yaw_std_rad: initial roll/pitch and yaw std [rad].
@@ -117,7 +119,6 @@ class EkfConfig:
     gyro_bias_walk: float = 1.5e-8
     acc_bias_walk: float = 1.8e-4
     foot_slip: float = 2e-3
-    foot_slip_per_speed: float = 0.3
     kinematics_std_m: float = 1e-3
     encoder_std_rad: float = 2.3e-5
     init_tilt_std_rad: float = 1e-3
@@ -301,15 +302,11 @@ class InvariantEkf:
         self._mask = int(self.contact @ _BITS)
 
     # ------------------------------------------------------------------ one tick
-    def propagate(
-        self,
-        imu: ImuSample,
-        foot_speed: np.ndarray | None = None,
-        foot_drift_W: np.ndarray | None = None,
-    ) -> None:
-        """IMU step: mean (semi-implicit) and covariance (``Φ P Φᵀ + Q_d``); ``foot_speed``
-        (4,) [m/s]: each foot's speed relative to the trunk (its slip density grows with it);
-        ``foot_drift_W`` (4, 3) [m/s]: the stance feet's predicted velocity (rolling, creep)."""
+    def propagate(self, imu: ImuSample, foot_drift_W: np.ndarray | None = None) -> None:
+        """IMU step: mean (semi-implicit) and covariance (``Φ P Φᵀ + Q_d``); ``foot_drift_W``
+        (4, 3) [m/s]: the stance feet's predicted velocity (world frame; e.g. the foot
+        sphere's rolling, :meth:`~quadarm.estimation.legs.ContactEstimator.foot_motion`), the
+        mean of ``ḋ_i`` (None: 0)."""
         dt = imu.dt
         if dt != self._dt:
             self._set_dt(dt)
@@ -324,10 +321,6 @@ class InvariantEkf:
         P = Phi @ self.P @ Phi.T
         P[:21, :21] += self._q_gyro * (L @ L.T)  # G Q Gᵀ of the gyro noise: σ_g² L Lᵀ
         P.flat[:: DIM + 1] += self._q_diag[self._mask]  # acc, bias walks, stance-foot slip
-        k = self.config.foot_slip_per_speed
-        if foot_speed is not None and k > 0.0:
-            extra = np.where(self.contact, (k * np.asarray(foot_speed)) ** 2 * dt, 0.0)
-            P[_FEET_DIAG, _FEET_DIAG] += np.repeat(extra, 3)
         self.P = P
         # mean: v⁺ = v + dt (R f + g), p⁺ = p + dt v⁺, R⁺ = R Exp(ω dt)
         T[0] += R @ ((imu.acc_B - b[3:]) * dt) + self._g_dt

@@ -2,13 +2,13 @@
 
 :meth:`quadarm.sim.sensing.EstimatedSensing.update` does, per tick, with NumPy and Pinocchio:
 leg kinematics (feet, Jacobians, gravity torques: :class:`~quadarm.estimation.legs.LegKinematics`),
-foot forces and contact (:class:`~quadarm.estimation.legs.ContactEstimator`), the stance-foot
-model (speed relative to the trunk, rolling, creep), then
+foot forces and contact (:class:`~quadarm.estimation.legs.ContactEstimator`), the stance feet's
+motion (velocity over the ground for the slide check, the rolling of the foot spheres), then
 :meth:`~quadarm.estimation.base_ekf.InvariantEkf.propagate` and ``correct``. That is ≈ 60 small
 NumPy/LAPACK/Pinocchio calls (≈ 90 µs). :class:`FastTick` does the same arithmetic in one
 Numba function on the EKF's own arrays (``T``, ``b``, ``P``, quaternion, R, contact: updated in
 place, so the reference object stays the state's owner and its diagnostics, reset and estimate
-work unchanged). It is tested against the reference to 1e-9 (``tests/test_sensing_fast.py``).
+work unchanged). It is tested against the reference to 1e-9 (``tests/test_sensing.py``).
 
 What is the same and what is arranged differently (the mathematics is the reference's):
 
@@ -21,11 +21,12 @@ What is the same and what is arranged differently (the mathematics is the refere
   columns (``[g]× dt``, ``½[g]× dt²``, ``I dt``, ``−L R̂ dt``, ``−R̂ dt``), so
   ``M = P + N P`` and ``M + M Nᵀ`` touch only those 3×3 blocks (≈ 5 k multiply-adds instead of
   the dense 2 × 27³), in place (rows, then columns, from the last to the first);
-* the correction: ``P Hᵀ`` is differences of P's columns (H has only ±I blocks); with the
-  Cholesky factor ``S = C Cᵀ`` of the innovation covariance (at most 12×12, as LAPACK's
-  ``dposv`` in the reference) and ``Y = C⁻¹ [H P, z]``, ``K H P = Yᵀ Y`` (computed as a
-  symmetric product) and ``δ = K z = Yᵀ (C⁻¹ z)`` — the reference's ``P Hᵀ S⁻¹ [H P, z]``
-  regrouped;
+* the correction: the reference solves all measured feet at once (``S`` up to 12×12, LAPACK's
+  ``dposv``); the kernel takes them one after the other, which gives the same posterior
+  because their noises are independent (the second foot's innovation is corrected by the
+  first's ``H δ``; all innovations are formed at the prior, as in the batch). Per foot
+  ``P Hᵀ`` is a difference of P's columns (H has only ±I blocks), ``S = C Cᵀ`` is 3×3, and
+  with ``Y = C⁻¹ (P Hᵀ)ᵀ``: ``P ← P − Yᵀ Y`` (a symmetric product) and ``δ ← δ + Yᵀ C⁻¹ z'``;
 * the quaternion steps repeat MuJoCo's ``mju_quatIntegrate`` / ``mju_quat2Mat``.
 """
 
@@ -42,7 +43,7 @@ from quadarm.estimation.legs import GRAVITY_W, ContactEstimator, LegKinematics
 from quadarm.interfaces import ImuMeasurement, Measurement
 
 # parameter vector
-_THR, _FORCE, _RADIUS, _CREEP, _KSLIP, _ACC2, _BG2, _BA2, _SLIP2, _GYR2, _SIG = range(11)
+_THR, _FORCE, _RADIUS, _SLIDE, _ACC2, _BG2, _BA2, _SLIP2, _GYR2, _SIG = range(10)
 N_PARAMS = _SIG + N_FEET
 _MINVAL = 1e-15  # MuJoCo's mjMINVAL
 
@@ -248,7 +249,7 @@ def _solve3t(J, r, out):
 
 
 @nb.njit(cache=True)
-def _propagate(T, b, P, quat, Rf, cont, gyro, acc, dt, speed, drift, prm):
+def _propagate(T, b, P, quat, Rf, cont, gyro, acc, dt, drift, prm):
     """InvariantEkf.propagate with the foot model inputs (the reference's arithmetic)."""
     R = Rf.reshape(3, 3)
     g = -9.81
@@ -311,15 +312,10 @@ def _propagate(T, b, P, quat, Rf, cont, gyro, acc, dt, speed, drift, prm):
         P[3 + a, 3 + a] += prm[_ACC2] * dt
         P[21 + a, 21 + a] += prm[_BG2] * dt
         P[24 + a, 24 + a] += prm[_BA2] * dt
-    kslip = prm[_KSLIP]
     for f in range(4):
         if cont[f]:
-            extra = (kslip * speed[f]) ** 2 * dt
             for a in range(3):
                 P[9 + 3 * f + a, 9 + 3 * f + a] += prm[_SLIP2] * dt
-            if kslip > 0.0:
-                for a in range(3):
-                    P[9 + 3 * f + a, 9 + 3 * f + a] += extra
     # mean: v⁺ = v + dt (R f + g), p⁺ = p + dt v⁺, d⁺ = d + dt u, R⁺ = R Exp(ω dt)
     f0 = (acc[0] - b[3]) * dt
     f1 = (acc[1] - b[4]) * dt
@@ -341,7 +337,7 @@ def _propagate(T, b, P, quat, Rf, cont, gyro, acc, dt, speed, drift, prm):
 
 
 @nb.njit(cache=True)
-def _correct(T, b, P, quat, Rf, cont, c, feet, prm, Yt):
+def _correct(T, b, P, quat, Rf, cont, c, feet, prm):
     """InvariantEkf.correct (touchdowns, then the batch update of the measured feet)."""
     R = Rf.reshape(3, 3)
     measured = np.zeros(4, dtype=np.bool_)
@@ -380,60 +376,58 @@ def _correct(T, b, P, quat, Rf, cont, c, feet, prm, Yt):
             m += 1
     if m == 0:
         return
-    n = 3 * m
-    # Yt[:27] = (P Hᵀ) (27 × n): columns ξ_p − ξ_d,i; Yt[27] = z
-    for r in range(m):
-        col = 9 + 3 * idx[r]
-        for i in range(DIM):
-            for a in range(3):
-                Yt[i, 3 * r + a] = P[i, 6 + a] - P[i, col + a]
+    # innovations at the prior: z_i = R̂ s̃_i − (d̂_i − p̂)
+    z = np.empty((4, 3))
     for r in range(m):
         f = idx[r]
         for a in range(3):
             zi = feet[f, 0] * R[a, 0] + feet[f, 1] * R[a, 1] + feet[f, 2] * R[a, 2]
             zi -= T[2 + f, a]
             zi += T[1, a]
-            Yt[DIM, 3 * r + a] = zi
-    # S = H P Hᵀ + σ_s² I, factorised S = C Cᵀ (lower)
-    S = np.empty((n, n))
-    for r in range(m):
-        row = 9 + 3 * idx[r]
-        for a in range(3):
-            for k in range(n):
-                S[3 * r + a, k] = Yt[6 + a, k] - Yt[row + a, k]
-            S[3 * r + a, 3 * r + a] += prm[_SIG + idx[r]]
-    C = np.zeros((n, n))
-    for i in range(n):
-        for j in range(i + 1):
-            s = S[i, j]
-            for k in range(j):
-                s -= C[i, k] * C[j, k]
-            if i == j:
-                if s <= 0.0:
-                    raise ValueError("innovation covariance not positive")
-                C[i, i] = math.sqrt(s)
-            else:
-                C[i, j] = s / C[j, j]
-    # Yt ← (C⁻¹ [H P, z])ᵀ; then K H P = P Hᵀ S⁻¹ H P = Ytᵀ Yt and δ = K z = Yt[:27] · Yt[27]
-    for j in range(DIM + 1):
-        for i in range(n):
-            s = Yt[j, i]
-            for k in range(i):
-                s -= C[i, k] * Yt[j, k]
-            Yt[j, i] = s / C[i, i]
+            z[r, a] = zi
+    # one foot after the other (independent noises: the batch update's result): with
+    # U = P H_iᵀ (ξ_p's columns − ξ_d,i's), S = H_i U + σ_s² I = C Cᵀ and Y = C⁻¹ Uᵀ:
+    # P ← P − Yᵀ Y, δ ← δ + Yᵀ C⁻¹ (z_i − H_i δ)
     delta = np.zeros(DIM)
-    for i in range(DIM):
-        s = 0.0
-        for k in range(n):
-            s += Yt[i, k] * Yt[DIM, k]
-        delta[i] = s
-        for j in range(i, DIM):
-            s = 0.0
-            for k in range(n):
-                s += Yt[i, k] * Yt[j, k]
-            P[i, j] -= s
-            if j != i:
-                P[j, i] = P[i, j]
+    U = np.empty((DIM, 3))
+    Y = np.empty((3, DIM))
+    C = np.empty((3, 3))
+    y = np.empty(3)
+    for r in range(m):
+        f = idx[r]
+        col = 9 + 3 * f
+        for i in range(DIM):
+            for a in range(3):
+                U[i, a] = P[i, 6 + a] - P[i, col + a]
+        for a in range(3):
+            for e in range(a + 1):  # Cholesky of S (lower triangle)
+                s = U[6 + a, e] - U[col + a, e] + (prm[_SIG + f] if a == e else 0.0)
+                for k in range(e):
+                    s -= C[a, k] * C[e, k]
+                if a == e:
+                    if s <= 0.0:
+                        raise ValueError("innovation covariance not positive")
+                    C[a, a] = math.sqrt(s)
+                else:
+                    C[a, e] = s / C[e, e]
+        for a in range(3):
+            s = z[r, a] - (delta[6 + a] - delta[col + a])
+            for k in range(a):
+                s -= C[a, k] * y[k]
+            y[a] = s / C[a, a]
+        for i in range(DIM):
+            for a in range(3):
+                s = U[i, a]
+                for k in range(a):
+                    s -= C[a, k] * Y[k, i]
+                Y[a, i] = s / C[a, a]
+        for i in range(DIM):
+            y0, y1, y2 = Y[0, i], Y[1, i], Y[2, i]
+            delta[i] += y0 * y[0] + y1 * y[1] + y2 * y[2]
+            for j in range(i, DIM):
+                P[i, j] -= y0 * Y[0, j] + y1 * Y[1, j] + y2 * Y[2, j]
+                if j != i:
+                    P[j, i] = P[i, j]
     # X̂ ← exp(−δ_ξ) X̂
     R0 = R.copy()
     v = np.empty(3)
@@ -463,9 +457,7 @@ def _correct(T, b, P, quat, Rf, cont, c, feet, prm, Yt):
 
 
 @nb.njit(cache=True)
-def tick(
-    q, qd, tau, gyro, acc, w_meas, dt, sched, T, b, P, quat, Rf, cont, out_c, out, chain, prm, work
-):
+def tick(q, qd, tau, gyro, acc, w_meas, dt, sched, T, b, P, quat, Rf, cont, out_c, out, chain, prm):
     """One estimator tick (see the module docstring); the state arrays are updated in place,
     ``out_c`` receives the contact used and ``out`` (22,) the estimate: p, quaternion (x y z w),
     R (row-major), v, and the bias-corrected rate ``w_meas − b̂_g``."""
@@ -489,33 +481,44 @@ def tick(
         for i in range(3):
             fW[f, i] = -(R[i, 0] * fB[0] + R[i, 1] * fB[1] + R[i, 2] * fB[2])
         out_c[f] = sched[f] and (prm[_FORCE] == 0.0 or fW[f, 2] >= prm[_THR])
-    # the stance-foot model: speed relative to the trunk, rolling and creep
+    # the stance feet's motion: velocity over the ground, rolling; the slide check
     w = np.empty(3)
     for i in range(3):
         w[i] = gyro[i] - b[i]
-    speed = np.empty(4)
     drift = np.zeros((4, 3))
+    slide = np.zeros(4, dtype=np.bool_)
     ws = np.empty(3)
     wW = np.empty(3)
+    vr = np.empty(3)
     for f in range(4):
-        v0 = w[1] * feet[f, 2] - w[2] * feet[f, 1]
-        v1 = w[2] * feet[f, 0] - w[0] * feet[f, 2]
-        v2 = w[0] * feet[f, 1] - w[1] * feet[f, 0]
-        for k in range(3):
-            v0 += J[f, 0, k] * qd[3 * f + k]
-            v1 += J[f, 1, k] * qd[3 * f + k]
-            v2 += J[f, 2, k] * qd[3 * f + k]
-        speed[f] = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+        vr[0] = w[1] * feet[f, 2] - w[2] * feet[f, 1]
+        vr[1] = w[2] * feet[f, 0] - w[0] * feet[f, 2]
+        vr[2] = w[0] * feet[f, 1] - w[1] * feet[f, 0]
         for i in range(3):
+            for k in range(3):
+                vr[i] += J[f, i, k] * qd[3 * f + k]
             ws[i] = w[i] + (
                 Jw[f, i, 0] * qd[3 * f] + Jw[f, i, 1] * qd[3 * f + 1] + Jw[f, i, 2] * qd[3 * f + 2]
             )
         for i in range(3):
             wW[i] = ws[0] * R[i, 0] + ws[1] * R[i, 1] + ws[2] * R[i, 2]
-        drift[f, 0] = prm[_RADIUS] * wW[1] - prm[_CREEP] * fW[f, 0]
-        drift[f, 1] = -prm[_RADIUS] * wW[0] - prm[_CREEP] * fW[f, 1]
-    _propagate(T, b, P, quat, Rf, cont, gyro, acc, dt, speed, drift, prm)
-    _correct(T, b, P, quat, Rf, cont, out_c, feet, prm, work)
+        drift[f, 0] = prm[_RADIUS] * wW[1]
+        drift[f, 1] = -prm[_RADIUS] * wW[0]
+        s2 = 0.0
+        for i in range(3):  # v̂ + R̂ v_rel − rolling
+            e = T[0, i] + (vr[0] * R[i, 0] + vr[1] * R[i, 1] + vr[2] * R[i, 2]) - drift[f, i]
+            s2 += e * e
+        slide[f] = math.sqrt(s2) > prm[_SLIDE]
+    if prm[_SLIDE] > 0.0:
+        keep = False  # drop the sliding feet unless every foot in contact slides
+        for f in range(4):
+            if out_c[f] and not slide[f]:
+                keep = True
+        if keep:
+            for f in range(4):
+                out_c[f] = out_c[f] and not slide[f]
+    _propagate(T, b, P, quat, Rf, cont, gyro, acc, dt, drift, prm)
+    _correct(T, b, P, quat, Rf, cont, out_c, feet, prm)
     for i in range(3):
         out[i] = T[1, i]
         out[16 + i] = T[0, i]
@@ -533,7 +536,10 @@ class FastTick:
         ekf: the filter whose state is advanced (it keeps owning it: reset it as usual).
         contact: the contact estimator (threshold, kinematic model).
         chain: :func:`leg_chains` of its kinematics.
-        force_contact, radius_m, creep: as in :class:`~quadarm.sim.sensing.SensingConfig`.
+        force_contact: confirm the schedule with the foot force.
+        radius_m: foot radius for the rolling (0: none).
+        slide_mps: the slide check's speed (0: none), as in
+            :class:`~quadarm.sim.sensing.SensingConfig`.
     """
 
     def __init__(
@@ -543,7 +549,7 @@ class FastTick:
         chain: np.ndarray,
         force_contact: bool,
         radius_m: float,
-        creep: float,
+        slide_mps: float,
     ) -> None:
         if not np.array_equal(GRAVITY_W, [0.0, 0.0, -9.81]):
             raise AssertionError("the kernel assumes gravity (0, 0, −9.81)")
@@ -554,8 +560,7 @@ class FastTick:
         prm[_THR] = contact.threshold_N
         prm[_FORCE] = 1.0 if force_contact else 0.0
         prm[_RADIUS] = radius_m
-        prm[_CREEP] = creep
-        prm[_KSLIP] = cfg.foot_slip_per_speed
+        prm[_SLIDE] = slide_mps
         prm[_ACC2] = cfg.acc_noise**2
         prm[_BG2] = cfg.gyro_bias_walk**2
         prm[_BA2] = cfg.acc_bias_walk**2
@@ -564,7 +569,6 @@ class FastTick:
         self.prm = prm
         self._sigma: np.ndarray | None = None
         self.out = np.zeros(22)
-        self.work = np.zeros((DIM + 1, 3 * N_FEET))  # (P Hᵀ; z) of the correction
 
     def step(self, raw: ImuMeasurement, sched: np.ndarray, out_contact: np.ndarray) -> Measurement:
         """One tick on the reading ``raw`` with the schedule's stance ``sched`` (4,) bool; the
@@ -578,7 +582,7 @@ class FastTick:
             tick(
                 raw.q, raw.qd, raw.tau, imu.gyro_B, imu.acc_B, raw.w_base_B, imu.dt, sched,
                 ekf.T, ekf.b, ekf.P, ekf._quat, ekf._R_flat, ekf.contact, out_contact, self.out,
-                self.chain, self.prm, self.work,
+                self.chain, self.prm,
             )  # fmt: skip
         except ValueError as exc:  # the Cholesky factorisation's refusal
             raise SolverError(f"FastTick: {exc}") from exc

@@ -164,36 +164,31 @@ class ContactEstimator:
         return self.contact
 
     def foot_motion(
-        self,
-        qd_legs: np.ndarray,
-        w_B: np.ndarray,
-        R_base_to_world: np.ndarray,
-        radius_m: float,
-        creep: float,
+        self, qd_legs: np.ndarray, w_B: np.ndarray, R_base_to_world: np.ndarray, radius_m: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """The stance-foot model's inputs, with the last :meth:`update`.
+        """The stance feet's motion from the leg kinematics, with the last :meth:`update`.
 
         Args:
             qd_legs: leg joint rates (3·n_legs,) [rad/s], actuated order.
             w_B: trunk rate (3,) [rad/s], trunk frame.
             R_base_to_world: the trunk orientation (the estimator's).
             radius_m: foot sphere radius [m] (0: no rolling).
-            creep: contact creep c [m/s/N] (0: none).
 
         Returns:
-            each foot's speed relative to the trunk, ``‖ω × s_i + J_i q̇_i‖`` (n_legs,) [m/s],
-            and the velocity of its centre on the ground (n_legs, 3) [m/s], world frame:
-            rolling ``r ω_W × ẑ`` (the sphere of radius r rolls with its lower leg's rate
-            ``ω_W = R (ω + J_ω,i q̇_i)``) plus creep ``−c f_t`` (the tangential force
-            :attr:`forces_W` yields the contact).
+            each foot's velocity relative to the trunk, ``R (ω × s_i + J_i q̇_i)`` (n_legs, 3)
+            [m/s] (plus the trunk's velocity: the foot's velocity over the ground), and the
+            velocity of a rolling foot's centre, ``r ω_W × ẑ`` (n_legs, 3) [m/s]: a sphere of
+            radius r that rolls on level ground with its lower leg's rate
+            ``ω_W = R (ω + J_ω,i q̇_i)`` keeps its contact point, not its centre (the point the
+            kinematics give), at rest. Both in the world frame.
         """
         R = np.asarray(R_base_to_world)
         v_rel, w_foot = self.kin.foot_velocities_B(qd_legs, w_B)
         w_W = w_foot @ R.T
-        drift = np.zeros_like(w_W)
-        drift[:, 0] = radius_m * w_W[:, 1] - creep * self.forces_W[:, 0]
-        drift[:, 1] = -radius_m * w_W[:, 0] - creep * self.forces_W[:, 1]
-        return np.linalg.norm(v_rel, axis=1), drift
+        roll = np.zeros_like(w_W)
+        roll[:, 0] = radius_m * w_W[:, 1]
+        roll[:, 1] = -radius_m * w_W[:, 0]
+        return v_rel @ R.T, roll
 
 
 __all__ = ["ContactEstimator", "LegKinematics", "contact_mask"]

@@ -11,10 +11,19 @@ The one object an experiment loop needs (:func:`make_estimated_sensing`)::
 ``stance`` is the gait schedule's stance flags (the last reference's; all feet standing). Per
 tick: :class:`~quadarm.sim.sensors.RealSensors` reads the plant; the contact of each foot is
 the schedule's stance confirmed by the foot force estimated from the joint torques
-(:class:`~quadarm.estimation.legs.ContactEstimator`, with the EKF's orientation); the
-:class:`~quadarm.estimation.base_ekf.InvariantEkf` propagates with the IMU and corrects with
-the stance feet. The returned :class:`~quadarm.interfaces.Measurement` has the estimated base
-pose and velocity; :attr:`EstimatedSensing.last` keeps the raw reading (IMU sample included).
+(:class:`~quadarm.estimation.legs.ContactEstimator`, with the EKF's orientation) and by a slide
+check: a foot whose velocity over the ground, ``v̂ + R̂(ω × s_i + J_i q̇_i)`` less the rolling
+of its sphere, exceeds ``slip_speed_mps`` is not used (it slides: the crawl's feet do around
+touchdown and before lift-off) and is re-initialised once it stops, unless every foot in
+contact would be dropped (then v̂ is the likelier culprit); the
+:class:`~quadarm.estimation.base_ekf.InvariantEkf` propagates with the IMU (the stance feet
+moving by their rolling) and corrects with the contact feet. The returned
+:class:`~quadarm.interfaces.Measurement` has the estimated base pose and velocity;
+:attr:`EstimatedSensing.last` keeps the raw reading (IMU sample included).
+
+The tick after the sensor reading runs as one compiled call
+(:class:`~quadarm.estimation.ekf_kernel.FastTick`, ≈ 10 µs) unless ``SensingConfig(fast=False)``
+asks for the NumPy/Pinocchio reference it is tested against (≈ 150 µs).
 
 Ground truth enters once: at :meth:`EstimatedSensing.reset` the estimator starts at the plant's
 pose and velocity (the odometry frame is the world frame of the start), as a robot whose start
@@ -52,8 +61,9 @@ class SensingConfig:
         contact_fraction: force threshold as a fraction of a foot's share of the weight.
         rolling: the stance feet's centres move as their spheres roll with the lower legs
             (:meth:`~quadarm.estimation.legs.ContactEstimator.foot_motion`).
-        foot_creep: velocity of a stance foot per newton of tangential force [m/s/N] (the
-            plant's soft contacts creep; 0: none). The default was measured on the plant's floor.
+        slip_speed_mps: a stance foot whose velocity over the ground, ``v̂ + R̂(ω × s + J q̇)``
+            less its rolling, exceeds this [m/s] is sliding and not used (0: no check); it is
+            re-initialised when it stops (a touchdown).
         fast: run the compiled per-tick kernel (:mod:`quadarm.estimation.ekf_kernel`);
             ``False``: the NumPy/Pinocchio reference it is tested against.
     """
@@ -63,12 +73,12 @@ class SensingConfig:
     force_contact: bool = True
     contact_fraction: float = 0.1
     rolling: bool = True
-    foot_creep: float = 4e-4
+    slip_speed_mps: float = 0.1
     fast: bool = True
 
     def __post_init__(self) -> None:
         check_range("sensing.contact_fraction", self.contact_fraction, 0.0, 1.0)
-        check_range("sensing.foot_creep", self.foot_creep, 0.0, 0.1, "m/s/N")
+        check_range("sensing.slip_speed_mps", self.slip_speed_mps, 0.0, 10.0, "m/s")
 
 
 class EstimatedSensing:
@@ -96,8 +106,9 @@ class EstimatedSensing:
         if chain is not None:
             radius = self.contact_estimator.foot_radius if cfg.rolling else 0.0
             self._kernel = FastTick(
-                self.ekf, self.contact_estimator, chain, cfg.force_contact, radius, cfg.foot_creep
-            )
+                self.ekf, self.contact_estimator, chain, cfg.force_contact, radius,
+                cfg.slip_speed_mps,
+            )  # fmt: skip
 
     def reset(self, plant: Plant) -> Measurement:
         """Start sensors and estimator at the plant's current state; the first measurement."""
@@ -142,8 +153,12 @@ class EstimatedSensing:
         self.contact[:] = contact if cfg.force_contact else sched
         w = raw.imu.gyro_B - ekf.b[:3]
         radius = ce.foot_radius if cfg.rolling else 0.0
-        speed, drift = ce.foot_motion(raw.qd[:n], w, ekf.R, radius, cfg.foot_creep)
-        ekf.propagate(raw.imu, speed, drift)
+        v_rel, roll = ce.foot_motion(raw.qd[:n], w, ekf.R, radius)
+        if cfg.slip_speed_mps > 0.0:  # a foot sliding over the ground is not a contact …
+            slide = np.linalg.norm(ekf.T[0] + v_rel - roll, axis=1) > cfg.slip_speed_mps
+            if not np.all(slide[self.contact]):  # … unless all are: then v̂ is more likely wrong
+                self.contact &= ~slide
+        ekf.propagate(raw.imu, roll)
         ekf.correct(ce.kin.feet_B, self.contact)
 
 
