@@ -12,6 +12,9 @@ case). Each figure is the median over ``repeats`` passes of the time per tick of
   (kinematics, contact, foot model, propagate, correct, the output ``Measurement``; the goal is
   ≤ 20 µs);
 * ``sensing_reference_us``: the same with the NumPy/Pinocchio reference (``fast=False``);
+* ``…_cpu_us``: the same two as this thread's CPU time (``time.thread_time``): on a machine
+  shared with other jobs the wall-clock figures include the time the thread waits for a core;
+  the CPU times do not (they vary less, not at all with the load's waits);
 * the reference's parts: ``InvariantEkf.update`` (leg FK + propagate + correct + estimate),
   ``propagate``, leg FK, ``correct``, ``estimate``, ``ContactEstimator.update`` (leg Jacobians,
   gravity torques and foot forces), and ``RealSensors.measure``.
@@ -24,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import time
 from dataclasses import replace
@@ -38,13 +42,13 @@ from quadarm.sim.sensing import SensingConfig, make_estimated_sensing
 from quadarm.sim.sensors import RealSensors
 
 
-def _median_us(fn, items, repeats: int) -> float:
+def _median_us(fn, items, repeats: int, clock=time.perf_counter) -> float:
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         for it in items:
             fn(it)
-        times.append((time.perf_counter() - t0) / len(items))
+        times.append((clock() - t0) / len(items))
     return 1e6 * statistics.median(times)
 
 
@@ -92,8 +96,11 @@ def main() -> None:
         for m in raws[:10]:  # warm-up: loads the compiled kernel
             sensing.update(m, stance)
         sensing.start(start, gt.R_base_to_world, np.zeros(3), gt.p_base_W)
-        key = "sensing_fast_us" if fast else "sensing_reference_us"
-        res[key] = _median_us(lambda m, s=sensing: s.update(m, stance), raws, a.repeats)
+        key = "sensing_fast" if fast else "sensing_reference"
+        res[f"{key}_us"] = _median_us(lambda m, s=sensing: s.update(m, stance), raws, a.repeats)
+        res[f"{key}_cpu_us"] = _median_us(
+            lambda m, s=sensing: s.update(m, stance), raws, a.repeats, time.thread_time
+        )
     res["ekf_update_us"] = _median_us(lambda m: ekf.update(m, stance), raws, a.repeats)
     reset()
     res["propagate_us"] = _median_us(lambda m: ekf.propagate(m.imu), raws, a.repeats)
@@ -107,8 +114,9 @@ def main() -> None:
         lambda m: contact.update(m.q[:n], m.tau[:n], R, stance), raws, a.repeats
     )
     res["real_sensors_us"] = _median_us(lambda _: sensors.measure(plant), raws, a.repeats)
+    res["load_average_1min"] = os.getloadavg()[0]
     for k, v in res.items():
-        print(f"{k:24s} {v:8.1f} µs")
+        print(f"{k:24s} {v:8.1f}" + ("" if k.startswith("load") else " µs"))
     if a.json:
         with open(a.json, "w") as f:
             json.dump(res, f, indent=2)
