@@ -20,10 +20,14 @@ Error: ``η = X̂ X⁻¹ ≈ exp(ξ)``, ``ξ = (ξ_R, ξ_v, ξ_p, ξ_d1 … ξ_d
 ``ζ = b̂ − b`` (6); covariance P (27×27) of ``(ξ, ζ)``.
 
 Process (H20 eqs. 19–22, 40–41): ``Ṙ = R[ω̃ − b_g − n_g]×``, ``v̇ = R(ã − b_a − n_a) + g``,
-``ṗ = v``, ``ḋ_i = R n_d,i`` (stance foot slip), ``ḃ = n_b`` (random walk). The mean is
+``ṗ = v``, ``ḋ_i = u_i + R n_d,i`` (stance foot slip), ``ḃ = n_b`` (random walk). ``u_i`` is a
+known input, zero in H20: the velocity of the measured point of a stance foot that rolls (the
+centre of a foot sphere rolling with its lower leg,
+:meth:`~quadarm.estimation.legs.ContactEstimator.foot_motion`, ≲ 2 cm/s). The mean is
 propagated with the semi-implicit step of the plant's integrator,
 
-    v⁺ = v + dt (R (ã − b_a) + g),   p⁺ = p + dt v⁺,   R⁺ = R Exp((ω̃ − b_g) dt),
+    v⁺ = v + dt (R (ã − b_a) + g),   p⁺ = p + dt v⁺,   d_i⁺ = d_i + dt u_i,
+    R⁺ = R Exp((ω̃ − b_g) dt),
 
 (with the IMU sample of :class:`~quadarm.interfaces.ImuSample`: ``ã`` the step's mean specific
 force, ``ω̃`` the rate it turned with). The error dynamics ``d/dt (ξ, ζ) = A (ξ, ζ) + G w`` have
@@ -32,7 +36,9 @@ force, ``ω̃`` the rate it turned with). The error dynamics ``d/dt (ξ, ζ) = A
     A = [[A₀, −L R̂, −E_v R̂], [0, 0, 0]],   A₀: ξ̇_v = [g]× ξ_R, ξ̇_p = ξ_v,
     L = [I; [v̂]×; [p̂]×; [d̂_1]×; …; [d̂_4]×]   (21×3),  E_v selects the ξ_v rows,
 
-i.e. the bias columns are ``−Ad_X̂`` applied to the bias (H20 eq. 41), and the noise enters
+i.e. the bias columns are ``−Ad_X̂`` applied to the bias (H20 eq. 41); ``u_i`` computed with R̂
+adds ``ξ̇_d,i = [u_i]× ξ_R`` to the error dynamics, ≲ 2e-5 m/s per mrad of orientation error,
+left out so that A₀ stays constant. The noise enters
 through ``Ad_X̂``: ``G Q Gᵀ`` is ``σ_g² L Lᵀ`` plus ``σ_a² I`` on ξ_v and ``σ_d² I`` on the stance
 feet (isotropic noises are unchanged by R̂). Discretised: ``Φ = exp(A₀ dt)`` exactly for the
 constant block (``[g]× dt`` and ``½[g]× dt²``), first order for the bias columns, and
@@ -296,8 +302,11 @@ class InvariantEkf:
         self._mask = int(self.contact @ _BITS)
 
     # ------------------------------------------------------------------ one tick
-    def propagate(self, imu: ImuSample) -> None:
-        """IMU step: mean (semi-implicit) and covariance (``Φ P Φᵀ + Q_d``)."""
+    def propagate(self, imu: ImuSample, foot_drift_W: np.ndarray | None = None) -> None:
+        """IMU step: mean (semi-implicit) and covariance (``Φ P Φᵀ + Q_d``); ``foot_drift_W``
+        (4, 3) [m/s]: the stance feet's predicted velocity (world frame; e.g. the foot
+        sphere's rolling, :meth:`~quadarm.estimation.legs.ContactEstimator.foot_motion`), the
+        mean of ``ḋ_i`` (None: 0)."""
         dt = imu.dt
         if dt != self._dt:
             self._set_dt(dt)
@@ -316,6 +325,8 @@ class InvariantEkf:
         # mean: v⁺ = v + dt (R f + g), p⁺ = p + dt v⁺, R⁺ = R Exp(ω dt)
         T[0] += R @ ((imu.acc_B - b[3:]) * dt) + self._g_dt
         T[1] += dt * T[0]
+        if foot_drift_W is not None:
+            T[2:] += np.where(self.contact[:, None], foot_drift_W * dt, 0.0)
         mujoco.mju_quatIntegrate(self._quat, imu.gyro_B - b[:3], dt)
         mujoco.mju_quat2Mat(self._R_flat, self._quat)
 

@@ -11,10 +11,19 @@ The one object an experiment loop needs (:func:`make_estimated_sensing`)::
 ``stance`` is the gait schedule's stance flags (the last reference's; all feet standing). Per
 tick: :class:`~quadarm.sim.sensors.RealSensors` reads the plant; the contact of each foot is
 the schedule's stance confirmed by the foot force estimated from the joint torques
-(:class:`~quadarm.estimation.legs.ContactEstimator`, with the EKF's orientation); the
-:class:`~quadarm.estimation.base_ekf.InvariantEkf` propagates with the IMU and corrects with
-the stance feet. The returned :class:`~quadarm.interfaces.Measurement` has the estimated base
-pose and velocity; :attr:`EstimatedSensing.last` keeps the raw reading (IMU sample included).
+(:class:`~quadarm.estimation.legs.ContactEstimator`, with the EKF's orientation) and by a slide
+check: a foot whose velocity over the ground, ``v̂ + R̂(ω × s_i + J_i q̇_i)`` less the rolling
+of its sphere, exceeds ``slip_speed_mps`` is not used (it slides: the crawl's feet do around
+touchdown and before lift-off) and is re-initialised once it stops, unless every foot in
+contact would be dropped (then v̂ is the likelier culprit); the
+:class:`~quadarm.estimation.base_ekf.InvariantEkf` propagates with the IMU (the stance feet
+moving by their rolling) and corrects with the contact feet. The returned
+:class:`~quadarm.interfaces.Measurement` has the estimated base pose and velocity;
+:attr:`EstimatedSensing.last` keeps the raw reading (IMU sample included).
+
+The tick after the sensor reading runs as one compiled call
+(:class:`~quadarm.estimation.ekf_kernel.FastTick`, ≈ 10 µs) unless ``SensingConfig(fast=False)``
+asks for the NumPy/Pinocchio reference it is tested against (≈ 150 µs).
 
 Ground truth enters once: at :meth:`EstimatedSensing.reset` the estimator starts at the plant's
 pose and velocity (the odometry frame is the world frame of the start), as a robot whose start
@@ -29,10 +38,13 @@ import numpy as np
 
 from quadarm.errors import check_range
 from quadarm.estimation.base_ekf import EkfConfig, InvariantEkf
+from quadarm.estimation.ekf_kernel import FastTick, leg_chains
 from quadarm.estimation.legs import ContactEstimator
 from quadarm.interfaces import ImuMeasurement, Measurement
 from quadarm.sim.plant import Plant
 from quadarm.sim.sensors import RealSensorConfig, RealSensors
+
+_ALL = np.ones(4, dtype=bool)
 
 
 @dataclass(frozen=True)
@@ -47,15 +59,26 @@ class SensingConfig:
         force_contact: confirm the schedule's stance with the foot force (``False``: the
             schedule alone).
         contact_fraction: force threshold as a fraction of a foot's share of the weight.
+        rolling: the stance feet's centres move as their spheres roll with the lower legs
+            (:meth:`~quadarm.estimation.legs.ContactEstimator.foot_motion`).
+        slip_speed_mps: a stance foot whose velocity over the ground, ``v̂ + R̂(ω × s + J q̇)``
+            less its rolling, exceeds this [m/s] is sliding and not used (0: no check); it is
+            re-initialised when it stops (a touchdown).
+        fast: run the compiled per-tick kernel (:mod:`quadarm.estimation.ekf_kernel`);
+            ``False``: the NumPy/Pinocchio reference it is tested against.
     """
 
     sensors: RealSensorConfig = field(default_factory=RealSensorConfig)
     ekf: EkfConfig | None = None
     force_contact: bool = True
     contact_fraction: float = 0.1
+    rolling: bool = True
+    slip_speed_mps: float = 0.1
+    fast: bool = True
 
     def __post_init__(self) -> None:
         check_range("sensing.contact_fraction", self.contact_fraction, 0.0, 1.0)
+        check_range("sensing.slip_speed_mps", self.slip_speed_mps, 0.0, 10.0, "m/s")
 
 
 class EstimatedSensing:
@@ -78,17 +101,29 @@ class EstimatedSensing:
         self.n_leg_joints = plant.desc.n_leg_joints
         self.contact = np.ones(len(plant.desc.legs), dtype=bool)
         self.last: ImuMeasurement | None = None
+        self._kernel: FastTick | None = None
+        chain = leg_chains(self.contact_estimator.kin) if cfg.fast else None
+        if chain is not None:
+            radius = self.contact_estimator.foot_radius if cfg.rolling else 0.0
+            self._kernel = FastTick(
+                self.ekf, self.contact_estimator, chain, cfg.force_contact, radius,
+                cfg.slip_speed_mps,
+            )  # fmt: skip
 
     def reset(self, plant: Plant) -> Measurement:
         """Start sensors and estimator at the plant's current state; the first measurement."""
         self.sensors.reset(plant)
         raw = self.sensors.measure(plant)
         gt = plant.ground_truth()
+        return self.start(raw, gt.R_base_to_world, plant.data.qvel[:3], gt.p_base_W)
+
+    def start(
+        self, raw: ImuMeasurement, R: np.ndarray, v: np.ndarray, p: np.ndarray
+    ) -> Measurement:
+        """Start the estimator (not the sensors) from the reading ``raw`` at the base pose
+        ``R``, velocity ``v`` [m/s] and position ``p`` [m] (world frame); the estimate."""
         start = replace(
-            raw,
-            p_base_W=gt.p_base_W,
-            R_base_to_world=gt.R_base_to_world,
-            v_base_W=plant.data.qvel[:3].copy(),
+            raw, p_base_W=np.array(p), R_base_to_world=np.array(R), v_base_W=np.array(v)
         )
         self.ekf.reset(start)
         self.contact[:] = True
@@ -98,22 +133,33 @@ class EstimatedSensing:
     def measure(self, plant: Plant, stance: np.ndarray | None = None) -> Measurement:
         """One tick: read the sensors, decide the contacts, run the EKF; the estimated
         measurement. ``stance``: the schedule's stance flags (``None``: all feet)."""
-        raw = self.sensors.measure(plant)
+        return self.update(self.sensors.measure(plant), stance)
+
+    def update(self, raw: ImuMeasurement, stance: np.ndarray | None = None) -> Measurement:
+        """The estimator's part of :meth:`measure` for a reading ``raw`` already taken (replays
+        of recorded readings, benchmarks)."""
         self.last = raw
-        sched = np.ones_like(self.contact) if stance is None else np.asarray(stance, dtype=bool)
-        if self.config.force_contact:
-            n = self.n_leg_joints
-            self.contact = self.contact_estimator.update(raw.q[:n], raw.tau[:n], self.ekf.R, sched)
-        else:
-            self.contact = sched.copy()
-        self.ekf.propagate(raw.imu)
-        feet = (
-            self.contact_estimator.kin.feet_B  # computed by the contact estimator this tick
-            if self.config.force_contact
-            else self.ekf.legs.feet(raw.q[: self.n_leg_joints])
-        )
-        self.ekf.correct(feet, self.contact)
+        sched = _ALL if stance is None else np.asarray(stance, dtype=bool)
+        if self._kernel is not None:
+            return self._kernel.step(raw, sched, self.contact)
+        self._update_reference(raw, sched)
         return self.ekf.estimate(raw)
+
+    def _update_reference(self, raw: ImuMeasurement, sched: np.ndarray) -> None:
+        """The NumPy/Pinocchio implementation of one tick (the fast kernel's reference)."""
+        n = self.n_leg_joints
+        ce, ekf, cfg = self.contact_estimator, self.ekf, self.config
+        contact = ce.update(raw.q[:n], raw.tau[:n], ekf.R, sched)  # kinematics and forces
+        self.contact[:] = contact if cfg.force_contact else sched
+        w = raw.imu.gyro_B - ekf.b[:3]
+        radius = ce.foot_radius if cfg.rolling else 0.0
+        v_rel, roll = ce.foot_motion(raw.qd[:n], w, ekf.R, radius)
+        if cfg.slip_speed_mps > 0.0:  # a foot sliding over the ground is not a contact …
+            slide = np.linalg.norm(ekf.T[0] + v_rel - roll, axis=1) > cfg.slip_speed_mps
+            if not np.all(slide[self.contact]):  # … unless all are: then v̂ is more likely wrong
+                self.contact &= ~slide
+        ekf.propagate(raw.imu, roll)
+        ekf.correct(ce.kin.feet_B, self.contact)
 
 
 def make_estimated_sensing(plant: Plant, config: SensingConfig | None = None) -> EstimatedSensing:
