@@ -27,7 +27,7 @@ def test_world_defaults_and_explicit_values() -> None:
     real = RobotSetup()
     assert real.world == "realistic" and real.uses_estimator
     cfg = real.plant_config(seed=4)
-    assert (cfg.model_error, cfg.floor_friction, cfg.seed) == (0.05, 0.7, 4)
+    assert (cfg.model_error, cfg.floor_friction, cfg.seed) == (0.05, 0.9, 4)
     # an explicit value wins over the world's; so does one set in the plant config
     assert RobotSetup(model_error=0.0).plant_config().model_error == 0.0
     assert RobotSetup(floor_friction=0.4).plant_config().floor_friction == 0.4

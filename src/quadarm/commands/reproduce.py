@@ -28,7 +28,7 @@ class ReproduceCmd:
     """dress the robot in its visual meshes in the runs and videos (--no-meshes: collision
     shapes, faster; the same metrics)"""
     world: Literal["realistic", "oracle"] = "realistic"
-    """realistic (base-state estimator on real sensors, model error 0.05, floor friction 0.7;
+    """realistic (base-state estimator on real sensors, model error 0.05, floor friction 0.9;
     docs/worlds.md) or oracle (the plant's base state, no model error: the first release's
     conditions)"""
     seeds: int | None = None

@@ -56,13 +56,13 @@ class RobotSetup:
             :mod:`quadarm.control.tuning`).
         tde: time-delay arm controller settings (defaults: the robot's derived M̄).
         world: realistic (base-state estimator on real sensors, model error 0.05, floor
-            friction 0.7 against the QP's 0.6) or oracle (the plant's base state, the plant is
+            friction 0.9 against the QP's 0.6) or oracle (the plant's base state, the plant is
             the model, floor friction 1.0); see docs/worlds.md.
         model_error: F, the plant's link masses, CoMs and inertias differ from the
             controller's model by a ±F seeded draw (default: the world's, 0.05 or 0).
         base_state: what the controller's base pose and velocity come from: estimator (real
             sensors and the EKF) or truth (the plant's values) (default: the world's).
-        floor_friction: the plant's floor friction coefficient (default: the world's, 0.7 or
+        floor_friction: the plant's floor friction coefficient (default: the world's, 0.9 or
             1.0; the GRF QP keeps its own μ).
         sensing: real sensors and EKF settings of the estimator (Python only).
     """

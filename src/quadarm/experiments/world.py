@@ -10,8 +10,12 @@
 * **model error 0.05**: the plant's link masses, CoMs and inertias differ from the controller's
   model by a seeded ±5 % draw (:mod:`quadarm.sim.model_error`) — the size of the error a
   CAD-derived URDF has against a robot with hoses, cables and oil;
-* **floor friction 0.7** while the GRF QP assumes μ = 0.6: rubber feet on a lab floor, and a QP
-  value below the true one, as controllers on real robots are tuned (conservative);
+* **floor friction 0.9** while the GRF QP assumes μ = 0.6: rubber feet on a lab floor, and a QP
+  friction set inside the true cone, as controllers on real robots are tuned (conservative).
+  The QP's square pyramid ``|f_t,i| ≤ μ f_n`` per tangent reaches ``√2 μ = 0.85`` at its
+  corners, so μ = 0.6 is conservative only on a floor of 0.85 or more. The crawl is sensitive
+  to it (MuJoCo's soft contacts let a foot creep): minimum stability margin −0.016 / 0.011 /
+  0.029 m on floors of 0.7 / 0.9 / 1.0 (docs/worlds.md);
 * **a tare** of the payload estimator before a grasp (experiment C), as a real system does.
 
 ``oracle`` is the conditions of the first release, kept for comparison and ablations: the
@@ -51,7 +55,7 @@ class WorldDefaults:
 
 
 WORLD_DEFAULTS: dict[str, WorldDefaults] = {
-    "realistic": WorldDefaults(0.05, "estimator", floor_friction=0.7, tare=True),
+    "realistic": WorldDefaults(0.05, "estimator", floor_friction=0.9, tare=True),
     "oracle": WorldDefaults(0.0, "truth", floor_friction=1.0, tare=False),
 }
 

@@ -231,7 +231,7 @@ def _world_line(config: Any) -> str:
         text = (
             "realistic — base state from the invariant EKF on real sensors (IMU, quantised "
             "encoders, torque sensors), plant links ±5 % off the controller's model, floor "
-            "friction 0.7 against the QP's 0.6, payload estimator tared (docs/worlds.md)"
+            "friction 0.9 against the QP's 0.6, payload estimator tared (docs/worlds.md)"
         )
     n = int(getattr(config, "n_seeds", 1))
     text += (
