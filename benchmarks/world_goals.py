@@ -2,6 +2,10 @@
 
     python benchmarks/world_goals.py [--world realistic] [--seeds 5] [--robot hyq-hyarm]
                                      [--workers 2] [--out runs/world-goals] [--json out.json]
+                                     [--reproduce DIR]
+
+``--reproduce DIR`` takes Table II and experiments B, C and D from a full ``quadarm reproduce``
+in DIR (its cases are the same runs, seeds ``@seedN``) and runs only the standing ones.
 
 Runs, for each seed (the seed draws the sensor noise, the IMU biases, the torque offsets and
 the plant's model error):
@@ -42,6 +46,31 @@ def runs(seed: int, world: str, robot: str) -> list[tuple[str, str, dict[str, An
     out.append(("C", "payload", {**common, "mass_kg": 5.0, "attach_time_s": 3.75}))
     out.append(("D", "walk", {**common, "duration_s": 60.0, "arm_motion": "sine"}))
     out.append(("stand", "payload", {**common, "mass_kg": 0.0, "duration_s": 60.0}))
+    return out
+
+
+#: world_goals keys → the reproduction's case keys
+REPRODUCE_KEYS = {
+    **{f"A-{f}-{w}": f"A-{f}-{w}" for f in PAPER_TABLE_II for w in ("with", "without")},
+    "B": "B-tde",
+    "C": "C",
+    "D": "D",
+}
+
+
+def from_reproduce(folder: Path, seeds: int) -> dict[str, dict[int, dict[str, Any]]]:
+    """Per-seed metrics of the same cases from a full reproduction's metrics.json."""
+    summary = json.loads((folder / "metrics.json").read_text())
+    if summary.get("quick"):
+        raise SystemExit(f"{folder}: a quick reproduction (shortened runs); a full one is needed")
+    runs_ = summary["experiments"]
+    out: dict[str, dict[int, dict[str, Any]]] = {}
+    for key, case in REPRODUCE_KEYS.items():
+        for s in range(seeds):
+            m = runs_.get(case if s == 0 else f"{case}@seed{s}")
+            if m is None:
+                raise SystemExit(f"{folder}: no run {case} for seed {s} (run with --seeds {seeds})")
+            out.setdefault(key, {})[s] = m
     return out
 
 
@@ -127,13 +156,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("runs/world-goals"))
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--reproduce", type=Path, default=None)
     args = ap.parse_args(argv)
+    results: dict[str, dict[int, dict[str, Any]]] = {}
+    if args.reproduce is not None:
+        results = from_reproduce(args.reproduce, args.seeds)
     jobs = [
         (key, name, ov, args.out / args.world / f"seed{seed}" / key)
         for seed in range(args.seeds)
         for key, name, ov in runs(seed, args.world, args.robot)
+        if key not in results
     ]
-    results: dict[str, dict[int, dict[str, Any]]] = {}
     with ProcessPoolExecutor(args.workers) as pool:
         for key, seed, m in pool.map(_run, jobs):
             results.setdefault(key, {})[seed] = m
