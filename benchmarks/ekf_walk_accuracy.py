@@ -1,7 +1,8 @@
 """Accuracy of the base-state estimator in the crawl and standing, open loop.
 
     python benchmarks/ekf_walk_accuracy.py [--duration 60] [--speed 0.10] [--stand]
-        [--cache DIR] [--seed 0] [--json out.json]
+        [--cache DIR] [--seed 0] [--robot hyq-hyarm] [--json out.json]
+        [--no-rolling] [--slip-speed 0.1] [--no-force]
 
 The walk experiment's crawl (hyq-hyarm, arm moving, :class:`~quadarm.experiments.walk.Walk`)
 runs with its controller on the oracle measurement (``plant.measure()``); HyQ's real sensors
@@ -10,7 +11,8 @@ runs with its controller on the oracle measurement (``plant.measure()``); HyQ's 
 flags (the last reference's, as the integrated loop passes them). Because the estimate does not
 feed back, the sensor readings are recorded once (``--cache``: kept as ``.npz`` and reused) and
 the estimator replays them (:meth:`EstimatedSensing.update`; the same numbers as calling
-``measure(plant, stance)`` in the loop).
+``measure(plant, stance)`` in the loop). ``--no-rolling --slip-speed 0`` is the estimator
+before the foot model and the slide check (schedule and force contact, fixed feet).
 
 Printed metrics (the issue's goals in brackets):
 
@@ -35,7 +37,9 @@ from quadarm.interfaces import ImuMeasurement, ImuSample
 from quadarm.sim.sensing import SensingConfig, make_estimated_sensing
 
 
-def _simulate(duration: float, speed: float, stand: bool, seed: int) -> dict[str, np.ndarray]:
+def _simulate(
+    duration: float, speed: float, stand: bool, seed: int, robot: str
+) -> dict[str, np.ndarray]:
     """Run the loop once; every tick's raw reading, schedule stance and ground truth."""
     from quadarm.experiments.common import (
         RobotSetup,
@@ -47,10 +51,13 @@ def _simulate(duration: float, speed: float, stand: bool, seed: int) -> dict[str
     from quadarm.planning.arm_trajectories import ArmTrajectory
 
     if stand:
-        plant, robot, controller = build_system(RobotSetup(), seed=seed)
-        reference = StandingReference(robot, plant.measure(), ArmTrajectory(home_arm(robot)))
+        plant, model, controller = build_system(RobotSetup(robot=robot), seed=seed)
+        reference = StandingReference(model, plant.measure(), ArmTrajectory(home_arm(model)))
     else:
-        cfg = WalkConfig(speed_mps=speed, duration_s=duration, arm_motion="sine", seed=seed)
+        cfg = WalkConfig(
+            speed_mps=speed, duration_s=duration, arm_motion="sine", seed=seed,
+            setup=RobotSetup(robot=robot),
+        )  # fmt: skip
         s = Walk().build(cfg)
         plant, controller, reference = s.plant, s.controller, s.reference
     sensing = make_estimated_sensing(plant, SensingConfig())
@@ -99,25 +106,34 @@ def _reading(t: float, q, qd, tau, imu: np.ndarray) -> ImuMeasurement:  # type: 
 
 
 def recording(
-    duration: float, speed: float, stand: bool, seed: int, cache: Path | None
+    duration: float,
+    speed: float,
+    stand: bool,
+    seed: int,
+    cache: Path | None,
+    robot: str = "hyq-hyarm",
 ) -> dict[str, np.ndarray]:
     """The recorded run (from ``cache`` when it holds one with these settings)."""
-    name = f"ekf_{'stand' if stand else 'walk'}_{duration:g}s_{speed:g}_{seed}.npz"
+    kind = "stand" if stand else "walk"
+    tag = "" if robot == "hyq-hyarm" else f"{robot}_"
+    name = f"ekf_{tag}{kind}_{duration:g}s_{speed:g}_{seed}.npz"
     if cache is not None and (cache / name).exists():
         with np.load(cache / name) as f:
             return dict(f)
-    rec = _simulate(duration, speed, stand, seed)
+    rec = _simulate(duration, speed, stand, seed, robot)
     if cache is not None:
         cache.mkdir(parents=True, exist_ok=True)
         np.savez(cache / name, **rec)
     return rec
 
 
-def evaluate(rec: dict[str, np.ndarray], config: SensingConfig | None = None) -> dict[str, float]:
+def evaluate(
+    rec: dict[str, np.ndarray], config: SensingConfig | None = None, robot: str = "hyq-hyarm"
+) -> dict[str, float]:
     """Replay the estimator on a recording; the metrics of the module docstring."""
     from quadarm.experiments.common import RobotSetup, build_system
 
-    plant = build_system(RobotSetup())[0]  # the model only: the sensing's description
+    plant = build_system(RobotSetup(robot=robot))[0]  # for the sensing's description
     sensing = make_estimated_sensing(plant, config or SensingConfig())
     s = rec["start_raw"]
     raw0 = _reading(float(s[0]), rec["start_q"], rec["start_qd"], rec["start_tau"], s[1:])
@@ -157,11 +173,18 @@ def main() -> None:
     ap.add_argument("--speed", type=float, default=0.10)
     ap.add_argument("--stand", action="store_true")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--robot", default="hyq-hyarm")
+    ap.add_argument("--no-rolling", action="store_true", help="SensingConfig(rolling=False)")
+    ap.add_argument("--slip-speed", type=float, default=None, help="slip_speed_mps (0: off)")
+    ap.add_argument("--no-force", action="store_true", help="force_contact=False")
     ap.add_argument("--cache", type=Path, default=None)
     ap.add_argument("--json", default=None)
     a = ap.parse_args()
-    rec = recording(a.duration, a.speed, a.stand, a.seed, a.cache)
-    res = evaluate(rec)
+    rec = recording(a.duration, a.speed, a.stand, a.seed, a.cache, a.robot)
+    kw: dict[str, object] = {"rolling": not a.no_rolling, "force_contact": not a.no_force}
+    if a.slip_speed is not None:
+        kw["slip_speed_mps"] = a.slip_speed
+    res = evaluate(rec, SensingConfig(**kw), robot=a.robot)  # type: ignore[arg-type]
     for k, v in res.items():
         print(f"{k:24s} {v:.6g}")
     if a.json:

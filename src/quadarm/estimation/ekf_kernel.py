@@ -46,6 +46,8 @@ from quadarm.interfaces import ImuMeasurement, Measurement
 _THR, _FORCE, _RADIUS, _SLIDE, _ACC2, _BG2, _BA2, _SLIP2, _GYR2, _SIG = range(10)
 N_PARAMS = _SIG + N_FEET
 _MINVAL = 1e-15  # MuJoCo's mjMINVAL
+#: The slide check keeps at least this many of the feet in contact (the slowest ones).
+MIN_FEET = 2
 
 
 def leg_chains(kin: LegKinematics) -> np.ndarray | None:
@@ -486,7 +488,7 @@ def tick(q, qd, tau, gyro, acc, w_meas, dt, sched, T, b, P, quat, Rf, cont, out_
     for i in range(3):
         w[i] = gyro[i] - b[i]
     drift = np.zeros((4, 3))
-    slide = np.zeros(4, dtype=np.bool_)
+    slide = np.empty(4)  # speed over the ground less the rolling
     ws = np.empty(3)
     wW = np.empty(3)
     vr = np.empty(3)
@@ -508,15 +510,26 @@ def tick(q, qd, tau, gyro, acc, w_meas, dt, sched, T, b, P, quat, Rf, cont, out_
         for i in range(3):  # v̂ + R̂ v_rel − rolling
             e = T[0, i] + (vr[0] * R[i, 0] + vr[1] * R[i, 1] + vr[2] * R[i, 2]) - drift[f, i]
             s2 += e * e
-        slide[f] = math.sqrt(s2) > prm[_SLIDE]
-    if prm[_SLIDE] > 0.0:
-        keep = False  # drop the sliding feet unless every foot in contact slides
+        slide[f] = math.sqrt(s2)
+    if prm[_SLIDE] > 0.0:  # drop the sliding feet, but keep the MIN_FEET slowest in contact
+        n_keep = 0
         for f in range(4):
-            if out_c[f] and not slide[f]:
-                keep = True
-        if keep:
+            if out_c[f] and slide[f] <= prm[_SLIDE]:
+                n_keep += 1
+        if n_keep >= MIN_FEET:
             for f in range(4):
-                out_c[f] = out_c[f] and not slide[f]
+                out_c[f] = out_c[f] and slide[f] <= prm[_SLIDE]
+        else:
+            keep = np.zeros(4, dtype=np.bool_)
+            for _ in range(MIN_FEET):  # the slowest not yet kept (the first of equals)
+                best = -1
+                for f in range(4):
+                    if out_c[f] and not keep[f] and (best < 0 or slide[f] < slide[best]):
+                        best = f
+                if best >= 0:
+                    keep[best] = True
+            for f in range(4):
+                out_c[f] = out_c[f] and (keep[f] or slide[f] <= prm[_SLIDE])
     _propagate(T, b, P, quat, Rf, cont, gyro, acc, dt, drift, prm)
     _correct(T, b, P, quat, Rf, cont, out_c, feet, prm)
     for i in range(3):
@@ -593,4 +606,4 @@ class FastTick:
         )  # fmt: skip
 
 
-__all__ = ["FastTick", "leg_chains", "tick"]
+__all__ = ["MIN_FEET", "FastTick", "leg_chains", "tick"]

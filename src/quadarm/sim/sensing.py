@@ -14,8 +14,8 @@ the schedule's stance confirmed by the foot force estimated from the joint torqu
 (:class:`~quadarm.estimation.legs.ContactEstimator`, with the EKF's orientation) and by a slide
 check: a foot whose velocity over the ground, ``v̂ + R̂(ω × s_i + J_i q̇_i)`` less the rolling
 of its sphere, exceeds ``slip_speed_mps`` is not used (it slides: the crawl's feet do around
-touchdown and before lift-off) and is re-initialised once it stops, unless every foot in
-contact would be dropped (then v̂ is the likelier culprit); the
+touchdown and before lift-off) and is re-initialised once it stops; the two slowest feet in
+contact always stay (with fewer, an error of v̂ could drop them all and then grow unchecked); the
 :class:`~quadarm.estimation.base_ekf.InvariantEkf` propagates with the IMU (the stance feet
 moving by their rolling) and corrects with the contact feet. The returned
 :class:`~quadarm.interfaces.Measurement` has the estimated base pose and velocity;
@@ -38,7 +38,7 @@ import numpy as np
 
 from quadarm.errors import check_range
 from quadarm.estimation.base_ekf import EkfConfig, InvariantEkf
-from quadarm.estimation.ekf_kernel import FastTick, leg_chains
+from quadarm.estimation.ekf_kernel import MIN_FEET, FastTick, leg_chains
 from quadarm.estimation.legs import ContactEstimator
 from quadarm.interfaces import ImuMeasurement, Measurement
 from quadarm.sim.plant import Plant
@@ -62,8 +62,10 @@ class SensingConfig:
         rolling: the stance feet's centres move as their spheres roll with the lower legs
             (:meth:`~quadarm.estimation.legs.ContactEstimator.foot_motion`).
         slip_speed_mps: a stance foot whose velocity over the ground, ``v̂ + R̂(ω × s + J q̇)``
-            less its rolling, exceeds this [m/s] is sliding and not used (0: no check); it is
-            re-initialised when it stops (a touchdown).
+            less its rolling, exceeds this [m/s] is sliding and not used (0: no check), except
+            that the two slowest feet in contact always stay
+            (:data:`~quadarm.estimation.ekf_kernel.MIN_FEET`); a dropped foot is re-initialised
+            when it stops (a touchdown).
         fast: run the compiled per-tick kernel (:mod:`quadarm.estimation.ekf_kernel`);
             ``False``: the NumPy/Pinocchio reference it is tested against.
     """
@@ -73,7 +75,7 @@ class SensingConfig:
     force_contact: bool = True
     contact_fraction: float = 0.1
     rolling: bool = True
-    slip_speed_mps: float = 0.1
+    slip_speed_mps: float = 0.05
     fast: bool = True
 
     def __post_init__(self) -> None:
@@ -155,9 +157,12 @@ class EstimatedSensing:
         radius = ce.foot_radius if cfg.rolling else 0.0
         v_rel, roll = ce.foot_motion(raw.qd[:n], w, ekf.R, radius)
         if cfg.slip_speed_mps > 0.0:  # a foot sliding over the ground is not a contact …
-            slide = np.linalg.norm(ekf.T[0] + v_rel - roll, axis=1) > cfg.slip_speed_mps
-            if not np.all(slide[self.contact]):  # … unless all are: then v̂ is more likely wrong
-                self.contact &= ~slide
+            speed = np.linalg.norm(ekf.T[0] + v_rel - roll, axis=1)
+            keep = self.contact & (speed <= cfg.slip_speed_mps)
+            if keep.sum() < MIN_FEET:  # … but the MIN_FEET slowest feet in contact stay
+                feet = np.flatnonzero(self.contact)
+                keep[feet[np.argsort(speed[feet], kind="stable")[:MIN_FEET]]] = True
+            self.contact &= keep
         ekf.propagate(raw.imu, roll)
         ekf.correct(ce.kin.feet_B, self.contact)
 
