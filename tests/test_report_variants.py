@@ -48,11 +48,14 @@ def test_annotate_matches_rows_by_quantity_and_occurrence() -> None:
     def row(q: str, ours: str) -> dict:
         return {"experiment": "D", "quantity": q, "ours": ours, "met": True}
 
-    rows = [row("speed", "0.10"), row("speed", "0.20"), row("fell", "no")]
-    seeds = [[row("speed", "0.09"), row("speed", "0.19"), row("fell", "no")],
-             [row("speed", "0.11"), row("speed", "0.21"), row("fell", "no")]]  # fmt: skip
+    rows = [row("speed", "0.10"), row("speed", "0.20"), row("fell", "no"), row("same", "0.112")]
+    seeds = [
+        [row("speed", "0.09"), row("speed", "0.19"), row("fell", "no"), row("same", "0.112")],
+        [row("speed", "0.11"), row("speed", "0.21"), row("fell", "no"), row("same", "0.112")],
+    ]
     oracle = [row("speed", "0.12"), row("speed", "0.22")]
     annotate(rows, seeds, oracle)
     assert rows[0]["spread"] == "± 0.01 (2 seeds)" and rows[1]["spread"] == "± 0.01 (2 seeds)"
     assert "spread" not in rows[2]  # no number to spread
-    assert [r["oracle"] for r in rows] == ["0.12", "0.22", "—"]
+    assert rows[3]["spread"] == "± 0 (2 seeds)"  # equal values: no rounding noise
+    assert [r["oracle"] for r in rows] == ["0.12", "0.22", "—", "—"]

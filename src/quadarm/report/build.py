@@ -91,11 +91,11 @@ def _annotate_sections(
     seeds: int,
 ) -> None:
     """Each goal row's spread over the seeds and the oracle world's value (report/variants.py);
-    the per-seed and oracle tables' figures go to a scratch folder."""
-    extra = {k: v for k, v in main.items() if k == "workspace"}  # one run for every variant
+    the per-seed and oracle tables' figures go to a scratch folder. The workspace runs once
+    (it does not depend on the world or the seed): its rows get neither."""
 
     def rows_of(results: dict[str, Any], tmp: Path) -> list[list[dict[str, Any]]]:
-        return [sec.rows for sec in _sections(tmp, tasks, {**results, **extra}, {})]
+        return [sec.rows for sec in _sections(tmp, tasks, results, {})]
 
     with tempfile.TemporaryDirectory(prefix="quadarm-report-") as tmp:
         per_seed = [rows_of(main, Path(tmp))]

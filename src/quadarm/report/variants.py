@@ -111,6 +111,7 @@ def annotate(
             if len(vals) > 1:
                 mean = math.fsum(vals) / len(vals)
                 std = math.sqrt(math.fsum((v - mean) ** 2 for v in vals) / len(vals))
+                std = 0.0 if std <= 1e-9 * max(1.0, abs(mean)) else std  # rounding noise
                 row["spread"] = f"± {std:.2g} ({len(vals)} seeds)"
         if oracle_idx is not None:
             other = oracle_idx.get(key)
