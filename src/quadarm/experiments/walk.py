@@ -31,7 +31,8 @@ class WalkConfig:
         speed_mps: commanded forward speed [m/s].
         yaw_rate_rps: commanded yaw rate [rad/s] (turning is not tuned: expect higher torques).
         duration_s: simulated time [s].
-        arm_motion: ``none`` (arm held) or ``sine`` (SAA 0.5 rad at 0.5 Hz, as experiment A).
+        arm_motion: ``none`` (arm held) or ``sine`` (SAA 0.5 rad at 0.5 Hz from the home pose,
+            as experiment A's ``--arm-pose home``).
         payload_kg: point mass attached at the arm tip at ``attach_time_s`` (0: none) [kg].
         attach_time_s: attachment time [s].
         estimate_payload: run the online payload estimator (eq. 20) and balance with it.
