@@ -41,24 +41,31 @@ def test_quick_reproduction_report(tmp_path, capsys) -> None:
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["quick"] is True and not metrics["errors"]
     # every goal is judged, and only the known ones are not met in the quick run (realistic
-    # world, seed 0): the 10 s walk with the arm moving averages < 0.10 m/s (the first half
-    # step weighs more; the full 60 s meets it), the 12 s walk with 5 kg has a stability margin
-    # under 0.02 m (estimated base, model error), and the two workspace claims the model does
-    # not support (docs/workspace.md)
-    not_met = sorted(r["quantity"] for r in metrics["goals"] if r["met"] is False)
+    # world, seed 0): the shortened walks average < 0.10 m/s (the first half step weighs more;
+    # the full 60 s meets it); the walk with 5 kg in the realistic world (untared estimate while
+    # walking, model error) loses its margin, saturates a hind leg and makes the estimator
+    # drift (also in the full run, README); the two workspace claims the model does not
+    # support (docs/workspace.md)
+    not_met = sorted(
+        (r["experiment"], r["quantity"]) for r in metrics["goals"] if r["met"] is False
+    )
     assert metrics["world"] == "realistic" and metrics["seeds"] == 1 and metrics["oracle"]
     assert "| oracle world |" in (out / "report.md").read_text()
     oracle_c = metrics["experiments"]["C@oracle"]
     assert oracle_c["world"] == "oracle" and oracle_c["base_state"] == "truth"
+    d, d5 = "D (arm moving)", "D (arm moving, 5 kg payload)"
     assert not_met == sorted(
         [
-            "mean forward speed [m/s]",
-            "min stability margin [m]",
-            "elbow-up uniform front/above/below (uniformity)",
-            "elbow-down-aligned larger in front than elbow-up [m³]",
+            (d, "mean forward speed [m/s]"),
+            (d5, "mean forward speed [m/s]"),
+            (d5, "min stability margin [m]"),
+            (d5, "max leg torque / limit"),
+            (d5, "estimator: horizontal drift / distance walked"),
+            ("workspace", "elbow-up uniform front/above/below (uniformity)"),
+            ("workspace", "elbow-down-aligned larger in front than elbow-up [m³]"),
         ]
     ), not_met
-    assert metrics["goals_met"] >= 38 and metrics["goals_not_met"] == len(not_met)
+    assert metrics["goals_met"] >= 41 and metrics["goals_not_met"] == len(not_met)
     assert len(metrics["table2"]) == 3
     for sub in ("A-table2", "B-tracking-tde", "C-payload", "D-walk", "workspace"):
         assert (out / sub).is_dir()
