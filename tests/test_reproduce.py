@@ -104,6 +104,9 @@ def test_plan_comes_from_the_experiments_paper_cases(tmp_path) -> None:
     assert c3.out == tmp_path / "seeds" / "seed3" / "C-payload"
     assert dict(c3.overrides)["seed"] == 3 and dict(c3.overrides)["world"] == "realistic"
     assert len(plan(ReproduceConfig(out=tmp_path, quick=True, oracle=False))) == len(cases) + 1
+    # a robot without an arm: the arm experiments are left out, not run into their refusal
+    bare = plan(ReproduceConfig(out=tmp_path, quick=True, oracle=False, robot="go2"))
+    assert {t.name for t in bare} == {"static-arm", "walk"}
     assert dict(tasks[0].overrides) == {
         "duration_s": 10.0,
         "arm_motion": "sine",

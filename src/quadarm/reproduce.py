@@ -129,16 +129,21 @@ def variant_dir(out: Path, variant: str) -> Path:
 
 def plan(config: ReproduceConfig) -> list[Task]:
     """The simulations of a reproduction: every paper case of every experiment (in the main
-    world for each seed, then once in the oracle world), then the workspace comparison."""
+    world for each seed, then once in the oracle world), then the workspace comparison. On a
+    robot without an arm the experiments that need one are left out."""
+    from quadarm.experiments.common import RobotSetup, describe
+
     out = config.out
     variants = [("", config.world, 0)]
     variants += [(f"seed{s}", config.world, s) for s in range(1, config.n_seeds)]
     if config.with_oracle:
         variants.append(("oracle", "oracle", 0))
+    has_arm = describe(RobotSetup(robot=config.robot)).n_arm > 0
+    names = [n for n in RUN_ORDER if has_arm or not get_experiment(n).needs_arm]
     tasks = []
     for variant, world, seed in variants:
         base = variant_dir(out, variant)
-        for name in RUN_ORDER:
+        for name in names:
             for case in get_experiment(name).paper_cases(config.quick):
                 overrides = (*robot_overrides(config.robot, name, case.overrides),
                              ("world", world), *((("seed", seed),) if seed else ()))  # fmt: skip

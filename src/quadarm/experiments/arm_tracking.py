@@ -77,6 +77,7 @@ class ArmTracking(Experiment):
     """Experiment B: shoulder and humerus joints track sinusoids while the robot stands."""
 
     name = "arm-tracking"
+    needs_arm = True
     description = "Experiment B: SAA, SFE, HR track sinusoids while the robot stands (Fig. 9)."
     Config = ArmTrackingConfig
     deprecated_flags: ClassVar[Mapping[str, str]] = {"--duration": "duration_s"}

@@ -66,12 +66,15 @@ class Experiment(ABC):
         main_metric: the metric a sweep plots by default.
         deprecated_flags: flag names of earlier releases → the config field they set.
         paper: the report section this experiment fills, or None.
+        needs_arm: the experiment refuses a robot without an arm (``reproduce`` leaves it out
+            on such a robot instead of running it into that refusal).
     """
 
     name: ClassVar[str]
     description: ClassVar[str]
     Config: ClassVar[type]
     main_metric: ClassVar[str | None] = None
+    needs_arm: ClassVar[bool] = False
     deprecated_flags: ClassVar[Mapping[str, str]] = {}
     paper: ClassVar[PaperSection | None] = None
 

@@ -187,6 +187,7 @@ class HandHold(Experiment):
     """Crawl carrying the hand level along a world line (beyond the paper)."""
 
     name = "hand-hold"
+    needs_arm = True
     description = (
         "Beyond the paper: crawl while the hand holds a world-fixed height and orientation."
     )

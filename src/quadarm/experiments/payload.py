@@ -77,6 +77,7 @@ class Payload(Experiment):
     estimate enters the CoM the platform balances."""
 
     name = "payload"
+    needs_arm = True
     description = (
         "Experiment C: a point mass attached at the arm tip is estimated online (Fig. 10)."
     )

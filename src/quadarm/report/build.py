@@ -61,6 +61,8 @@ def _sections(
         info = experiment.paper
         assert info is not None, name
         mine = [t for t in tasks if t.kind == "experiment" and t.name == name]
+        if not mine:  # left out of the plan (an arm experiment on a robot without an arm)
+            continue
         cases = [CaseResult(t.case, results.get(t.key, {"error": "missing"}), t.out) for t in mine]
         section = Section(info, mine)
         table = experiment.paper_table(cases, out / (info.folder or ""))
