@@ -11,7 +11,8 @@ Runs, for each seed (the seed draws the sensor noise, the IMU biases, the torque
 the plant's model error):
 
 * Table II: experiment A at 0.5 / 0.6 / 0.7 Hz with and without the GRF optimization;
-* experiment B (TDE), its RMS tracking error on SAA, SFE, HR;
+* experiment B (TDE), its RMS tracking error on the first three arm joints (HyArm: SAA, SFE,
+  HR);
 * experiment C, 5 kg attached at 3.75 s: the error with the tare and without;
 * experiment D, 60 s crawl with the arm moving: speed, fall, stability margin, and the
   estimator's velocity RMSE, horizontal drift (fraction of the distance walked) and yaw drift;
@@ -32,7 +33,8 @@ from typing import Any
 
 import numpy as np
 
-from quadarm.experiments.static_arm import PAPER_TABLE_II  # {f: (with, without)} [m]
+from quadarm.experiments.static_arm import PAPER_TABLE_II
+from quadarm.robots.registry import PAPER_ROBOT  # {f: (with, without)} [m]
 
 
 def runs(seed: int, world: str, robot: str) -> list[tuple[str, str, dict[str, Any]]]:
@@ -110,7 +112,9 @@ def goals(results: dict[str, dict[int, dict[str, Any]]]) -> list[tuple[str, str,
         lo, hi = paper_ratio / 1.5, paper_ratio * 1.5
         rows.append((f"A {f} Hz without/with", _stat(ratio), f"{lo:.2f} … {hi:.2f}",
                      bool(lo <= np.nanmean(ratio) <= hi)))  # fmt: skip
-    for j in ("SAA", "SFE", "HR"):
+    b_runs = [m for m in results.get("B", {}).values() if "rms_error_rad" in m]
+    joints = list(b_runs[0]["rms_error_rad"])[:3] if b_runs else []  # the arm's order
+    for j in joints:
         v = [
             float(m["rms_error_rad"][j])
             for m in results.get("B", {}).values()
@@ -152,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--world", default="realistic", choices=("realistic", "oracle"))
     ap.add_argument("--seeds", type=int, default=5)
-    ap.add_argument("--robot", default="hyq-hyarm")
+    ap.add_argument("--robot", default=PAPER_ROBOT)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=Path("runs/world-goals"))
     ap.add_argument("--json", type=Path, default=None)

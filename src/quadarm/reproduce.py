@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from quadarm.errors import ConfigError, check_range
+from quadarm.errors import check_range
 from quadarm.experiments.paper import PaperCase
 from quadarm.experiments.registry import get_experiment
 from quadarm.robots.registry import PAPER_ROBOT
@@ -69,10 +69,9 @@ class ReproduceConfig:
         if self.seeds is not None:
             check_range("seeds (--seeds)", self.seeds, 1, 100)
         check_range("workers (--workers)", self.workers, 1, 64)
-        from quadarm.experiments.world import WORLDS
+        from quadarm.experiments.world import check_world
 
-        if self.world not in WORLDS:
-            raise ConfigError(f"world={self.world!r} is unknown; valid: {', '.join(WORLDS)}")
+        check_world(self.world)
         from quadarm.experiments.common import default_mount
 
         default_mount(self.robot)  # an unknown robot is refused before anything runs

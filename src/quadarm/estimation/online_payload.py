@@ -32,10 +32,7 @@ class OnlinePayloadEstimator:
         if tare is not None and not (0.0 <= tare[0] < tare[1]):
             raise ConfigError(f"tare window {tare!r} must be 0 ≤ start < end [s]")
         self.tare = tare
-        self.bias_kg = 0.0  # subtracted once the tare window has ended
-        self._tare_sum = 0.0
-        self._tare_n = 0
-        self._tared = False
+        self._clear_tare()
         self.model = RobotModel(desc)  # payload 0: τ_ID is "the arm without payload"
         self.estimator = PayloadEstimator(
             config if config is not None else PayloadConfig(rated_payload_kg=desc.rated_payload_kg)
@@ -47,7 +44,11 @@ class OnlinePayloadEstimator:
 
     def reset(self, mass_kg: float = 0.0) -> None:
         self.estimator.reset(mass_kg)
-        self.bias_kg = self._tare_sum = 0.0
+        self._clear_tare()
+
+    def _clear_tare(self) -> None:
+        self.bias_kg = 0.0  # subtracted once the tare window has ended
+        self._tare_sum = 0.0
         self._tare_n = 0
         self._tared = False
 

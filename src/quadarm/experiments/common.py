@@ -12,7 +12,13 @@ from quadarm.control.state import model_state
 from quadarm.control.tde import TdeConfig
 from quadarm.control.wholebody import WholeBodyController
 from quadarm.errors import ConfigError
-from quadarm.experiments.world import WORLD_DEFAULTS, WORLDS, BaseState, World, WorldDefaults
+from quadarm.experiments.world import (
+    WORLD_DEFAULTS,
+    BaseState,
+    World,
+    WorldDefaults,
+    check_world,
+)
 from quadarm.interfaces import Measurement, PayloadEstimatorRole, Reference
 from quadarm.model.robot_model import RobotModel
 from quadarm.planning.arm_trajectories import ArmTrajectory
@@ -83,8 +89,7 @@ class RobotSetup:
             object.__setattr__(self, "mount", default_mount(self.robot))
         else:
             default_mount(self.robot)  # refuses an unknown robot
-        if self.world not in WORLDS:
-            raise ConfigError(f"world={self.world!r} is unknown; valid: {', '.join(WORLDS)}")
+        check_world(self.world)
         if self.base_state not in (None, "estimator", "truth"):
             raise ConfigError(f"base_state={self.base_state!r} is unknown; valid: estimator, truth")
         self.plant_config()  # checks model_error and floor_friction

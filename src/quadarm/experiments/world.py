@@ -54,10 +54,18 @@ class WorldDefaults:
     tare: bool
 
 
+def check_world(world: str) -> None:
+    """Refuse, in one line, a world that is not one of :data:`WORLDS`."""
+    if world not in WORLDS:
+        from quadarm.errors import ConfigError
+
+        raise ConfigError(f"world={world!r} is unknown; valid: {', '.join(WORLDS)}")
+
+
 WORLD_DEFAULTS: dict[str, WorldDefaults] = {
     "realistic": WorldDefaults(0.05, "estimator", floor_friction=0.9, tare=True),
     "oracle": WorldDefaults(0.0, "truth", floor_friction=1.0, tare=False),
 }
 
 
-__all__ = ["WORLDS", "WORLD_DEFAULTS", "BaseState", "World", "WorldDefaults"]
+__all__ = ["WORLDS", "WORLD_DEFAULTS", "BaseState", "World", "WorldDefaults", "check_world"]
