@@ -13,11 +13,13 @@ ACTIVE_TOL = 1e-7  # |Cx − bound| below which a row counts as active [N]
 
 
 def check_constraints(problem: GrfProblem, forces: np.ndarray, tol: float = 1e-6) -> None:
-    """Friction pyramid and normal-force bounds, recomputed from scratch (not from C)."""
+    """Friction pyramid and normal-force bounds, recomputed from scratch (not from C): the
+    pyramid of half-width μ/√2, so every force is also inside the Coulomb cone of μ."""
     ct = problem.contacts
     fn = np.einsum("ij,ij->i", forces, problem.normals_W)
     ft = np.abs(np.einsum("ikj,ij->ik", problem.tangents_W, forces))
-    assert np.all(ft <= ct.mu[:, None] * fn[:, None] + tol), (ft, fn)
+    assert np.all(ft <= ct.mu[:, None] / math.sqrt(2.0) * fn[:, None] + tol), (ft, fn)
+    assert np.all(np.linalg.norm(ft, axis=1) <= ct.mu * fn + tol), (ft, fn)
     assert np.all(fn >= ct.f_min - tol) and np.all(fn <= ct.f_max + tol), fn
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -137,7 +138,7 @@ def test_four_feet_standing_reaches_wrench() -> None:
     # condition number ~1e10.)
     expected = np.tile([0.0, 0.0, MASS * G / 4], (4, 1))
     np.testing.assert_allclose(sol.forces, expected, atol=1e-4)
-    assert sol.min_cone_margin == pytest.approx(0.6 * MASS * G / 4, abs=1e-3)
+    assert sol.min_cone_margin == pytest.approx(0.6 / math.sqrt(2) * MASS * G / 4, abs=1e-3)
     assert sol.min_normal_margin == pytest.approx(MASS * G / 4 - 10.0, abs=1e-3)
     # With the default α the minimum-norm split is sharp and the wrench bias tiny.
     sol = solve_grf(standing_problem(GrfConfig()))

@@ -3,6 +3,8 @@ torque-limit rows), KKT and quadprog on block-built problems, fallback against e
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -49,9 +51,10 @@ def problem(
 def direct_flat_margins(
     forces: np.ndarray, mu: float, f_min: float, f_max: float
 ) -> tuple[float, float]:
-    """Flat ground: friction μ f_z − max(|f_x|, |f_y|) and normal bounds, min over feet [N]."""
+    """Flat ground: friction μ/√2 f_z − max(|f_x|, |f_y|) (the pyramid inscribed in the cone of
+    μ) and normal bounds, min over feet [N]."""
     fx, fy, fz = np.abs(forces[:, 0]), np.abs(forces[:, 1]), forces[:, 2]
-    cone = float(np.min(mu * fz - np.maximum(fx, fy)))
+    cone = float(np.min(mu / math.sqrt(2.0) * fz - np.maximum(fx, fy)))
     normal = float(np.min(np.minimum(fz - f_min, f_max - fz)))
     return cone, normal
 
@@ -121,7 +124,7 @@ def test_margins_on_sloped_ground_with_per_contact_limits() -> None:
         n = np.einsum("ij,ij->i", f, pr.normals_W)
         t = np.abs(np.einsum("ikj,ij->ik", pr.tangents_W, f)).max(axis=1)
         m = pr.margins(f)
-        assert m["friction_pyramid"] == pytest.approx(np.min(mu * n - t), abs=1e-9)
+        assert m["friction_pyramid"] == pytest.approx(np.min(mu / math.sqrt(2) * n - t), abs=1e-9)
         assert m["normal_force_bounds"] == pytest.approx(np.min(np.minimum(n - lo, up - n)))
     # the frames are orthonormal and right-handed, the wall's normal is +x
     np.testing.assert_allclose(pr.normals_W[3], [1.0, 0.0, 0.0])
@@ -133,7 +136,7 @@ def test_margins_on_sloped_ground_with_per_contact_limits() -> None:
 
 def test_rows_by_name_keep_the_paper_layout() -> None:
     pr, J, bias = problem(tau_max=100.0)
-    c, mu = 4, pr.config.mu
+    c, mu = 4, (1.0 / math.sqrt(2.0)) * pr.config.mu  # the inscribed pyramid's half-width
     names = [name for name, _ in pr.blocks]
     assert names == ["friction_pyramid", "normal_force_bounds", "leg_torque_limits"]
     rows = dict(pr.blocks)
@@ -149,7 +152,7 @@ def test_rows_by_name_keep_the_paper_layout() -> None:
         cols = slice(3 * i, 3 * i + 3)
         expected[5 * i : 5 * i + 5, cols] = [x - mu * z, x + mu * z, y - mu * z, y + mu * z, z]
         expected[5 * c + 3 * i : 5 * c + 3 * i + 3, cols] = -J[i].T
-    np.testing.assert_array_equal(pr.C, expected)
+    np.testing.assert_allclose(pr.C, expected, rtol=0, atol=1e-15)
     inf = np.inf
     lo_foot, up_foot = [-inf, 0, -inf, 0, pr.config.f_min], [0, inf, 0, inf, pr.config.f_max]
     np.testing.assert_array_equal(pr.lower, np.r_[np.tile(lo_foot, c), (-100.0 - bias).ravel()])

@@ -43,9 +43,8 @@ def test_quick_reproduction_report(tmp_path, capsys) -> None:
     # every goal is judged, and only the known ones are not met in the quick run (realistic
     # world, seed 0): the shortened walks average < 0.10 m/s (the first half step weighs more;
     # the full 60 s meets it); the walk with 5 kg in the realistic world (untared estimate while
-    # walking, model error) loses its margin, saturates a hind leg and makes the estimator
-    # drift (also in the full run, README); the two workspace claims the model does not
-    # support (docs/workspace.md)
+    # walking, model error) makes the estimator drift (also in the full run, README); the two
+    # workspace claims the model does not support (docs/workspace.md)
     not_met = sorted(
         (r["experiment"], r["quantity"]) for r in metrics["goals"] if r["met"] is False
     )
@@ -58,14 +57,12 @@ def test_quick_reproduction_report(tmp_path, capsys) -> None:
         [
             (d, "mean forward speed [m/s]"),
             (d5, "mean forward speed [m/s]"),
-            (d5, "min stability margin [m]"),
-            (d5, "max leg torque / limit"),
             (d5, "estimator: horizontal drift / distance walked"),
             ("workspace", "elbow-up uniform front/above/below (uniformity)"),
             ("workspace", "elbow-down-aligned larger in front than elbow-up [m³]"),
         ]
     ), not_met
-    assert metrics["goals_met"] >= 41 and metrics["goals_not_met"] == len(not_met)
+    assert metrics["goals_met"] >= 43 and metrics["goals_not_met"] == len(not_met)
     assert len(metrics["table2"]) == 3
     for sub in ("A-table2", "B-tracking-tde", "C-payload", "D-walk", "workspace"):
         assert (out / sub).is_dir()

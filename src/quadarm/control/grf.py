@@ -107,11 +107,12 @@ class GrfConfig:
     """Weights and limits of the GRF QP, eq. (6).
 
     Attributes:
-        mu: Friction coefficient of the square pyramid [-], valid ``0 < mu ≤ 2``. Note the
-            pyramid ``|f_t1|, |f_t2| ≤ μ f_n`` (as in the paper) *circumscribes* the Coulomb
-            cone of coefficient μ: along the diagonals it admits up to √2·μ. Default 0.6 is
-            conservative for rubber feet (μ ≈ 0.8–1.0 on concrete/wood), so even the corners
-            (0.85) stay plausible; pass ``mu/√2`` for a strictly inner approximation.
+        mu: Coulomb friction coefficient the QP assumes [-], valid ``0 < mu ≤ 2``. Eq. (6)'s
+            square pyramid is inscribed in its cone: ``|f_t1|, |f_t2| ≤ μ/√2 · f_n``, so every
+            admitted force has ``|f_t| ≤ μ f_n`` (the paper's pyramid of half-width μ
+            circumscribes the cone; pass ``√2·μ`` for it; see
+            :class:`~quadarm.control.grf_constraints.FrictionPyramid` for why). Default 0.6 is
+            conservative for rubber feet (μ ≈ 0.8–1.0 on concrete or wood).
         f_min: Lower bound on each contact's normal force [N], ``≥ 0``. Default 10 N keeps
             every stance foot loaded, so none is commanded to unload (lift off or slip).
         f_max: Upper bound on each normal force [N], ``> f_min``. Default 1000 N, about the

@@ -6,9 +6,9 @@ block gives, for contact ``i``, ``m`` rows ``lower[i] ≤ coef[i] · f_i ≤ upp
 ``min(C_j f − lower_j, upper_j − C_j f)`` is a physical margin in the block's unit, and the
 block's margin is the smallest slack of its rows (≥ 0 ⇔ the block holds):
 
-* :class:`FrictionPyramid` (eq. 6 a): ``|t1·f_i| ≤ μ_i n·f_i``, ``|t2·f_i| ≤ μ_i n·f_i`` as
-  four one-sided rows ``(t − μn)·f ≤ 0``, ``(t + μn)·f ≥ 0``; margin
-  ``min_i min_t (μ_i n·f_i − |t·f_i|)`` [N];
+* :class:`FrictionPyramid` (eq. 6 a): ``|t1·f_i| ≤ μ̃_i n·f_i``, ``|t2·f_i| ≤ μ̃_i n·f_i`` with
+  ``μ̃_i = μ_i/√2`` (the pyramid inscribed in the Coulomb cone of μ_i) as four one-sided rows
+  ``(t − μ̃n)·f ≤ 0``, ``(t + μ̃n)·f ≥ 0``; margin ``min_i min_t (μ̃_i n·f_i − |t·f_i|)`` [N];
 * :class:`NormalForceBounds` (eq. 6 b): ``f_min,i ≤ n·f_i ≤ f_max,i``; margin
   ``min_i min(n·f_i − f_min,i, f_max,i − n·f_i)`` [N];
 * :class:`LegTorqueLimits` (not in the paper): the joint torques of eq. (7) plus a bias,
@@ -35,6 +35,7 @@ from quadarm.control.contacts import ContactFrames, flat_ground_contacts
 from quadarm.errors import ConfigError
 
 __all__ = [
+    "PYRAMID_HALF_WIDTH",
     "BlockRows",
     "ConstraintBlock",
     "FrictionPyramid",
@@ -73,10 +74,21 @@ class ConstraintBlock:
         raise NotImplementedError
 
 
+#: Half-width of the square pyramid per unit μ: 1/√2 inscribes it in the Coulomb cone.
+PYRAMID_HALF_WIDTH = 1.0 / math.sqrt(2.0)
+
+
 class FrictionPyramid(ConstraintBlock):
     """Square friction pyramid per contact, eq. (6) a); margin in N (module docstring).
 
-    The pyramid circumscribes the Coulomb cone of the same μ (√2·μ along its diagonals).
+    The pyramid is *inscribed* in the Coulomb cone of the contact's μ: half-width μ/√2 along
+    each tangent, so every force it admits has ``|f_t| ≤ μ f_n``. The paper writes the pyramid
+    with half-width μ, which circumscribes the cone (its corners admit √2·μ); with μ = 0.6 the
+    crawl's QP sat on those corners in a third of the ticks, asking 0.85 of the normal force
+    tangentially, and on a floor of μ 0.9 the loaded feet slid by several centimetres per step
+    (hyq-hyarm, 20 s crawl, realistic world, seed 0: minimum stability margin 0.012 m with the
+    circumscribed pyramid, 0.060 m with the inscribed one; docs/worlds.md). Pass ``√2·μ`` to
+    get the circumscribed pyramid of μ.
     """
 
     __slots__ = ()
@@ -85,7 +97,7 @@ class FrictionPyramid(ConstraintBlock):
 
     def rows(self, frames: ContactFrames) -> BlockRows:
         n, t = frames.normals_W, frames.tangents_W
-        mu_n = frames.mu[:, None] * n
+        mu_n = (PYRAMID_HALF_WIDTH * frames.mu)[:, None] * n
         t1, t2 = t[:, 0], t[:, 1]
         coef = np.stack((t1 - mu_n, t1 + mu_n, t2 - mu_n, t2 + mu_n), axis=1)
         c = frames.n

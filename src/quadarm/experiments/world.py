@@ -12,10 +12,11 @@
   CAD-derived URDF has against a robot with hoses, cables and oil;
 * **floor friction 0.9** while the GRF QP assumes μ = 0.6: rubber feet on a lab floor, and a QP
   friction set inside the true cone, as controllers on real robots are tuned (conservative).
-  The QP's square pyramid ``|f_t,i| ≤ μ f_n`` per tangent reaches ``√2 μ = 0.85`` at its
-  corners, so μ = 0.6 is conservative only on a floor of 0.85 or more. The crawl is sensitive
-  to it (MuJoCo's soft contacts let a foot creep): minimum stability margin −0.016 / 0.011 /
-  0.029 m on floors of 0.7 / 0.9 / 1.0 (docs/worlds.md);
+  The QP's pyramid is inscribed in the cone of its μ (:class:`~quadarm.control.grf_constraints.
+  FrictionPyramid`), so its forces stay within 0.6 of the normal force and the stance PD's
+  extra tangential force has the rest of the 0.9 as margin. Minimum stability margin of a 20 s
+  crawl (seed 0, estimator, no model error): 0.027 / 0.060 / 0.059 m on floors of 0.7 / 0.9 /
+  1.0 (docs/worlds.md);
 * **a tare** of the payload estimator before a grasp (experiment C), as a real system does.
 
 ``oracle`` is the conditions of the first release, kept for comparison and ablations: the
