@@ -19,3 +19,25 @@ def test_hand_is_held_in_the_world_while_walking(tmp_path: Path) -> None:
     assert (tmp_path / "hh" / "fig_hand_hold.png").exists()
     # the oracle's base pose is the plant's, its orientation with 1 mrad of white noise
     assert m["world"] == "oracle" and m["hand_pos_error_from_base_estimate_rms_m"] <= 0.003
+
+
+def test_report_goals_flip_at_their_thresholds(tmp_path) -> None:
+    """The reproduction's hand-hold goals: RMS ≤ 1 cm on hyq-hyarm, ≤ 1.5 cm on the others,
+    max ≤ 3 cm, no fall; each flips just past its threshold."""
+    from quadarm.experiments.hand_hold import EXPERIMENT
+    from quadarm.experiments.paper import CaseResult
+
+    (case,) = EXPERIMENT.paper_cases(quick=True)
+
+    def met(**m: object) -> list[bool | None]:
+        base = {"robot": "hyq-hyarm", "hand_pos_error_rms_m": 0.005, "hand_pos_error_max_m": 0.01,
+                "hand_rot_error_rms_rad": 0.02, "fell": False, "mean_speed_mps": 0.1}  # fmt: skip
+        rows = EXPERIMENT.paper_goals([CaseResult(case, {**base, **m}, tmp_path)])
+        return [r["met"] for r in rows if r["met"] is not None]
+
+    assert met() == [True, True, True]
+    assert met(hand_pos_error_rms_m=0.0101) == [False, True, True]
+    assert met(hand_pos_error_rms_m=0.0101, robot="b1-z1") == [True, True, True]
+    assert met(hand_pos_error_rms_m=0.0151, robot="b1-z1") == [False, True, True]
+    assert met(hand_pos_error_max_m=0.0301) == [True, False, True]
+    assert met(fell=True) == [True, True, False]

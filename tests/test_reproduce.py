@@ -21,8 +21,10 @@ def test_quick_reproduction_report(tmp_path, capsys) -> None:
     assert "report:" in printed
     html = (out / "report.html").read_text()
     md = (out / "report.md").read_text()
-    for title in ("Experiment A", "Experiment B", "Experiment C", "Experiment D", "Workspace"):
+    for title in ("Experiment A", "Experiment B", "Experiment C", "Experiment D", "Workspace",
+                  "Beyond the paper", "Hand-hold"):  # fmt: skip
         assert title in html and title in md
+    assert md.index("Workspace of the three mounts") < md.index("## Beyond the paper")
     # every table cell is filled
     for cell in re.findall(r"<td[^>]*>(.*?)</td>", html):
         assert cell.strip() not in ("", "None", "nan"), cell
@@ -62,10 +64,14 @@ def test_quick_reproduction_report(tmp_path, capsys) -> None:
             ("workspace", "elbow-down-aligned larger in front than elbow-up [m³]"),
         ]
     ), not_met
-    assert metrics["goals_met"] >= 43 and metrics["goals_not_met"] == len(not_met)
+    assert metrics["goals_met"] >= 46 and metrics["goals_not_met"] == len(not_met)
     assert len(metrics["table2"]) == 3
-    for sub in ("A-table2", "B-tracking-tde", "C-payload", "D-walk", "workspace"):
+    for sub in ("A-table2", "B-tracking-tde", "C-payload", "D-walk", "workspace", "X-hand-hold"):
         assert (out / sub).is_dir()
+    hand = [r for r in metrics["goals"] if r["experiment"].startswith("hand-hold")]
+    assert [r["quantity"] for r in hand if r["met"] is not None] == [
+        "hand position error RMS [m]", "hand position error max [m]", "fell"
+    ]  # fmt: skip
 
 
 def test_plan_comes_from_the_experiments_paper_cases(tmp_path) -> None:
@@ -84,14 +90,18 @@ def test_plan_comes_from_the_experiments_paper_cases(tmp_path) -> None:
            for w in ("with", "without")},
         "B-tde": "B-tracking-tde", "B-pd": "B-tracking-pd", "C": "C-payload",
     }  # fmt: skip
+    beyond = {"hand-hold": "X-hand-hold"}  # stated for the oracle world: not run again there
     # quick: one seed in the realistic world, then the oracle world's column
     assert folders == {
         **cases,
+        **beyond,
         **{f"{k}@oracle": f"oracle/{v}" for k, v in cases.items()},
         "workspace": "workspace",
     }
     oracle = [t for t in tasks if t.variant == "oracle"]
     assert all(dict(t.overrides)["world"] == "oracle" for t in oracle)
+    hand = next(t for t in tasks if t.key == "hand-hold")
+    assert dict(hand.overrides)["world"] == "oracle" and len(hand.overrides) == 3
     # the full run: five seeds (seed 0 in the main folders), each seed in its own folder
     full = plan(ReproduceConfig(out=tmp_path, quick=False, video=False))
     seeds = sorted({dict(t.overrides).get("seed", 0) for t in full if t.variant != "oracle"
@@ -100,7 +110,10 @@ def test_plan_comes_from_the_experiments_paper_cases(tmp_path) -> None:
     c3 = next(t for t in full if t.key == "C@seed3")
     assert c3.out == tmp_path / "seeds" / "seed3" / "C-payload"
     assert dict(c3.overrides)["seed"] == 3 and dict(c3.overrides)["world"] == "realistic"
-    assert len(plan(ReproduceConfig(out=tmp_path, quick=True, oracle=False))) == len(cases) + 1
+    assert (
+        len(plan(ReproduceConfig(out=tmp_path, quick=True, oracle=False)))
+        == len(cases) + len(beyond) + 1
+    )
     # a robot without an arm: the arm experiments are left out, not run into their refusal
     bare = plan(ReproduceConfig(out=tmp_path, quick=True, oracle=False, robot="go2"))
     assert {t.name for t in bare} == {"static-arm", "walk"}
@@ -114,6 +127,7 @@ def test_plan_comes_from_the_experiments_paper_cases(tmp_path) -> None:
     assert videos == {
         "video-A": ["A-table2/0.7hz-with/log.h5", "A-table2/0.7hz-without/log.h5"],
         "video-D": ["D-walk/log.h5"],
+        "video-hand-hold": ["X-hand-hold/log.h5"],
     }
     walk = get_experiment("walk")
     ok = {"mean_speed_mps": 0.11, "fell": False, "min_stability_margin_m": 0.03,

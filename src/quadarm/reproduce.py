@@ -1,12 +1,13 @@
 """``quadarm reproduce``: every experiment of the paper, one report.
 
 Every experiment's paper cases (``Experiment.paper_cases``: A, Table II's six cases; B, TDE and
-PD; C, 5 kg payload; D, crawl with the arm moving, without and with a 5 kg payload) and the
-workspace comparison run as independent simulations in worker processes (two by default, one
-per core here), then the report is assembled:
-``report.html`` (self-contained, figures embedded), ``report.md``, ``metrics.json`` for the
-whole run, ``figures/`` (PNG and SVG) and each experiment's own folder; with ``video``, MP4s of
-experiment A (with and without optimization side by side) and D in ``videos/``.
+PD; C, 5 kg payload; D, crawl with the arm moving, without and with a 5 kg payload), the cases
+beyond the paper (its future work: hand-hold) and the workspace comparison run as independent
+simulations in worker processes (two by default, one per core here), then the report is
+assembled: ``report.html`` (self-contained, figures embedded), ``report.md``, ``metrics.json``
+for the whole run, ``figures/`` (PNG and SVG) and each experiment's own folder; with ``video``,
+MP4s of experiment A (with and without optimization side by side), D and hand-hold in
+``videos/``.
 """
 
 from __future__ import annotations
@@ -26,8 +27,12 @@ from quadarm.robots.registry import PAPER_ROBOT
 
 #: The paper's experiments, in the report's order (sections A–D) …
 PAPER_EXPERIMENTS = ("static-arm", "arm-tracking", "payload", "walk")
+#: … the experiments beyond the paper (its future work), in the report's "beyond" part …
+BEYOND_EXPERIMENTS = ("hand-hold",)
+#: … every section of the report, in order …
+REPORT_EXPERIMENTS = PAPER_EXPERIMENTS + BEYOND_EXPERIMENTS
 #: … and in the order their cases start: longest first (they share the workers better).
-RUN_ORDER = ("walk", "static-arm", "arm-tracking", "payload")
+RUN_ORDER = ("walk", "hand-hold", "static-arm", "arm-tracking", "payload")
 
 
 @dataclass(frozen=True)
@@ -144,8 +149,12 @@ def plan(config: ReproduceConfig) -> list[Task]:
         base = variant_dir(out, variant)
         for name in names:
             for case in get_experiment(name).paper_cases(config.quick):
+                fixed = dict(case.overrides).get("world")  # a case stated for one world
+                if fixed is not None and variant == "oracle":
+                    continue
                 overrides = (*robot_overrides(config.robot, name, case.overrides),
-                             ("world", world), *((("seed", seed),) if seed else ()))  # fmt: skip
+                             *((("world", world),) if fixed is None else ()),
+                             *((("seed", seed),) if seed else ()))  # fmt: skip
                 key = case.key + (f"@{variant}" if variant else "")
                 tasks.append(Task(key, "experiment", name, overrides, base / case.folder, case,
                                   config.meshes, variant))  # fmt: skip
@@ -173,7 +182,7 @@ def robot_overrides(
     out["robot"] = robot
     if experiment == "payload":
         out["mass_kg"] = desc.rated_payload_kg
-    if experiment == "walk":
+    if experiment in ("walk", "hand-hold"):
         out["speed_mps"] = round(tuning(desc).crawl.speed_mps, 4)
         if "payload_kg" in out:
             out["payload_kg"] = min(float(out["payload_kg"]), desc.rated_payload_kg)
@@ -188,8 +197,9 @@ def video_plan(config: ReproduceConfig, tasks: list[Task]) -> list[Task]:
         Task(v.key, "video", "video",
              (("logs", tuple(str(folders[c] / "log.h5") for c in v.cases)), ("labels", v.labels)),
              vdir / v.file, meshes=config.meshes)
-        for name in PAPER_EXPERIMENTS
+        for name in REPORT_EXPERIMENTS
         for v in get_experiment(name).paper_videos()
+        if all(c in folders for c in v.cases)  # its cases ran (an arm-less robot: not A–C)
     ]  # fmt: skip
 
 

@@ -20,6 +20,7 @@ swinging. Metrics compare the plant's true hand pose with the target (docs/metri
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -30,6 +31,7 @@ import pinocchio as pin
 from quadarm.errors import check_range
 from quadarm.experiments.base import Experiment, Log, Setup
 from quadarm.experiments.common import RobotSetup, require_arm
+from quadarm.experiments.paper import CaseResult, PaperCase, PaperSection, PaperVideo
 from quadarm.planning.crawl import min_jerk
 
 if TYPE_CHECKING:
@@ -47,6 +49,11 @@ CARRY_MARGIN_RAD = 0.35
 CARRY_TIME_S = 1.5
 #: … and the crawl starts at this time [s] (experiment D: 1 s).
 WALK_START_S = 3.0
+#: The goals (issue "the arm as a fifth limb"), in the oracle world at 0.10 m/s for 60 s: world
+#: hand position error RMS ≤ 1 cm on the paper's robot, ≤ 1.5 cm on the others; max ≤ 3 cm.
+GOAL_RMS_M = {"hyq-hyarm": 0.010}
+GOAL_RMS_OTHER_M = 0.015
+GOAL_MAX_M = 0.030
 
 
 def carry_pose(home: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -194,6 +201,17 @@ class HandHold(Experiment):
     Config = HandHoldConfig
     main_metric = "hand_pos_error_rms_m"
     deprecated_flags: ClassVar[dict[str, str]] = {}
+    paper = PaperSection(
+        key="H",
+        title="Hand-hold — carrying a cup level while walking",
+        paper_text="Section VII: a mobile manipulator must place its hand in the world while the "
+        "platform moves; the paper's arm follows joint-space sinusoids only. Here the hand holds "
+        "a world-fixed height and orientation and travels along a straight world line with the "
+        "crawl (differential IK, pink + DAQP, tracked by the paper's TDE controller), with the "
+        "base pose known (the oracle world: a world-frame task needs world localisation).",
+        figures=("X-hand-hold/fig_hand_hold.png",),
+        beyond=True,
+    )
 
     def build(self, config: HandHoldConfig) -> Setup:
         from quadarm.control.hand_ik import HandIK
@@ -239,6 +257,40 @@ class HandHold(Experiment):
             }
         )
         return out
+
+    def paper_cases(self, quick: bool) -> tuple[PaperCase, ...]:
+        return (
+            PaperCase("hand-hold", (("duration_s", 15.0 if quick else 60.0), ("speed_mps", 0.10),
+                                    ("world", "oracle")),
+                      "X-hand-hold", "0.10 m/s, oracle world"),
+        )  # fmt: skip
+
+    def paper_goals(self, results: Sequence[CaseResult]) -> list[dict[str, Any]]:
+        from quadarm.report.goals import _f, _row
+
+        rows = []
+        for r in results:
+            if not r.ok:
+                continue
+            m = r.metrics
+            robot = str(m.get("robot", "hyq-hyarm"))
+            rms_goal = GOAL_RMS_M.get(robot, GOAL_RMS_OTHER_M)
+            e = f"hand-hold ({r.case.label})"
+            rows += [
+                _row(e, "hand position error RMS [m]", _f(m["hand_pos_error_rms_m"]), "—",
+                     f"≤ {rms_goal}", m["hand_pos_error_rms_m"] <= rms_goal),
+                _row(e, "hand position error max [m]", _f(m["hand_pos_error_max_m"]), "—",
+                     f"≤ {GOAL_MAX_M}", m["hand_pos_error_max_m"] <= GOAL_MAX_M),
+                _row(e, "hand tilt RMS [rad]", _f(m["hand_rot_error_rms_rad"]), "—",
+                     "reported", None),
+                _row(e, "fell", _f(m["fell"]), "—", "no", not m["fell"]),
+                _row(e, "mean forward speed [m/s]", _f(m["mean_speed_mps"], 3), "—",
+                     "reported", None),
+            ]  # fmt: skip
+        return rows
+
+    def paper_videos(self) -> tuple[PaperVideo, ...]:
+        return (PaperVideo("video-hand-hold", "hand_hold.mp4", ("hand-hold",)),)
 
     def figures(self, config: HandHoldConfig, log: Log, setup: Setup, out_dir: Path) -> None:
         import matplotlib

@@ -17,6 +17,10 @@ class PaperCase:
         overrides: config field → value (the same names as the CLI flags and a sweep).
         folder: its run folder, relative to the reproduction's folder.
         label: what it is, for the report (``0.7 Hz, with optimization``).
+
+    A case whose ``overrides`` set ``world`` runs in that world whatever the reproduction's
+    (a goal stated for one world, e.g. hand-hold's ``--world oracle``), and not again as the
+    oracle column.
     """
 
     key: str
@@ -50,6 +54,9 @@ class PaperSection:
         figures: figures shown, relative to the reproduction's folder.
         folder: the folder that holds the section's own outputs (a table, a combined figure).
         table: name of the section's table in the reproduction's ``metrics.json``, or None.
+        beyond: the section is beyond the paper (its future work, Section VII): ``paper_text``
+            then quotes what the paper promised, and its goals are quadarm's own; on a robot
+            other than the paper's they still apply (the experiment states them per robot).
     """
 
     key: str
@@ -58,6 +65,7 @@ class PaperSection:
     figures: tuple[str, ...] = ()
     folder: str | None = None
     table: str | None = None
+    beyond: bool = False
 
 
 @dataclass(frozen=True)

@@ -66,12 +66,14 @@ def run(
 
 
 def world_metrics(robot_setup: Any, setup: Setup, log: dict[str, Any]) -> dict[str, Any]:
-    """The world a run had (``world``, ``model_error``, ``base_state``, ``floor_friction``) and,
-    where the estimator ran, its errors against the plant (docs/metrics.md)."""
+    """The robot and the world a run had (``robot``, ``world``, ``model_error``, ``base_state``,
+    ``floor_friction``) and, where the estimator ran, its errors against the plant
+    (docs/metrics.md)."""
     from quadarm.estimation.errors import base_estimate_errors
 
     plant = setup.plant
     out: dict[str, Any] = {
+        "robot": str(getattr(robot_setup, "robot", plant.desc.name)),
         "world": getattr(robot_setup, "world", "oracle"),
         "model_error": plant.config.model_error,
         "base_state": "estimator" if "base_pos_est_W" in log else "truth",

@@ -29,6 +29,13 @@ WORKSPACE = PaperSection(
     figures=("workspace/workspace_comparison.png", "workspace/workspace_elbow-up.png"),
 )
 
+#: The introduction of the report's part beyond the paper.
+BEYOND_TEXT = (
+    "What the paper's Section VII promises as future work, built on the same controllers: the "
+    "arm placing its hand in the world and as a fifth limb. The goals are quadarm's own (the "
+    "paper has no numbers for them); each states its world and its robot."
+)
+
 
 @dataclass
 class Section:
@@ -51,12 +58,12 @@ def _cfg_lines(tasks: list[Any]) -> list[str]:
 def _sections(
     out: Path, tasks: list[Any], results: dict[str, Any], summary: dict[str, Any]
 ) -> list[Section]:
-    """Each paper experiment's section (its table written, its goals computed), then the
-    workspace's; tables' rows go into ``summary``."""
-    from quadarm.reproduce import PAPER_EXPERIMENTS
+    """Each paper experiment's section (its table written, its goals computed), the workspace's,
+    then the sections beyond the paper; tables' rows go into ``summary``."""
+    from quadarm.reproduce import REPORT_EXPERIMENTS
 
     sections = []
-    for name in PAPER_EXPERIMENTS:
+    for name in REPORT_EXPERIMENTS:
         experiment = get_experiment(name)
         info = experiment.paper
         assert info is not None, name
@@ -81,7 +88,8 @@ def _sections(
         section.rows = goals.workspace_goals(results[ws[0].key])
     elif ws:
         section.rows = [_failed_row("W", "workspace", results.get(ws[0].key, {"error": "missing"}))]
-    sections.append(section)
+    first_beyond = next((i for i, s in enumerate(sections) if s.info.beyond), len(sections))
+    sections.insert(first_beyond, section)  # the paper's sections, then those beyond it
     return sections
 
 
@@ -131,6 +139,8 @@ def write_report(config, tasks, results, videos, wall_time_s: float) -> dict[str
             s.info = replace(
                 s.info, figures=tuple(f for f in s.info.figures if "workspace" not in f)
             )
+            if s.info.beyond:  # quadarm's own goals, stated per robot by the experiment
+                continue
             for r in s.rows:
                 r["paper"], r["goal"], r["met"] = "—", "(paper robot only)", None
         sections = [s for s in sections if s.info.title != WORKSPACE.title]
@@ -269,10 +279,15 @@ def _markdown(config, sections: list[Section], rows, videos, errors, wall) -> st
     ]
     if errors:
         parts.append("**Failed:** " + "; ".join(f"{k}: {v}" for k, v in errors.items()) + "\n")
+    beyond = False
     for sec in sections:
-        parts.append(f"\n## {sec.info.title}\n\n")
+        if sec.info.beyond and not beyond:
+            beyond = True
+            parts.append(f"\n## Beyond the paper\n\n{BEYOND_TEXT}\n")
+        parts.append(f"\n{'###' if beyond else '##'} {sec.info.title}\n\n")
         parts.append("**What was run:** " + "; ".join(_cfg_lines(sec.tasks)) + ".\n\n")
-        parts.append(f"**Paper:** {sec.info.paper_text}\n")
+        label = "The paper's future work" if sec.info.beyond else "Paper"
+        parts.append(f"**{label}:** {sec.info.paper_text}\n")
         if sec.table_md is not None:
             parts.append("\n" + sec.table_md)
         if sec.rows:
@@ -315,15 +330,21 @@ def _html(config, sections: list[Section], rows, videos, errors, wall) -> str:  
     ]
     if errors:
         body.append("<p class=bad>Failed: " + html.escape(json.dumps(errors)) + "</p>")
+    beyond = False
     for section in sections:
         info = section.info
-        body.append(f"<h2>{html.escape(info.title)}</h2>")
+        if info.beyond and not beyond:
+            beyond = True
+            body.append(f"<h2>Beyond the paper</h2><p>{html.escape(BEYOND_TEXT)}</p>")
+        h = "h3" if beyond else "h2"
+        body.append(f"<{h}>{html.escape(info.title)}</{h}>")
         body.append(
             "<p><b>What was run:</b> "
             + html.escape("; ".join(_cfg_lines(section.tasks)).replace("`", ""))
             + "</p>"
         )
-        body.append(f"<p><b>Paper:</b> {html.escape(info.paper_text)}</p>")
+        label = "The paper's future work" if info.beyond else "Paper"
+        body.append(f"<p><b>{label}:</b> {html.escape(info.paper_text)}</p>")
         if section.table_md is not None:
             body.append(_table_html(section.table_md))
         sec = section.rows
