@@ -1,4 +1,5 @@
-"""Scheduled plant events: what an experiment does to the robot at a given time.
+"""Scheduled plant events: what an experiment does to the robot at a given time (a payload, a
+wrench on a body: the trunk, the hand or any other).
 
 An event is applied once, by the closed loop, before the first tick whose time ``t`` satisfies
 ``t ≥ t_s`` (so before that tick's measurement). Events change the plant only, never the
@@ -17,7 +18,7 @@ from typing import Protocol
 
 import numpy as np
 
-from quadarm.errors import ConfigError, check_range
+from quadarm.errors import ConfigError, UnknownNameError, check_range
 from quadarm.sim.config import Push
 from quadarm.sim.plant import Plant
 
@@ -51,19 +52,27 @@ class PayloadAttach:
         plant.set_payload(self.mass_kg)
 
 
+#: Body names of :class:`BodyWrench` that name a role rather than a MuJoCo body.
+TRUNK, HAND = "trunk", "hand"
+
+
 @dataclass(frozen=True)
-class TrunkWrench:
-    """Add a constant wrench on the trunk (at its CoM, world frame) from ``t_s`` on.
+class BodyWrench:
+    """Add a constant wrench on one body (at its centre of mass, world frame) from ``t_s`` on.
 
     Attributes:
         t_s: start time [s].
         force_W: force [N].
         torque_W: torque [Nm].
+        body: ``trunk`` (default), ``hand`` (the payload body welded to the end effector: its
+            centre of mass is the end-effector point unless ``PlantConfig.payload_offset_m``
+            moves it) or any body of the plant's MuJoCo model (at that body's centre of mass).
     """
 
     t_s: float
     force_W: tuple[float, float, float] = (0.0, 0.0, 0.0)
     torque_W: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    body: str = TRUNK
 
     def __post_init__(self) -> None:
         check_range("wrench time", self.t_s, 0.0, 1e6, "s")
@@ -71,9 +80,49 @@ class TrunkWrench:
         if wrench.shape != (6,) or not np.all(np.isfinite(wrench)):
             raise ConfigError(f"wrench {self.force_W!r}, {self.torque_W!r}: 3 + 3 finite numbers")
 
+    def body_id(self, plant: Plant) -> int:
+        """The MuJoCo body id the wrench acts on; :class:`UnknownNameError` listing the valid
+        names for a body the plant does not have."""
+        if self.body == TRUNK:
+            return int(plant.trunk_id)
+        if self.body == HAND:
+            return int(plant.payload_id)
+        try:
+            return int(plant.model.body(self.body).id)
+        except KeyError:
+            m = plant.model
+            valid = [TRUNK, HAND] + [m.body(i).name for i in range(1, m.nbody)]
+            raise UnknownNameError(
+                f"unknown body {self.body!r} for a wrench; valid: {', '.join(valid)}"
+            ) from None
+
     def apply(self, plant: Plant) -> None:
-        plant.data.xfrc_applied[plant.trunk_id, :3] += self.force_W
-        plant.data.xfrc_applied[plant.trunk_id, 3:] += self.torque_W
+        b = self.body_id(plant)
+        plant.data.xfrc_applied[b, :3] += self.force_W
+        plant.data.xfrc_applied[b, 3:] += self.torque_W
+
+
+@dataclass(frozen=True)
+class TrunkWrench(BodyWrench):
+    """A :class:`BodyWrench` on the trunk (the name of earlier releases; ``body`` must stay
+    ``trunk``)."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.body != TRUNK:
+            raise ConfigError(f"TrunkWrench acts on the trunk, not {self.body!r}; use BodyWrench")
+
+
+def wrench_pulse(
+    t_s: float, duration_s: float, force_W: tuple[float, float, float], body: str = TRUNK
+) -> tuple[BodyWrench, BodyWrench]:
+    """A force on ``body`` [N] during ``[t_s, t_s + duration_s)`` as an on/off pair of events."""
+    check_range("wrench duration", duration_s, 1e-9, 1e6, "s")
+    off = tuple(-np.asarray(force_W, float))
+    return (
+        BodyWrench(t_s, force_W, body=body),
+        BodyWrench(t_s + duration_s, off, body=body),  # type: ignore[arg-type]
+    )
 
 
 def push_events(push: Push) -> tuple[TrunkWrench, TrunkWrench]:

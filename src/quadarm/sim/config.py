@@ -34,6 +34,52 @@ class Push:
                 raise ConfigError(f"push.{name}={vec!r} must be 3 finite numbers")
 
 
+#: Largest edge and farthest centre of a scene box [m].
+BOX_MAX_SIZE_M = 50.0
+BOX_MAX_DISTANCE_M = 100.0
+
+
+@dataclass(frozen=True)
+class SceneBox:
+    """A static box in the plant's world (a wall is a thin box), colliding with the robot.
+
+    Attributes:
+        name: geom name in the MuJoCo model (letters, digits, ``_`` and ``-``; not ``floor``).
+        center_m: centre in the world frame [m].
+        size_m: full edge lengths along the box's own x, y, z axes [m] (each 1 mm … 50 m).
+        yaw_rad: rotation about the world z axis [rad] (−π … π).
+        friction: Coulomb friction coefficient against the robot [-] (0.05 … 3).
+    """
+
+    name: str
+    center_m: tuple[float, float, float]
+    size_m: tuple[float, float, float]
+    yaw_rad: float = 0.0
+    friction: float = 1.0
+
+    def __post_init__(self) -> None:
+        ok = self.name.replace("_", "").replace("-", "").isalnum() and self.name.isascii()
+        if not ok or self.name == "floor":
+            raise ConfigError(
+                f"scene box name {self.name!r} is not valid; valid: letters, digits, _ and -, "
+                "not 'floor'"
+            )
+        c = np.asarray(self.center_m, dtype=float)
+        if c.shape != (3,) or not np.all(np.isfinite(c)) or np.abs(c).max() > BOX_MAX_DISTANCE_M:
+            raise ConfigError(
+                f"scene box {self.name!r} center_m={self.center_m!r} must be 3 finite numbers "
+                f"within ±{BOX_MAX_DISTANCE_M:g} m"
+            )
+        e = np.asarray(self.size_m, dtype=float)
+        if e.shape != (3,) or not np.all((e >= 1e-3) & (e <= BOX_MAX_SIZE_M)):
+            raise ConfigError(
+                f"scene box {self.name!r} size_m={self.size_m!r} must be 3 edge lengths, each "
+                f"0.001 … {BOX_MAX_SIZE_M:g} m"
+            )
+        check_range(f"scene box {self.name!r} yaw_rad", self.yaw_rad, -np.pi, np.pi, "rad")
+        check_range(f"scene box {self.name!r} friction", self.friction, 0.05, 3.0)
+
+
 @dataclass(frozen=True)
 class ActuatorConfig:
     """Hydraulic joint-torque loop: second order, transport delay, saturation at the limit.
@@ -135,6 +181,8 @@ class PlantConfig:
         payload_offset_m: the payload's CoM from the end-effector frame, in that frame [m]
             (the payload estimator assumes a point mass at the tip: (0, 0, 0)).
         payload_size_m: edge of the payload as a solid cube [m]; 0: a point mass.
+        objects: static boxes (walls, tables, steps) in the world, colliding with the robot
+            (:class:`SceneBox`; names unique); none by default.
     """
 
     dt: float = 1e-3
@@ -150,6 +198,7 @@ class PlantConfig:
     model_error: float = 0.0
     payload_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     payload_size_m: float = 0.0
+    objects: tuple[SceneBox, ...] = ()
 
     def __post_init__(self) -> None:
         check_range("dt", self.dt, 1e-4, 1e-2, "s")
@@ -165,6 +214,13 @@ class PlantConfig:
         check_range("armature", self.armature, 0.0, 1.0, "kg·m²")
         if self.seed < 0:
             raise ConfigError(f"seed={self.seed!r} must be ≥ 0")
+        for box in self.objects:
+            if not isinstance(box, SceneBox):
+                raise ConfigError(f"objects holds {box!r}; valid: SceneBox values")
+        names = [box.name for box in self.objects]
+        for box in self.objects:
+            if names.count(box.name) > 1:
+                raise ConfigError(f"scene box name {box.name!r} is used twice; valid: unique names")
 
     @classmethod
     def ideal(cls, **kw: object) -> PlantConfig:

@@ -2,7 +2,8 @@
 
 No XML text is edited: the URDF (the same bytes Pinocchio reads) is parsed by MuJoCo and the
 spec is then changed through its API: a free joint on the trunk, a floor, contact and friction
-parameters, torque actuators, sites, sensors, the payload body and the ``home`` keyframe.
+parameters, torque actuators, sites, sensors, the payload body, the scene's static boxes
+(``PlantConfig.objects``) and the ``home`` keyframe.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import numpy as np
 from quadarm.robots.actuator_data import get_actuators
 from quadarm.robots.description import RobotDescription
 from quadarm.robots.drives import GearMotorSpec, JointDrive
-from quadarm.sim.config import PlantConfig
+from quadarm.sim.config import PlantConfig, SceneBox
 
 PAYLOAD_BODY = "payload"
 IMU_SITE = "imu"
@@ -26,10 +27,17 @@ ROBOT_CONTYPE, ROBOT_CONAFFINITY = 2, 1
 #: impedance keep penetration below ≈ 1 mm, like a foot on concrete.
 FLOOR_SOLREF = (0.004, 1.0)
 FLOOR_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+#: Scene boxes' geoms are named with this prefix and the box's name (``scene_wall``).
+SCENE_GEOM_PREFIX = "scene_"
 
 
 def foot_site(leg: str) -> str:
     return f"{leg.lower()}_foot"
+
+
+def scene_geom(name: str) -> str:
+    """The MuJoCo geom name of the scene box called ``name``."""
+    return SCENE_GEOM_PREFIX + name
 
 
 def build_spec(desc: RobotDescription, config: PlantConfig) -> mujoco.MjSpec:
@@ -47,6 +55,7 @@ def build_spec(desc: RobotDescription, config: PlantConfig) -> mujoco.MjSpec:
 
     _floor_and_visuals(spec, config)
     _contacts(spec, desc, config)
+    _scene_objects(spec, config.objects)
     _joints_and_actuators(spec, desc, config)
     _sites_and_sensors(spec, desc)
     _payload(spec, desc)
@@ -112,6 +121,31 @@ def _contacts(spec: mujoco.MjSpec, desc: RobotDescription, config: PlantConfig) 
             geom.rgba = [0.85, 0.45, 0.1, 1]
         else:
             geom.rgba = [0.75, 0.75, 0.78, 1]
+
+
+def _scene_objects(spec: mujoco.MjSpec, boxes: tuple[SceneBox, ...]) -> None:
+    """Static boxes on the world body, in the floor's collision class and with its contact
+    parameters (both sides of a contact the same), each with its own friction (geom priority 1:
+    MuJoCo then takes the box's friction, not the larger of the pair's). None: the spec is
+    unchanged."""
+    for box in boxes:
+        half = 0.5 * np.asarray(box.size_m, dtype=float)
+        yaw = 0.5 * box.yaw_rad
+        spec.worldbody.add_geom(
+            name=scene_geom(box.name),
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=list(map(float, half)),
+            pos=list(map(float, box.center_m)),
+            quat=[float(np.cos(yaw)), 0.0, 0.0, float(np.sin(yaw))],
+            rgba=[0.55, 0.5, 0.42, 1.0],
+            friction=[box.friction, 0.005, 0.0001],
+            contype=FLOOR_CONTYPE,
+            conaffinity=FLOOR_CONAFFINITY,
+            condim=3,
+            priority=1,
+            solref=list(FLOOR_SOLREF),
+            solimp=list(FLOOR_SOLIMP),
+        )
 
 
 def joint_drives(desc: RobotDescription) -> tuple[JointDrive, ...]:

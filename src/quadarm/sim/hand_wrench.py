@@ -1,0 +1,129 @@
+"""Forces at the hand from the plant: the contact force between geoms (for metrics) and a wrist
+force/torque sensor (for the hand's impedance and force control).
+
+MuJoCo's ``mj_contactForce`` gives a contact's force in its contact frame, whose first axis is
+the normal from ``geom1`` to ``geom2``; that force acts on ``geom2`` (and its opposite on
+``geom1``). The contacts of one tick are selected with NumPy; only the few that match are read.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from quadarm.errors import check_range
+from quadarm.sim.plant import Plant
+
+FloatArray = NDArray[np.float64]
+
+
+def contact_wrench_W(
+    model: mujoco.MjModel,
+    data: mujoco.MjData,
+    on: NDArray[np.bool_],
+    by: NDArray[np.bool_] | None = None,
+    point_W: FloatArray | None = None,
+) -> FloatArray:
+    """The contact force [N] and its torque about ``point_W`` [N·m] (6,), world frame, that the
+    geoms ``by`` (a mask over the model's geoms; ``None``: every geom not in ``on``) exert on
+    the geoms ``on`` (a mask), summed over the current contacts."""
+    out = np.zeros(6)
+    n = data.ncon
+    if n == 0:
+        return out
+    pairs = data.contact.geom[:n]
+    g1, g2 = pairs[:, 0], pairs[:, 1]
+    other = ~on if by is None else by
+    on2 = on[g2] & other[g1]  # force on geom2: + the contact's force
+    on1 = on[g1] & other[g2]  # force on geom1: −
+    f6 = np.zeros(6)
+    for i in np.flatnonzero(on1 | on2):
+        mujoco.mj_contactForce(model, data, int(i), f6)
+        frame = data.contact.frame[i].reshape(3, 3)
+        f = frame.T @ f6[:3]
+        if on1[i]:
+            f = -f
+        out[:3] += f
+        if point_W is not None:
+            out[3:] += np.cross(data.contact.pos[i] - point_W, f)
+    return out
+
+
+def subtree_bodies(model: mujoco.MjModel, root: int) -> NDArray[np.bool_]:
+    """Mask over bodies: ``root`` and every body below it."""
+    mask = np.zeros(model.nbody, dtype=bool)
+    mask[root] = True
+    for b in range(root + 1, model.nbody):  # MuJoCo orders a child after its parent
+        mask[b] = mask[model.body_parentid[b]]
+    return mask
+
+
+@dataclass(frozen=True)
+class HandWrenchSensorConfig:
+    """A wrist force/torque sensor.
+
+    Attributes:
+        force_std_N: white noise on each force axis [N] (0 … 50).
+        torque_std_Nm: white noise on each torque axis [N·m] (0 … 5).
+        seed: the noise generator's seed.
+    """
+
+    force_std_N: float = 0.0
+    torque_std_Nm: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        check_range("force_std_N", self.force_std_N, 0.0, 50.0, "N")
+        check_range("torque_std_Nm", self.torque_std_Nm, 0.0, 5.0, "N·m")
+
+
+class HandWrenchSensor:
+    """The external wrench on the hand, as a compensated wrist force/torque sensor between the
+    arm's last joint and the hand reads it: force [N] and torque about the end-effector point
+    [N·m], in the end-effector frame (6,), noise added.
+
+    "The hand" is the last arm link (the body of the end-effector frame's parent) and every
+    body below it (end effector, payload). What acts on it from outside: contacts with every
+    geom that is not the hand's, and forces applied to its bodies (``xfrc_applied``, e.g. a
+    :class:`~quadarm.experiments.events.BodyWrench` on the hand). Its own weight and inertia
+    are not read (a sensor compensates its tool's; the payload's weight is not external).
+    """
+
+    def __init__(self, plant: Plant, config: HandWrenchSensorConfig | None = None) -> None:
+        self.plant = plant
+        self.config = config if config is not None else HandWrenchSensorConfig()
+        m = plant.model
+        ee_body = m.body(plant.desc.ee_frame).id
+        self.bodies = subtree_bodies(m, int(m.body_parentid[ee_body]))
+        self.body_ids = np.flatnonzero(self.bodies)
+        self.geoms = self.bodies[m.geom_bodyid] & (m.geom_contype | m.geom_conaffinity > 0)
+        self._rng = np.random.default_rng(self.config.seed)
+        self._std = np.r_[
+            np.full(3, self.config.force_std_N), np.full(3, self.config.torque_std_Nm)
+        ]
+
+    def wrench_W(self) -> FloatArray:
+        """The true external wrench on the hand (world frame, torque about the hand point)."""
+        p = self.plant
+        d = p.data
+        point = d.site_xpos[p.ee_site_id]
+        w = contact_wrench_W(p.model, d, self.geoms, None, point)
+        applied = d.xfrc_applied[self.body_ids]
+        if np.any(applied):
+            arm = d.xipos[self.body_ids] - point  # xfrc acts at each body's CoM
+            w[:3] += applied[:, :3].sum(axis=0)
+            w[3:] += applied[:, 3:].sum(axis=0) + np.cross(arm, applied[:, :3]).sum(axis=0)
+        return w
+
+    def __call__(self) -> FloatArray:
+        """The reading: the wrench in the end-effector frame, noise added."""
+        d = self.plant.data
+        R = d.site_xmat[self.plant.ee_site_id].reshape(3, 3)  # ee site: the ee frame's axes
+        w = self.wrench_W()
+        out = np.r_[R.T @ w[:3], R.T @ w[3:]]
+        if self.config.force_std_N or self.config.torque_std_Nm:
+            out += self._rng.normal(0.0, 1.0, 6) * self._std
+        return out
