@@ -1,0 +1,175 @@
+"""Hand impedance and force control on the TDE (control/impedance.py), on a perfect fixed-base
+HyArm plant (Pinocchio ABA, as tests/test_tde.py), against the closed-form mass–spring–damper;
+and the impedance experiment's goals."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.signal import lsim
+
+from quadarm.control.impedance import ArmKinematics, ImpedanceArmController, ImpedanceConfig
+from quadarm.control.tde import TdeConfig
+from quadarm.errors import ConfigError
+from quadarm.robots.hyarm import arm_urdf
+
+DT = 1e-3
+Q0 = np.array([-0.5, 0.3, -0.8, 1.2, 0.3, 0.5])  # as test_tde: inside the limits, not singular
+F_STEP = np.array([0.0, 10.0, 0.0])  # [N], on from T_ON
+T_ON = 0.1
+#: The wall's damping [N·s/m] (a contact is damped; MuJoCo's are critically damped).
+WALL_DAMPING_NS_M = 400.0
+
+
+def simulate(
+    K: float,
+    M: float,
+    zeta: float,
+    tde: TdeConfig,
+    seconds: float = 1.5,
+    sensor: bool = True,
+    wall_k: float | None = None,
+    force_n: float = 0.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The impedance on the fixed-base arm, 1 kHz, semi-implicit Euler on ``pinocchio.aba``;
+    external force ``F_STEP`` from ``T_ON`` at the hand (or, with ``wall_k``, a spring wall
+    [N/m] just under the hand along −z and a force task of ``force_n`` down on it). Returns
+    (hand displacement from the start (N, 3) [m], external force on the hand (N, 3) [N])."""
+    model = pin.buildModelFromXML(arm_urdf())
+    data = model.createData()
+    fid = model.getFrameId("arm_ee")
+    kin = ArmKinematics(model, "arm_ee", tuple(model.names[1:]))
+    D = 2.0 * zeta * np.sqrt(K * M)
+    cfg = ImpedanceConfig((K,) * 3, (D,) * 3, (M,) * 3)
+    q, v = Q0.copy(), np.zeros(6)
+    f_ext = np.zeros(3)
+
+    def read() -> np.ndarray:
+        return np.r_[data.oMf[fid].rotation.T @ f_ext, np.zeros(3)]
+
+    ctrl = ImpedanceArmController(tde, kin, cfg, read if sensor else None)
+    tau_prev = pin.rnea(model, data, q, v, np.zeros(6)).copy()
+    ctrl.reset(q, tau_prev)
+    p0 = kin.update(q, v)[0]
+    ctrl.impedance.set_target(p0)
+    if wall_k is not None:
+        ctrl.impedance.set_force((0.0, 0.0, -1.0), force_n)
+    ctrl.activate()
+    n = round(seconds / DT)
+    x, f = np.zeros((n, 3)), np.zeros((n, 3))
+    J_prev = np.zeros((3, 6))
+    for k in range(n):
+        pin.computeJointJacobians(model, data, q)
+        pin.framesForwardKinematics(model, data, q)
+        p = data.oMf[fid].translation
+        if wall_k is None:
+            f_ext = F_STEP if k * DT >= T_ON else np.zeros(3)
+        else:  # a spring–damper wall at the start height: it pushes up when the hand is in it
+            depth = p0[2] - p[2]
+            rate = -(J_prev @ v)[2] if k else 0.0
+            push = wall_k * depth + WALL_DAMPING_NS_M * rate if depth > 0 else 0.0
+            f_ext = np.array([0.0, 0.0, max(push, 0.0)])
+        x[k], f[k] = p - p0, f_ext
+        tau = ctrl.compute(q, v, tau_prev, q, v, np.zeros(6))
+        J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3]
+        J_prev = J
+        a = pin.aba(model, data, q, v, tau + J.T @ f_ext)
+        v = v + DT * a
+        q = q + DT * v
+        tau_prev = tau
+    return x, f
+
+
+def closed_form(K: float, M: float, zeta: float, n: int) -> np.ndarray:
+    """Displacement [m] along y of ``M ë + D ė + K e = F(t)`` (scipy's ``lsim``)."""
+    t = np.arange(n) * DT
+    u = np.where(t >= T_ON, F_STEP[1], 0.0)
+    _, y, _ = lsim(([1.0], [M, 2.0 * zeta * np.sqrt(K * M), K]), u, t)
+    return np.asarray(y)
+
+
+@pytest.mark.parametrize("K", [200.0, 500.0, 1000.0])
+def test_step_response_matches_the_mass_spring_damper(K: float) -> None:
+    """Raw second differences (Ĥ one tick late): the hand's displacement along the force is
+    the closed form's to 3 % of F/K at every tick (measured ≤ 2.4 %), settles at F/K to 0.1 %,
+    and moves < 3 % of F/K across it."""
+    M, zeta = 2.5, 0.7
+    x, _ = simulate(K, M, zeta, TdeConfig(accel_cutoff_hz=None))
+    ref = closed_form(K, M, zeta, len(x))
+    scale = F_STEP[1] / K
+    assert np.abs(x[:, 1] - ref).max() <= 0.03 * scale
+    assert x[-1, 1] == pytest.approx(scale, rel=1e-3)
+    assert np.abs(x[:, [0, 2]]).max() <= 0.03 * scale
+
+
+def test_default_filters_keep_the_static_stiffness_and_stay_near_the_closed_form() -> None:
+    """The TDE's 50 Hz filters (the default) lag: the response overshoots the closed form by
+    up to 20 % of F/K at 500 N/m (measured 12 %), but the static stiffness is K (0.1 %)."""
+    K, M, zeta = 500.0, 2.5, 0.7
+    x, _ = simulate(K, M, zeta, TdeConfig())
+    ref = closed_form(K, M, zeta, len(x))
+    assert np.abs(x[:, 1] - ref).max() <= 0.2 * F_STEP[1] / K
+    assert x[-1, 1] == pytest.approx(F_STEP[1] / K, rel=1e-3)
+
+
+def test_without_the_force_sensor_the_tde_rejects_the_force() -> None:
+    """The same check fails for a controller without force feedback: the TDE cancels the
+    external force (module doc), the hand hardly moves."""
+    K, M, zeta = 500.0, 2.5, 0.7
+    x, _ = simulate(K, M, zeta, TdeConfig(accel_cutoff_hz=None), sensor=False)
+    assert np.abs(x[-1, 1]) < 0.05 * F_STEP[1] / K
+
+
+def test_force_task_holds_the_force_on_a_spring_wall() -> None:
+    """Force control along −z against a damped 20 kN/m wall, with the experiment's contact
+    target (8 kg, ζ = 2): 20 N held to 1 % and within 0.5 N after 2.5 s (an undamped spring
+    wall makes the hand chatter on it: the TDE's filters lag the stiff contact)."""
+    x, f = simulate(500.0, 8.0, 2.0, TdeConfig(), seconds=3.0, wall_k=2e4, force_n=20.0)
+    assert f[-500:, 2].mean() == pytest.approx(20.0, rel=0.01)
+    assert np.abs(f[-500:, 2] - 20.0).max() < 0.5
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"stiffness_N_per_m": (1.0, 2.0)}, r"stiffness_N_per_m=.* needs 3 values"),
+        ({"stiffness_N_per_m": (0.0, 1.0, 1.0)}, r"stiffness_N_per_m\[0\]=0\.0 N/m is out"),
+        ({"mass_kg": (1.0, 1.0, 0.0)}, r"mass_kg\[2\]=0\.0 kg is out of range"),
+        ({"frame": "hand"}, r"impedance frame 'hand' is unknown; valid: trunk, world"),
+    ],
+)
+def test_bad_impedance_config_is_refused(kwargs: dict[str, object], match: str) -> None:
+    with pytest.raises(ConfigError, match=match):
+        ImpedanceConfig(**kwargs)  # type: ignore[arg-type]
+
+
+def test_experiment_refuses_bad_values() -> None:
+    from quadarm.experiments.registry import make_config
+
+    with pytest.raises(ConfigError, match=r"axes='xw' \(--axes\) is not valid"):
+        make_config("impedance", {"axes": "xw"})
+    with pytest.raises(ConfigError, match=r"stiffness_n_per_m .* is out of range; valid: 20"):
+        make_config("impedance", {"stiffness_n_per_m": 1e4})
+
+
+def test_impedance_goals_on_hyq_hyarm(tmp_path: Path) -> None:
+    """A shortened run (one free-space push, along y; K = 1000 N/m, the stiffest goal case,
+    oracle world): the goals' thresholds — apparent stiffness within 15 %, a 20 N contact
+    force held with RMS error ≤ 2 N, no fall (docs/impedance.md has the full runs)."""
+    from quadarm.experiments.registry import run_experiment
+
+    m = run_experiment(
+        "impedance",
+        {"stiffness_n_per_m": 1000.0, "axes": "y", "world": "oracle"},
+        tmp_path / "imp",
+    )
+    assert m["stiffness_error_rel"] <= 0.15, m["stiffness_error_rel"]
+    assert m["contact_force_rms_error_N"] <= 2.0, m["contact_force_rms_error_N"]
+    assert abs(m["contact_force_mean_N"] - 20.0) < 1.0
+    assert m["contact_hold_s"] > 2.0
+    assert not m["fell"] and m["min_stability_margin_m"] > 0.05
+    for fig in ("fig_impedance_displacement.png", "fig_impedance_contact_force.png"):
+        assert (tmp_path / "imp" / fig).exists()
