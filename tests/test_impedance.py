@@ -127,7 +127,7 @@ def test_force_task_holds_the_force_on_a_spring_wall() -> None:
     """Force control along −z against a damped 20 kN/m wall, with the experiment's contact
     target (8 kg, ζ = 2): 20 N held to 1 % and within 0.5 N after 2.5 s (an undamped spring
     wall makes the hand chatter on it: the TDE's filters lag the stiff contact)."""
-    x, f = simulate(500.0, 8.0, 2.0, TdeConfig(), seconds=3.0, wall_k=2e4, force_n=20.0)
+    _, f = simulate(500.0, 8.0, 2.0, TdeConfig(), seconds=3.0, wall_k=2e4, force_n=20.0)
     assert f[-500:, 2].mean() == pytest.approx(20.0, rel=0.01)
     assert np.abs(f[-500:, 2] - 20.0).max() < 0.5
 
