@@ -57,7 +57,8 @@ def _clear(folder: Path) -> None:
 
 def _plain(value: Any) -> Any:
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+        # the constructor's fields only: what a config file sets (``init=False`` ones derive)
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value) if f.init}
     if isinstance(value, dict):
         return {str(k): _plain(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
@@ -74,10 +75,10 @@ def _toml_value(value: Any) -> str:
         return "true" if value else "false"
     if isinstance(value, int | float):
         if isinstance(value, float) and not math.isfinite(value):
-            return '"' + str(value) + '"'
+            return str(value)  # TOML's nan, inf, -inf
         return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value)
+    if isinstance(value, str):  # a TOML basic string (JSON's escapes, and DEL escaped too)
+        return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
     if value is None:
         return '"none"'
     if isinstance(value, list):
@@ -86,20 +87,22 @@ def _toml_value(value: Any) -> str:
 
 
 def to_toml(data: dict[str, Any], prefix: str = "") -> str:
-    """A small TOML writer for nested dicts of scalars and lists (what configs hold)."""
+    """A small TOML writer for nested dicts of scalars and lists (what configs hold): a table
+    per dict, an array of tables (``[[name]]``) per non-empty list of dicts."""
     lines = []
-    tables = []
+    tables: list[tuple[str, dict[str, Any], bool]] = []
     for key, value in data.items():
         if isinstance(value, dict):
-            tables.append((key, value))
+            tables.append((key, value, False))
         elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
-            tables.extend((f"{key}.{i}", v) for i, v in enumerate(value))
+            tables.extend((key, v, True) for v in value)
         else:
             lines.append(f"{key} = {_toml_value(value)}")
     out = "\n".join(lines)
-    for key, value in tables:
+    for key, value, element in tables:
         name = f"{prefix}{key}"
-        out += f"\n\n[{name}]\n" + to_toml(value, prefix=name + ".")
+        head = f"[[{name}]]" if element else f"[{name}]"
+        out += f"\n\n{head}\n" + to_toml(value, prefix=name + ".")
     return out.strip() + "\n"
 
 
