@@ -26,6 +26,7 @@ from quadarm.experiments.walk import WalkConfig
 from quadarm.planning.crawl import CrawlConfig
 from quadarm.robots.description import build_description
 from quadarm.sim.config import PlantConfig, Push
+from quadarm.sim.faults import FaultConfig
 from quadarm.sim.plant import Plant
 
 # (old spelling, new spelling, the config both must give, built directly)
@@ -97,10 +98,10 @@ def _scalar_fields(config_cls: type) -> set[str]:
 def test_every_config_field_has_a_flag(name: str, capsys) -> None:  # type: ignore[no-untyped-def]
     config_cls = get_experiment(name).Config
     setup = {"robot", "mount", "world", "model_error", "base_state", "floor_friction"}
-    expected = _scalar_fields(config_cls) | setup
+    expected = _scalar_fields(config_cls) | setup | _scalar_fields(FaultConfig)
     assert set(parameters(config_cls)) == expected
     command = experiment_commands()[name]
-    flags = {"video", "meshes", "out", "overwrite"}
+    flags = {"video", "meshes", "out", "overwrite", "config_file", "given"}
     assert {f.name for f in dataclasses.fields(command)} == expected | flags
     with pytest.raises(SystemExit) as exc:
         main(["experiment", name, "--help"])

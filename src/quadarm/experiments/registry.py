@@ -3,9 +3,11 @@
 A name maps to an :class:`~quadarm.experiments.base.Experiment` (its module is imported on
 first use). Parameters are the config's scalar fields under their own names (``freq_hz``,
 ``optimization``, ``seed`` …) plus the :data:`SETUP_PARAMETERS` ``robot``, ``mount``, ``world``,
-``model_error``, ``base_state``, ``floor_friction`` (which set ``setup``); the CLI flags
-are the same names in kebab case (``--freq-hz``). Values given as strings are converted to the
-field's type.
+``model_error``, ``base_state``, ``floor_friction`` (which set ``setup``) and the fault fields
+of :class:`~quadarm.sim.faults.FaultConfig` (``push``, ``sensor_delay_s`` …, which set
+``setup.plant.faults``); the CLI flags are the same names in kebab case (``--freq-hz``). Values
+given as strings are converted to the field's type. :func:`make_config` applies them to the
+defaults or to a config read from a file (``--config``).
 """
 
 from __future__ import annotations
@@ -13,12 +15,13 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import typing
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from quadarm.errors import ConfigError, UnknownNameError
 from quadarm.experiments.base import Experiment
+from quadarm.sim.faults import FaultConfig
 
 #: Built-in experiments: name → module defining ``EXPERIMENT``. Registered objects replace them.
 EXPERIMENTS: dict[str, str | Experiment] = {
@@ -38,6 +41,9 @@ SETUP_PARAMETERS: tuple[str, ...] = (
     "base_state",
     "floor_friction",
 )
+
+#: Parameters that set the plant's faults (``setup.plant.faults``), one per fault field.
+FAULT_PARAMETERS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(FaultConfig))
 
 
 def register(experiment: Experiment) -> None:
@@ -90,8 +96,8 @@ _SCALARS = (bool, int, float, str)
 
 def parameters(config_cls: type) -> dict[str, Parameter]:
     """The config's scalar fields (a default that is a bool, int, float or str, or ``None`` for
-    a field typed ``X | None`` with X one of those), then
-    the :data:`SETUP_PARAMETERS` where the config has a ``setup``: what a flag or a sweep sets."""
+    a field typed ``X | None`` with X one of those), then the :data:`SETUP_PARAMETERS` and
+    :data:`FAULT_PARAMETERS` where the config has a ``setup``: what a flag or a sweep sets."""
     hints = typing.get_type_hints(config_cls)
     docs = attribute_docs(config_cls)
     out: dict[str, Parameter] = {}
@@ -116,6 +122,11 @@ def parameters(config_cls: type) -> dict[str, Parameter]:
             setup_field = next(x for x in dataclasses.fields(setup_default) if x.name == name)
             default = setup_field.default  # the declared default (None for mount)
             out[name] = Parameter(name, setup_hints[name], default, setup_docs.get(name, ""))
+        fault_hints = typing.get_type_hints(FaultConfig)
+        fault_docs = attribute_docs(FaultConfig)
+        for f in dataclasses.fields(FaultConfig):
+            help_text = fault_docs.get(f.name, "") + " (fault, docs/faults.md)"
+            out[f.name] = Parameter(f.name, fault_hints[f.name], f.default, help_text)
     return out
 
 
@@ -182,8 +193,10 @@ def _convert(param: Parameter, raw: Any) -> Any:
     return text
 
 
-def make_config(name: str, overrides: dict[str, Any]) -> Any:
-    """The experiment's config with ``overrides`` applied (validated by the dataclass)."""
+def make_config(name: str, overrides: dict[str, Any], base: Any = None) -> Any:
+    """The experiment's config with ``overrides`` applied (validated by the dataclass) to its
+    defaults, or to ``base`` (a config of this experiment, e.g. read with ``--config``): there a
+    new ``robot`` without a ``mount`` takes the new robot's default mount."""
     config_cls = get_experiment(name).Config
     params = parameters(config_cls)
     unknown = [k for k in overrides if k not in params]
@@ -193,14 +206,31 @@ def make_config(name: str, overrides: dict[str, Any]) -> Any:
         )
     values = {k: _convert(params[k], v) for k, v in overrides.items()}
     setup_values = {k: values.pop(k) for k in SETUP_PARAMETERS if k in values}
-    if setup_values:
-        setup_cls = typing.get_type_hints(config_cls)["setup"]
-        values["setup"] = setup_cls(**setup_values)
-    config = config_cls(**values)
+    fault_values = {k: values.pop(k) for k in FAULT_PARAMETERS if k in values}
+    if base is None:
+        if setup_values or fault_values:
+            setup_cls = typing.get_type_hints(config_cls)["setup"]
+            values["setup"] = _with_faults(setup_cls(**setup_values), fault_values)
+        config = config_cls(**values)
+    else:
+        if setup_values or fault_values:
+            if "robot" in setup_values and "mount" not in setup_values:
+                setup_values["mount"] = None  # the new robot's own
+            setup = replace(base.setup, **setup_values) if setup_values else base.setup
+            values["setup"] = _with_faults(setup, fault_values)
+        config = replace(base, **values) if values else base
     setup, seed = getattr(config, "setup", None), getattr(config, "seed", None)
     if setup is not None and isinstance(seed, int):
         setup.plant_config(seed=seed)  # the plant of this seed is valid (seed ≥ 0 …)
     return config
+
+
+def _with_faults(setup: Any, faults: dict[str, Any]) -> Any:
+    """``setup`` with the fault fields ``faults`` set in its plant."""
+    if not faults:
+        return setup
+    plant = replace(setup.plant, faults=replace(setup.plant.faults, **faults))
+    return replace(setup, plant=plant)
 
 
 def with_meshes(config: Any, meshes: bool) -> Any:

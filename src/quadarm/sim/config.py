@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from quadarm.errors import ConfigError, check_positive, check_range
+from quadarm.sim.faults import FaultConfig
 
 
 @dataclass(frozen=True)
@@ -135,6 +136,8 @@ class PlantConfig:
         payload_offset_m: the payload's CoM from the end-effector frame, in that frame [m]
             (the payload estimator assumes a point mass at the tip: (0, 0, 0)).
         payload_size_m: edge of the payload as a solid cube [m]; 0: a point mass.
+        faults: pushes, per-foot friction, sensor noise, delays and dropouts, a joint's torque
+            loss, a payload drop (:mod:`quadarm.sim.faults`; none by default).
     """
 
     dt: float = 1e-3
@@ -150,6 +153,7 @@ class PlantConfig:
     model_error: float = 0.0
     payload_offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     payload_size_m: float = 0.0
+    faults: FaultConfig = field(default_factory=FaultConfig)
 
     def __post_init__(self) -> None:
         check_range("dt", self.dt, 1e-4, 1e-2, "s")

@@ -16,6 +16,13 @@ from quadarm.robots.description import RobotDescription, build_description
 from quadarm.robots.visuals import robot_visuals
 from quadarm.sim.actuators import make_actuator
 from quadarm.sim.config import PlantConfig
+from quadarm.sim.fault_runtime import (
+    body_id,
+    command_faults,
+    push_schedule,
+    sensor_stage,
+    set_foot_friction,
+)
 from quadarm.sim.mapping import StateMap, quat_to_matrix_wxyz, quat_wxyz_to_xyzw
 from quadarm.sim.model_error import ModelErrorDraw, perturb_model
 from quadarm.sim.scene import (
@@ -83,10 +90,27 @@ class Plant:
             for name in ("imu_quat", "imu_gyro", "imu_acc")
         }
         sc = self.config.sensors
+        faults = self.config.faults
+        k = faults.sensor_noise_scale  # the faults' noise multiple (1: as configured)
         legs = slice(0, self.robot.n_legs)
-        self._torque_std = np.full(self.n, sc.torque_std_arm_nm)
-        self._torque_std[legs] = sc.torque_std_legs_nm
+        self._torque_std = np.full(self.n, sc.torque_std_arm_nm * k)
+        self._torque_std[legs] = sc.torque_std_legs_nm * k
+        self._std = (
+            sc.encoder_std_rad * k,
+            sc.encoder_rate_std_rad_s * k,
+            sc.gyro_std_rad_s * k,
+            sc.orientation_std_rad * k,
+        )
         self._noise = sc.enabled
+        # faults (quadarm.sim.fault_runtime): none by default, then nothing below runs per tick
+        set_foot_friction(m, dict(self.desc.foot_frames), faults.foot_friction)
+        pushed = body_id(m, faults.push_body, self.trunk_id)
+        self._pushes = push_schedule(self.config.pushes, self.trunk_id, pushed, faults)
+        self._commands = command_faults(faults, self.desc.actuated_joints, self.dt)
+        groups = ["encoders"] * (2 * self.n) + ["torque"] * self.n + ["imu"] * 13
+        self._sensor_faults = sensor_stage(faults, groups, self.dt, self.config.seed)
+        self._drop_t = faults.payload_drop_time_s
+        self._dropped = False
         #: the joints' true torque is the actuator output minus this [Nm, actuated order]: a
         #: torque loop closed on an offset sensor (set by :class:`~quadarm.sim.sensors.RealSensors`)
         self.torque_error = np.zeros(self.n)
@@ -98,6 +122,10 @@ class Plant:
         mujoco.mj_resetDataKeyframe(self.model, self.data, self.model.key(keyframe).id)
         self.set_payload(0.0)
         self.actuator.reset()
+        self._dropped = False
+        for stage in (self._commands, self._sensor_faults):
+            if stage is not None:
+                stage.reset()
         mujoco.mj_forward(self.model, self.data)
 
     @property
@@ -133,24 +161,31 @@ class Plant:
         a, n = self._sens["imu_gyro"]
         gyro = d.sensordata[a : a + n].copy()
         if self._noise:
-            sc = self.config.sensors
+            enc_std, rate_std, gyro_std, orientation_std = self._std
             rng = self._rng
-            q += rng.normal(0.0, sc.encoder_std_rad, self.n)
-            qd += rng.normal(0.0, sc.encoder_rate_std_rad_s, self.n)
+            q += rng.normal(0.0, enc_std, self.n)
+            qd += rng.normal(0.0, rate_std, self.n)
             tau += rng.normal(0.0, 1.0, self.n) * self._torque_std
-            gyro += rng.normal(0.0, sc.gyro_std_rad_s, 3)
-            rv = rng.normal(0.0, sc.orientation_std_rad, 3)
+            gyro += rng.normal(0.0, gyro_std, 3)
+            rv = rng.normal(0.0, orientation_std, 3)
             mujoco.mju_quatIntegrate(quat_wxyz, rv, 1.0)
+        p, v = d.qpos[:3].copy(), d.qvel[:3].copy()
+        if self._sensor_faults is not None:  # delayed or held readings (faults)
+            x = self._sensor_faults(np.concatenate([q, qd, tau, p, quat_wxyz, v, gyro]), d.time)
+            n = self.n
+            q, qd, tau = x[:n].copy(), x[n : 2 * n].copy(), x[2 * n : 3 * n].copy()
+            p, quat_wxyz = x[3 * n : 3 * n + 3].copy(), x[3 * n + 3 : 3 * n + 7].copy()
+            v, gyro = x[3 * n + 7 : 3 * n + 10].copy(), x[3 * n + 10 :].copy()
         R = quat_to_matrix_wxyz(quat_wxyz)
         return Measurement(
             t=float(d.time),
             q=q,
             qd=qd,
             tau=tau,
-            p_base_W=d.qpos[:3].copy(),
+            p_base_W=p,
             quat_base_xyzw=quat_wxyz_to_xyzw(quat_wxyz),
             R_base_to_world=R,
-            v_base_W=d.qvel[:3].copy(),
+            v_base_W=v,
             w_base_B=gyro,
         )
 
@@ -158,26 +193,23 @@ class Plant:
         """Send torque commands [Nm] (actuated order); returns the actuator output torques
         (the joints get the output − :attr:`torque_error`)."""
         qd = self.data.qvel[self.map.mj_v_idx]  # the motors' speed (torque–speed envelope)
-        out = self.actuator.update(np.asarray(tau_command, dtype=float), qd)
+        command = np.asarray(tau_command, dtype=float)
+        if self._commands is not None:  # delayed commands, a failed joint (faults)
+            command = self._commands(command, self.data.time)
+        out = self.actuator.update(command, qd)
         self.data.ctrl[self.map.mj_u_idx] = out - self.torque_error
         return out
 
     def step(self, n: int = 1) -> None:
-        """Advance the physics by ``n`` periods, applying the scheduled pushes."""
+        """Advance the physics by ``n`` periods, applying the scheduled pushes (and a payload
+        drop)."""
         for _ in range(n):
-            self._apply_pushes()
+            if self._pushes is not None:
+                self._pushes.apply(self.data.time, self.data.xfrc_applied)
+            if self._drop_t is not None and not self._dropped and self.data.time >= self._drop_t:
+                self._dropped = True
+                self.set_payload(0.0)  # the payload detached (faults)
             mujoco.mj_step(self.model, self.data)
-
-    def _apply_pushes(self) -> None:
-        if not self.config.pushes:
-            return
-        t = self.data.time
-        wrench = np.zeros(6)
-        for push in self.config.pushes:
-            if push.t_start <= t < push.t_start + push.duration:
-                wrench[:3] += push.force_W
-                wrench[3:] += push.torque_W
-        self.data.xfrc_applied[self.trunk_id] = wrench
 
     # ------------------------------------------------------------------ ground truth
     def ground_truth(self) -> GroundTruth:

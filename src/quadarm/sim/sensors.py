@@ -45,6 +45,7 @@ import numpy as np
 from quadarm.errors import ConfigError, check_range
 from quadarm.estimation.filters import LowPassConfig, make_lowpass
 from quadarm.interfaces import ImuMeasurement, ImuSample
+from quadarm.sim.fault_runtime import sensor_stage
 from quadarm.sim.imu import ImuModel, ImuSpec, default_imu, imu_spec
 from quadarm.sim.plant import Plant
 
@@ -167,10 +168,14 @@ class RealSensors:
         )
         self.n = n = plant.n
         self.dt = plant.dt
+        #: the IMU's datasheet (what an estimator is told; a noise fault does not change it)
         self.imu_spec = imu_of(cfg, plant.desc.actuators.get("legs", "hydraulic"))
+        faults = plant.config.faults
+        k = faults.sensor_noise_scale  # the faults' noise multiple (1: as configured)
+        actual = self.imu_spec if k == 1.0 else self.imu_spec.scaled(k)
         ss = np.random.SeedSequence(cfg.seed)
         s_imu, s_enc, s_tau = ss.spawn(3)
-        self.imu = ImuModel(self.imu_spec, plant.dt, int(s_imu.generate_state(1)[0]), cfg.block)
+        self.imu = ImuModel(actual, plant.dt, int(s_imu.generate_state(1)[0]), cfg.block)
         self._rng_enc = np.random.default_rng(s_enc)
         self._rng_tau = np.random.default_rng(s_tau)
         n_legs = plant.robot.n_legs
@@ -178,6 +183,9 @@ class RealSensors:
         std[:n_legs] = cfg.torque_noise_std_legs_nm
         off = np.full(n, cfg.torque_offset_std_arm_nm)
         off[:n_legs] = cfg.torque_offset_std_legs_nm
+        std *= k
+        off *= k
+        self._enc_std = cfg.encoder_noise_std_rad * k
         #: The run's torque sensor offsets [Nm], actuated order.
         self.torque_offset = off * self._rng_tau.standard_normal(n)
         # the reading's offset from the true torque is ``torque_offset`` either way; with the
@@ -208,6 +216,8 @@ class RealSensors:
         self._head = -1
         self._filled = 0
         self._q_prev = np.zeros(n)
+        groups = ["encoders"] * (2 * n) + ["torque"] * n + ["imu"] * 7
+        self._faults = sensor_stage(faults, groups, plant.dt, cfg.seed)  # delays, dropouts
         self.reset(plant)
 
     # ------------------------------------------------------------------ state
@@ -219,6 +229,8 @@ class RealSensors:
             self._lp.reset(0.0)
         self._head = -1
         self._filled = 0
+        if self._faults is not None:
+            self._faults.reset()
 
     def _noise_rows(self) -> tuple[np.ndarray, np.ndarray]:
         if self._k >= len(self._blk_tau):
@@ -231,7 +243,7 @@ class RealSensors:
         return self._blk_tau[k], self._blk_enc[k]
 
     def _encoders(self, q_true: np.ndarray, noise: np.ndarray | None = None) -> np.ndarray:
-        q = q_true if noise is None else q_true + self.config.encoder_noise_std_rad * noise
+        q = q_true if noise is None else q_true + self._enc_std * noise
         if self._step > 0.0:
             return np.round(q / self._step) * self._step
         return np.array(q, dtype=float)
@@ -263,11 +275,20 @@ class RealSensors:
         if depth > 1:
             r = self._ring_imu[o]
             imu = ImuSample(float(r[0]), self.dt, r[1:4].copy(), r[4:7].copy())
+        q, qd, tau = self._ring_q[o], self._ring_qd[o], self._ring_tau[o]
+        if self._faults is not None:  # delayed or held readings (faults)
+            n = self.n
+            x = self._faults(
+                np.concatenate([q, qd, tau, [imu.t], imu.gyro_B, imu.acc_B]), float(d.time)
+            )
+            q, qd, tau = x[:n], x[n : 2 * n], x[2 * n : 3 * n]
+            m = 3 * n
+            imu = ImuSample(float(x[m]), self.dt, x[m + 1 : m + 4].copy(), x[m + 4 :].copy())
         return ImuMeasurement(
             t=float(d.time),
-            q=self._ring_q[o].copy(),
-            qd=self._ring_qd[o].copy(),
-            tau=self._ring_tau[o].copy(),
+            q=q.copy(),
+            qd=qd.copy(),
+            tau=tau.copy(),
             p_base_W=_NAN3.copy(),
             quat_base_xyzw=_NAN4.copy(),
             R_base_to_world=_NAN33.copy(),
