@@ -4,9 +4,10 @@ Each command's flags are generated from its experiment's config: every parameter
 :func:`quadarm.experiments.registry.parameters` (the scalar config fields, ``--robot`` and
 ``--mount``) under its own name in kebab case (``freq_hz`` → ``--freq-hz``, the name a sweep
 uses too), plus ``--no-meshes`` (the plant without its visual meshes: faster to build, the same
-physics; the video then shows the collision shapes), ``--video`` and ``--out``. The flag names
-of earlier releases (``--freq``, ``--mass`` …, each experiment's ``deprecated_flags``) still
-work, with a note on stderr.
+physics; the video then shows the collision shapes), ``--video``, ``--out`` and ``--config FILE``
+(a run's ``config.toml``, :mod:`quadarm.io.config_file`: the run's config, the flags given beside
+it set over it). The flag names of earlier releases (``--freq``, ``--mass`` …, each
+experiment's ``deprecated_flags``) still work, with a note on stderr.
 """
 
 from __future__ import annotations
@@ -31,6 +32,10 @@ from quadarm.experiments.registry import (
 
 _OVERWRITE_HELP = "clear a non-empty --out first (without it such a folder is refused)"
 _VIDEO_HELP = "also render the run to video.mp4 (offscreen, tracking camera)"
+_CONFIG_HELP = (
+    "a run's config.toml (or any part of it): its values are the run's, the flags given "
+    "beside it set over them"
+)
 _MESHES_HELP = (
     "dress the robot in its visual meshes (--no-meshes: collision shapes only, faster to "
     "build; the same physics and metrics)"
@@ -54,6 +59,34 @@ def _print_metrics(metrics: Mapping[str, Any], video: bool = False, meshes: bool
         print(f"video: {info.path} ({info.frames} frames, rendered at {info.render_fps:.0f} fps)")
 
 
+def read_base(name: str, path: Path | None) -> Any:
+    """The config of experiment ``name`` in the file ``path`` (``None``: no file)."""
+    if path is None:
+        return None
+    from quadarm.io.config_file import read_config
+
+    return read_config(path, get_experiment(name).Config)
+
+
+def _given_params(names: Sequence[str], given: Sequence[str]) -> list[str]:
+    """The parameters among ``names`` whose flag is in ``given`` (``--seed``, ``--no-x``)."""
+    flags = set(given)
+    out = []
+    for name in names:
+        flag = name.replace("_", "-")
+        if f"--{flag}" in flags or f"--no-{flag}" in flags:
+            out.append(name)
+    return out
+
+
+def given_flags(args: Sequence[str]) -> tuple[str, ...]:
+    """The flags on a command line (``--seed 3`` and ``--seed=3`` → ``--seed``; ``_`` as
+    ``-``)."""
+    return tuple(
+        a.partition("=")[0].replace("_", "-") for a in args if a.startswith("--") and a != "--"
+    )
+
+
 class ExperimentCommand:
     """Base of the generated ``quadarm experiment NAME`` commands (frozen dataclasses)."""
 
@@ -62,15 +95,25 @@ class ExperimentCommand:
     overwrite: bool
     video: bool
     meshes: bool
+    config_file: Path | None
+    given: tuple[str, ...]
 
     def overrides(self) -> dict[str, Any]:
-        """The parameters as given (every one: defaults included)."""
+        """The parameters as given: every one (defaults included), or with ``--config`` only
+        those whose flags are on the command line."""
         params = parameters(get_experiment(self.experiment_name).Config)
-        return {name: getattr(self, name) for name in params}
+        names = list(params)
+        if self.config_file is not None:
+            names = _given_params(names, self.given)
+        return {name: getattr(self, name) for name in names}
 
     def config(self) -> Any:
-        """The experiment's config from the flags."""
-        return with_meshes(make_config(self.experiment_name, self.overrides()), self.meshes)
+        """The experiment's config from the flags (over ``--config``'s file)."""
+        base = read_base(self.experiment_name, self.config_file)
+        config = make_config(self.experiment_name, self.overrides(), base)
+        if base is None or _given_params(["meshes"], self.given):
+            config = with_meshes(config, self.meshes)
+        return config
 
     def run(self) -> int:
         from quadarm.experiments.runner import run
@@ -88,13 +131,21 @@ class Table2Command:
     out: Path | None
     overwrite: bool
     meshes: bool
+    config_file: Path | None
+    given: tuple[str, ...]
 
     def config(self) -> Any:
         from quadarm.experiments.table2 import Table2Config
 
-        params = parameters(get_experiment("static-arm").Config)
-        base = {name: getattr(self, name) for name in params if name not in TABLE2_FIXED}
-        config = with_meshes(make_config("static-arm", base), self.meshes)
+        params = [
+            n for n in parameters(get_experiment("static-arm").Config) if n not in TABLE2_FIXED
+        ]
+        file = read_base("static-arm", self.config_file)  # a static-arm case's config.toml
+        if file is not None:
+            params = _given_params(params, self.given)
+        config = make_config("static-arm", {n: getattr(self, n) for n in params}, file)
+        if file is None or _given_params(["meshes"], self.given):
+            config = with_meshes(config, self.meshes)
         return Table2Config(freqs_hz=tuple(self.freqs_hz), base=config)
 
     def run(self) -> int:
@@ -133,6 +184,22 @@ def _overwrite_field() -> tuple[str, Any, Any]:
     )
 
 
+def _config_fields(help_text: str = _CONFIG_HELP) -> list[tuple[str, Any, Any]]:
+    """``--config FILE`` and the flags given on the command line (set by :func:`parse`)."""
+    return [
+        (
+            "config_file",
+            Annotated[Path | None, tyro.conf.arg(name="config", help=help_text, metavar="FILE")],
+            dataclasses.field(default=None),
+        ),
+        (
+            "given",
+            Annotated[tuple[str, ...], tyro.conf.Suppress],
+            dataclasses.field(default=()),
+        ),
+    ]
+
+
 def _out_field(name: str) -> tuple[str, Any, Any]:
     help_text = f"output folder (default runs/{name}-<UTC time>)"
     return (
@@ -156,6 +223,7 @@ def command_class(name: str) -> type:
     fields.append(_meshes_field())
     fields.append(_out_field(name))
     fields.append(_overwrite_field())
+    fields.extend(_config_fields())
     cls_name = "".join(part.capitalize() for part in name.split("-")) + "Cmd"
     return dataclasses.make_dataclass(
         cls_name, fields, bases=(ExperimentCommand,), frozen=True,
@@ -175,6 +243,7 @@ def table2_command_class() -> type:
     fields.append(_meshes_field())
     fields.append(_out_field("table2"))
     fields.append(_overwrite_field())
+    fields.extend(_config_fields("a static-arm run's config.toml: the base of every case"))
     doc = "Table II: experiment A at 0.5, 0.6, 0.7 Hz with and without optimization."
     return dataclasses.make_dataclass(
         "Table2Cmd", fields, bases=(Table2Command,), frozen=True, namespace={"__doc__": doc}
@@ -223,8 +292,11 @@ def parse(args: Sequence[str]) -> Any:
     args = list(args)
     if args:
         args = [args[0], *rewrite_deprecated(args[1:], deprecated_flags(args[0]))]
-    return tyro.extras.subcommand_cli_from_dict(
+    cmd = tyro.extras.subcommand_cli_from_dict(
         experiment_commands(),  # type: ignore[arg-type]
         args=args,
         prog="quadarm experiment",
     )
+    if dataclasses.is_dataclass(cmd) and hasattr(cmd, "given"):
+        cmd = dataclasses.replace(cmd, given=given_flags(args[1:]))  # type: ignore[type-var]
+    return cmd

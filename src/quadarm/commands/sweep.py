@@ -40,12 +40,18 @@ class SweepCmd:
     """clear a non-empty --out first (without it such a folder is refused)"""
     plot: str | None = None
     """METRIC:PARAM to plot (default: the experiment's main metric vs the first --param)"""
+    config: Annotated[Path | None, tyro.conf.arg(metavar="FILE")] = None
+    """a run's config.toml: every combination's base (the --param values set over it)"""
 
     def run(self) -> int:
+        from quadarm.commands.experiment import read_base
+        from quadarm.experiments.registry import get_experiment
         from quadarm.sweep import main_metric, parse_params, plot_metric, run_sweep
 
         params = parse_params(self.param)
         plot = self._plot_spec(params)
+        get_experiment(self.experiment)  # an unknown name before the file is read
+        base = read_base(self.experiment, self.config)
         table = run_sweep(
             self.experiment,
             params,
@@ -54,6 +60,7 @@ class SweepCmd:
             scheduler=self.scheduler,
             overwrite=self.overwrite,
             dashboard=self.dashboard,
+            base=base,
         )
         plot_error = None
         if plot is None and params:

@@ -19,16 +19,21 @@ from quadarm.sweep.parsing import expand, run_ids, validate
 from quadarm.sweep.tables import SweepTable, build_table, scalar_metrics, write_table
 
 
-def run_one(experiment: str, overrides: dict[str, Any], out_dir: str) -> dict[str, Any]:
+def run_one(experiment: str, config: Any, out_dir: str) -> dict[str, Any]:
     """One sweep task (runs on a worker): the experiment's scalar metrics, or ``{"error": …}``.
 
-    Errors are caught here so that their message, not an exception that might not unpickle,
-    comes back; the sweep goes on with the other runs.
+    ``config`` is the run's config (validated before the sweep started), or a dict of
+    overrides of the defaults. Errors are caught here so that their message, not an exception
+    that might not unpickle, comes back; the sweep goes on with the other runs.
     """
-    from quadarm.experiments.registry import run_experiment
+    from quadarm.experiments.registry import get_experiment, run_experiment
+    from quadarm.experiments.runner import run
 
     try:
-        metrics = run_experiment(experiment, overrides, Path(out_dir), progress=False)
+        if isinstance(config, dict):
+            metrics = run_experiment(experiment, config, Path(out_dir), progress=False)
+        else:
+            metrics = run(get_experiment(experiment), config, Path(out_dir), progress=False)
     except Exception as exc:
         return {"error": _error_text(exc)}
     return scalar_metrics(metrics)
@@ -48,6 +53,7 @@ def run_sweep(
     progress: bool = True,
     overwrite: bool = False,
     dashboard: bool = False,
+    base: Any = None,
 ) -> SweepTable:
     """Run every combination of ``params`` (see :func:`expand`) of ``experiment`` on Dask.
 
@@ -65,6 +71,8 @@ def run_sweep(
         overwrite: clear a non-empty ``out`` first (without it such a folder is refused).
         dashboard: serve the local cluster's Dask dashboard on 127.0.0.1:8787 (default: none;
             the scheduler's small HTTP server then listens on a free loopback port).
+        base: the config the combinations are applied to (one read with ``--config``); the
+            experiment's defaults where ``None``.
 
     Every config is validated before a cluster starts (:class:`ConfigError` for a bad name or
     value). A run that raises gets its message in the ``error`` column; the others go on.
@@ -75,7 +83,7 @@ def run_sweep(
     from quadarm.io.results import run_dir
 
     combos = expand(params)
-    configs = validate(experiment, combos)
+    configs = validate(experiment, combos, base)
     if scheduler is None and workers < 1:
         raise ConfigError(f"--workers {workers} must be at least 1")
     if scheduler is not None:
@@ -92,8 +100,8 @@ def run_sweep(
         worker_addresses = sorted(info.get("workers", {}))
         token = uuid.uuid4().hex[:8]  # task keys unique even on a shared scheduler
         futures = [
-            client.submit(run_one, experiment, dict(c), str(out_dir / rid), key=f"{rid}-{token}")
-            for c, rid in zip(combos, ids, strict=True)
+            client.submit(run_one, experiment, c, str(out_dir / rid), key=f"{rid}-{token}")
+            for c, rid in zip(configs, ids, strict=True)
         ]
         results = _gather(futures, ids, progress, experiment)
     table = build_table(experiment, params, configs, results, out_dir)

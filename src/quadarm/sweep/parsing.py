@@ -18,8 +18,12 @@ SCALAR_TYPES = (bool, int, float, str)
 def parse_params(items: Sequence[str]) -> dict[str, list[str]]:
     """``["freq_hz=0.5,0.6", "optimization=true,false"]`` → ``{"freq_hz": ["0.5", "0.6"], …}``.
 
+    Values are split at the commas outside brackets; a value in brackets is taken without them,
+    so a value may hold commas: ``push=[1:0,100,0:0.1],[1:0,200,0:0.1]``.
+
     Raises :class:`ConfigError` (one line, naming the item) for an item without ``=``, an empty
-    name or value, a name given twice, or a value listed twice for the same name.
+    name or value, a name given twice, a value listed twice for the same name, or unbalanced
+    brackets.
     """
     params: dict[str, list[str]] = {}
     for item in items:
@@ -31,7 +35,7 @@ def parse_params(items: Sequence[str]) -> dict[str, list[str]]:
             raise ConfigError(f"--param {item!r} has no name; expected NAME=V1,V2,...")
         if name in params:
             raise ConfigError(f"--param {name} is given twice; list all its values once: {name}=…")
-        values = [v.strip() for v in raw.split(",")]
+        values = _split_values(item, raw)
         if not raw.strip() or any(not v for v in values):
             raise ConfigError(f"--param {item!r} has an empty value; expected {name}=V1,V2,...")
         seen: set[str] = set()
@@ -43,6 +47,32 @@ def parse_params(items: Sequence[str]) -> dict[str, list[str]]:
     return params
 
 
+def _split_values(item: str, raw: str) -> list[str]:
+    """``raw`` split at the commas outside ``[…]``; a bracketed value loses its brackets."""
+    parts, depth, current = [], 0, ""
+    for ch in raw:
+        if ch == "[":
+            depth += 1
+        elif ch == "]":
+            depth -= 1
+            if depth < 0:
+                break
+        if ch == "," and depth == 0:
+            parts.append(current)
+            current = ""
+        else:
+            current += ch
+    if depth != 0:
+        raise ConfigError(f"--param {item!r} has unbalanced brackets; expected NAME=[V1],[V2],...")
+    parts.append(current)
+    values = []
+    for part in (p.strip() for p in parts):
+        if part.startswith("[") and part.endswith("]"):
+            part = part[1:-1].strip()
+        values.append(part)
+    return values
+
+
 def expand(params: Mapping[str, Sequence[Any]]) -> list[dict[str, Any]]:
     """The Cartesian product of ``params``, in a fixed order: the first parameter varies slowest,
     values in the order given. No parameters → one combination, the defaults (``[{}]``)."""
@@ -50,9 +80,10 @@ def expand(params: Mapping[str, Sequence[Any]]) -> list[dict[str, Any]]:
     return [dict(zip(names, combo, strict=True)) for combo in itertools.product(*params.values())]
 
 
-def validate(experiment: str, combos: Sequence[Mapping[str, Any]]) -> list[Any]:
-    """Build every combination's config (see ``registry.make_config``), so that a bad name or
-    value fails before anything runs. Returns the configs, in order.
+def validate(experiment: str, combos: Sequence[Mapping[str, Any]], base: Any = None) -> list[Any]:
+    """Build every combination's config (see ``registry.make_config``; over ``base``, a config
+    read with ``--config``, where given), so that a bad name or value fails before anything
+    runs. Returns the configs, in order.
 
     The names are those of ``registry.parameters`` (the config's scalar fields, ``robot`` and
     ``mount``): the same as the flags of ``quadarm experiment`` without the dashes.
@@ -69,7 +100,7 @@ def validate(experiment: str, combos: Sequence[Mapping[str, Any]]) -> list[Any]:
     configs = []
     for combo in combos:
         try:
-            configs.append(make_config(experiment, dict(combo)))
+            configs.append(make_config(experiment, dict(combo), base))
         except UnknownNameError:
             raise
         except ConfigError as exc:

@@ -86,12 +86,14 @@ class SweepTable:
 
 
 def parameter_value(config: Any, name: str) -> Any:
-    """The value of parameter ``name`` in a made config: a field, or ``robot`` / ``mount`` of
-    its ``setup`` (the registry's setup parameters)."""
-    from quadarm.experiments.registry import SETUP_PARAMETERS
+    """The value of parameter ``name`` in a made config: a field, ``robot`` / ``mount`` … of
+    its ``setup`` (the registry's setup parameters) or a fault of its plant."""
+    from quadarm.experiments.registry import FAULT_PARAMETERS, SETUP_PARAMETERS
 
     if name in SETUP_PARAMETERS and hasattr(config, "setup"):
         return getattr(config.setup, name)
+    if name in FAULT_PARAMETERS and hasattr(config, "setup"):
+        return getattr(config.setup.plant.faults, name)
     return getattr(config, name)
 
 
