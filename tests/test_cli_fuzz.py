@@ -1,7 +1,7 @@
-"""Fuzzing ``quadarm experiment static-arm/payload/walk``: random values for every flag end in
-exit 0 or in one line on stderr with exit 2, never a traceback. The closed loop is replaced by a
-stub that builds the run (every value checked) but does not simulate, so that each example
-takes milliseconds."""
+"""Fuzzing ``quadarm experiment static-arm/payload/walk``: random values for every flag, and
+random ``--config`` files, end in exit 0 or in one line on stderr with exit 2, never a
+traceback. The closed loop is replaced by a stub that builds the run (every value checked) but
+does not simulate, so that each example takes milliseconds."""
 
 from __future__ import annotations
 
@@ -82,3 +82,59 @@ def test_valid_flags_pass_the_stub(tmp_path: Path) -> None:
         redirect_stdout(io.StringIO()),
     ):
         assert main(["experiment", "walk", "--seed", "3", "--no-video"]) == 0
+
+
+# ---------------------------------------------------------------------- --config files
+_KEYS = st.sampled_from(
+    ["seed", "duration_s", "speed_mps", "arm_motion", "payload_kg", "estimate_payload", "nope"]
+)
+_TABLES = st.sampled_from(["", "setup", "setup.plant", "setup.plant.faults", "gait", "x.y"])
+_SUBKEYS = st.sampled_from(
+    ["robot", "world", "floor_friction", "dt", "push", "sensor_delay_s", "foot_friction_lf",
+     "joint_failure", "payload_drop_time_s", "speed_mps", "pushes", "meshes", "zzz"]
+)  # fmt: skip
+_TOML_VALUE = st.one_of(
+    st.booleans().map(lambda b: "true" if b else "false"),
+    st.integers(-(10**6), 10**6).map(str),
+    st.floats(allow_nan=False, allow_infinity=False).map(repr),
+    st.sampled_from(["nan", "inf", "-inf", "1e400", "-0.0", "0.0"]),
+    _text.map(lambda s: '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'),
+    st.sampled_from(['"none"', "[]", "[1, 2, 3]", '["a"]', "{a = 1}", '"1.0:0,50,0:0.1"']),
+)
+
+
+@st.composite
+def config_files(draw: st.DrawFn) -> str:
+    """TOML text (usually valid TOML) with known and unknown keys and values of any type."""
+    keys = draw(st.lists(_KEYS, max_size=2, unique=True))
+    lines = [f"{k} = {draw(_TOML_VALUE)}" for k in keys]
+    for table in draw(st.lists(_TABLES, max_size=2, unique=True)):
+        if table:
+            lines.append(f"[{table}]")
+        keys = draw(st.lists(_SUBKEYS, max_size=3, unique=True))
+        lines += [f"{k} = {draw(_TOML_VALUE)}" for k in keys]
+    if draw(st.integers(0, 9)) == 0:
+        lines.append(draw(_text))  # now and then not TOML at all
+    return "\n".join(lines) + "\n"
+
+
+@settings(
+    max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(text=config_files(), name=st.sampled_from(NAMES))
+def test_random_config_files_exit_0_or_one_line_2(text: str, name: str, tmp_path: Path) -> None:
+    path = tmp_path / "fuzz.toml"
+    path.write_text(text)
+    err, out = io.StringIO(), io.StringIO()
+    with (
+        mock.patch("quadarm.experiments.runner.run", _stub_run(tmp_path)),
+        redirect_stderr(err),
+        redirect_stdout(out),
+    ):
+        code = main(["experiment", name, "--config", str(path), "--out", str(tmp_path / "r")])
+    stderr = err.getvalue()
+    assert "Traceback" not in stderr, (text, stderr)
+    if code != 0:
+        lines = stderr.strip().splitlines()
+        assert code == 2, (text, code, stderr)
+        assert len(lines) == 1 and lines[0].startswith("quadarm: error: "), (text, stderr)
