@@ -18,7 +18,9 @@ R = Rz(yaw)·Ry(pitch)·Rx(roll)). All three paper mounts share the front-middle
     workspace analysis measures what it implies.
 
 Users may define their own mount (``Mount(name, xyz, rpy)`` or a TOML/JSON file, see
-:func:`load_mount`).
+:func:`load_mount`). Every mount is checked against the trunk it goes on
+(:func:`check_placement`): the arm base must lie outside the trunk's collision box (on its
+surface is fine: flush mounts) and within :data:`MAX_MOUNT_DISTANCE_M` of it.
 """
 
 from __future__ import annotations
@@ -34,6 +36,17 @@ from quadarm.errors import ConfigError, UnknownNameError
 from quadarm.robots.urdf_xml import rpy_to_matrix
 
 PI = float(np.pi)
+
+#: Farthest an arm base may be from the trunk's collision box [m]. The arm is bolted to the
+#: trunk and the models treat the joint as rigid; the shipped mounts sit 0 (flush on top, the
+#: compositions' ``front-top``) to 0.085 m (HyQ's front-middle, ahead of the trunk's front face)
+#: from it. A bracket three times that is still a plausible rigid adapter; a base farther off
+#: would be a link of its own (with a mass and compliance nobody models), and mostly a typing
+#: error (a base 2 m away, below the ground).
+MAX_MOUNT_DISTANCE_M = 0.25
+#: A base more than this inside the trunk box counts as inside it [m] (a flush mount on the
+#: surface is not, whatever the rounding of its coordinates).
+INSIDE_TOLERANCE_M = 1e-3
 
 
 @dataclass(frozen=True)
@@ -101,12 +114,37 @@ MOUNTS: dict[str, Mount] = {
 DEFAULT_MOUNT = "elbow-up"
 
 
+def check_placement(mount: Mount, trunk_box: tuple[float, float, float], robot: str) -> None:
+    """Refuse, in one line, a mount whose arm base lies inside the trunk's collision box (full
+    extents ``trunk_box`` [m], centred at the trunk origin) or farther than
+    :data:`MAX_MOUNT_DISTANCE_M` from it."""
+    half = 0.5 * np.asarray(trunk_box, dtype=float)
+    p = np.abs(np.asarray(mount.xyz, dtype=float))
+    depth = float(np.min(half - p))  # > 0: inside, by this much
+    if depth > INSIDE_TOLERANCE_M:
+        raise ConfigError(
+            f"mount {mount.name!r}: the arm base at xyz={mount.xyz!r} m is {depth:.3f} m inside "
+            f"{robot}'s trunk (collision box {tuple(round(float(x), 4) for x in trunk_box)} m "
+            "centred at the trunk origin); valid: on or outside its surface"
+        )
+    distance = float(np.linalg.norm(np.maximum(p - half, 0.0)))
+    if distance > MAX_MOUNT_DISTANCE_M:
+        raise ConfigError(
+            f"mount {mount.name!r}: the arm base at xyz={mount.xyz!r} m is {distance:.3f} m from "
+            f"{robot}'s trunk (collision box {tuple(round(float(x), 4) for x in trunk_box)} m); "
+            f"valid: within {MAX_MOUNT_DISTANCE_M} m of it"
+        )
+
+
 def get_mount(name: str) -> Mount:
-    """The named paper mount, or a mount read from a file if ``name`` is a path that exists."""
+    """The named paper mount, or a mount read from a file if ``name`` is a .toml/.json path
+    (one that does not exist is refused as missing)."""
     if name in MOUNTS:
         return MOUNTS[name]
     path = Path(name)
-    if path.suffix in (".toml", ".json") and path.exists():
+    if path.suffix in (".toml", ".json"):
+        if not path.exists():
+            raise ConfigError(f"mount file {name!r} is missing")
         return load_mount(path)
     raise UnknownNameError(
         f"unknown mount {name!r}; valid: {', '.join(MOUNTS)} "
@@ -114,20 +152,50 @@ def get_mount(name: str) -> Mount:
     )
 
 
+_MOUNT_KEYS = ("name", "xyz", "rpy", "description")
+
+
+def _vector(path: Path, key: str, value: object) -> tuple[float, float, float]:
+    """Three finite numbers (a boolean or a string is not a number), or a one-line refusal."""
+    where = f"mount file {str(path)!r}"
+    if not isinstance(value, list) or len(value) != 3:
+        unit = "m" if key == "xyz" else "rad"
+        raise ConfigError(f"{where}: {key}={value!r} must be 3 numbers [{unit}]")
+    for i, v in enumerate(value):
+        if isinstance(v, bool):
+            raise ConfigError(f"{where}: {key}[{i}]={v!r} is a boolean; valid: a number")
+        if not isinstance(v, int | float) or not np.isfinite(v):
+            raise ConfigError(f"{where}: {key}[{i}]={v!r} is not a finite number")
+    x, y, z = (float(v) for v in value)
+    return (x, y, z)
+
+
 def load_mount(path: Path) -> Mount:
-    """Read a mount from TOML or JSON with keys ``xyz`` (m), ``rpy`` (rad) and optional ``name``."""
+    """Read a mount from TOML or JSON with keys ``xyz`` (m), ``rpy`` (rad) and optional ``name``
+    and ``description``; strict types (a boolean is not a number), unknown keys refused."""
+    where = f"mount file {str(path)!r}"
+    if not path.exists():
+        raise ConfigError(f"{where} is missing")
     try:
         text = path.read_text()
         data = json.loads(text) if path.suffix == ".json" else tomllib.loads(text)
     except (OSError, ValueError) as exc:
-        raise ConfigError(f"mount file {str(path)!r} does not parse: {exc}") from exc
-    try:
-        xyz = tuple(float(v) for v in data["xyz"])
-        rpy = tuple(float(v) for v in data["rpy"])
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ConfigError(
-            f"mount file {str(path)!r} needs xyz = [x, y, z] (m) and rpy = [r, p, y] (rad)"
-        ) from exc
-    if len(xyz) != 3 or len(rpy) != 3:
-        raise ConfigError(f"mount file {str(path)!r}: xyz and rpy must have 3 numbers each")
-    return Mount(str(data.get("name", path.stem)), xyz, rpy, f"user mount from {path.name}")  # type: ignore[arg-type]
+        raise ConfigError(f"{where} does not parse: {' '.join(str(exc).split())}") from exc
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where} must hold a table with xyz and rpy")
+    unknown = sorted(set(data) - set(_MOUNT_KEYS))
+    if unknown:
+        raise ConfigError(f"{where}: unknown key {unknown[0]!r}; valid: {', '.join(_MOUNT_KEYS)}")
+    for key in ("xyz", "rpy"):
+        if key not in data:
+            raise ConfigError(
+                f"{where} needs xyz = [x, y, z] (m) and rpy = [r, p, y] (rad); {key} is missing"
+            )
+    for key in ("name", "description"):
+        if key in data and (not isinstance(data[key], str) or not data[key]):
+            raise ConfigError(f"{where}: {key}={data[key]!r} must be a non-empty string")
+    name = str(data.get("name", path.stem))
+    description = str(data.get("description", f"user mount from {path.name}"))
+    return Mount(
+        name, _vector(path, "xyz", data["xyz"]), _vector(path, "rpy", data["rpy"]), description
+    )

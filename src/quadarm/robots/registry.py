@@ -31,7 +31,7 @@ from quadarm.robots.description import (
     RobotDescription,
     limits_from_tree,
 )
-from quadarm.robots.mounts import MOUNTS, Mount, get_mount, load_mount
+from quadarm.robots.mounts import MOUNTS, Mount, check_placement, get_mount, load_mount
 from quadarm.robots.parts import ARMS, BASES, LEGS, NO_ARM, ArmSpec, BaseSpec
 
 DEFAULT_ROBOT = "hyq-hyarm"
@@ -248,6 +248,8 @@ def finish(
 ) -> RobotDescription:
     """Derive what the entry does not give (home pose, rating) and validate the robot;
     ``static_arm_pose``: the robot's documented experiment-A arm pose (none: home)."""
+    if arm.joints:
+        check_placement(mount, comp.trunk_box, name)  # the arm base on the trunk, not in it
     comp.tree.set("name", name.replace("+", "_").replace("-", "_"))
     urdf = _to_text(comp)
     legs = LEGS

@@ -19,7 +19,9 @@ RH → [HAA, HFE, KFE]), ``feet`` (LF … → link), ``foot_radius`` [m], ``trun
 ``mount_xyz`` [m], optional ``standing`` (joint → angle seeding the standing pose), ``actuator``
 (``electric`` | ``hydraulic``). An arm from a URDF: ``[arm]`` with ``urdf``, ``base_link``,
 ``joints``, ``tool_link``, optional ``tool_xyz`` [m], ``rated_payload_kg`` [kg].
-Every key is checked: an unknown key, a wrong type or a missing file ends with one line.
+Every key is checked: an unknown key, a wrong type (a boolean is not a number) or a missing
+file ends with one line; the arm base must lie outside the trunk's collision box and within
+0.25 m of it (:func:`~quadarm.robots.mounts.check_placement`).
 """
 
 from __future__ import annotations
@@ -114,7 +116,7 @@ def _base(path: Path, raw: Any) -> tuple[BaseSpec, dict[str, float]]:
     seed = {k: _num(path, f"standing.{k}", v, -10.0, 10.0) for k, v in standing.items()}
     spec = BaseSpec(
         name=path.stem,
-        title=str(raw.get("title", path.stem)),
+        title=_str(path, "title", raw.get("title", path.stem)),
         urdf=_file(path, "urdf", raw["urdf"]),
         srdf="",
         standing_state="",
@@ -125,7 +127,7 @@ def _base(path: Path, raw: Any) -> tuple[BaseSpec, dict[str, float]]:
         trunk_box=_vec3(path, "trunk_box", raw["trunk_box"], 3.0),
         mount_xyz=_vec3(path, "mount_xyz", raw.get("mount_xyz", [0.0, 0.0, 0.0]), 2.0),
         actuator=actuator,
-        imu_link=str(raw.get("imu_link", "")),
+        imu_link=_str(path, "imu_link", raw["imu_link"]) if "imu_link" in raw else "",
         source=f"robot file {path.name}",
     )
     return spec, seed
@@ -147,7 +149,7 @@ def _arm(path: Path, raw: Any) -> ArmSpec:
         raise _err(path, "[arm] joints must be a list of joint names")
     return ArmSpec(
         name=path.stem + "_arm",
-        title=str(raw.get("title", path.stem + " arm")),
+        title=_str(path, "title", raw.get("title", path.stem + " arm")),
         urdf=_file(path, "urdf", raw["urdf"]),
         base_link=_str(path, "base_link", raw["base_link"]),
         joints=tuple(_str(path, "joints", j) for j in joints),
