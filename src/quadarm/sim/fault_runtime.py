@@ -43,14 +43,26 @@ class PushSchedule:
         self.bodies = np.unique(ids)
         #: (bodies, pushes): which push acts on which body
         self._on = (ids[None, :] == self.bodies[:, None]).astype(float)
+        #: the times at which the set of active pushes changes
+        self._edges = np.unique(np.concatenate([self.start, self.end]))
+        self._valid = (np.inf, -np.inf)  # the interval the cached wrench holds for
+        self._current = np.zeros((len(self.bodies), 6))
 
     def __len__(self) -> int:
         return len(self.start)
 
     def apply(self, t: float, xfrc_applied: np.ndarray) -> None:
-        """Set the pushed bodies' applied wrench at time ``t`` (zero where none is active)."""
-        active = (self.start <= t) & (t < self.end)
-        xfrc_applied[self.bodies] = self._on @ (self.wrench * active[:, None])
+        """Set the pushed bodies' applied wrench at time ``t`` (zero where none is active);
+        recomputed only when ``t`` crosses a push's start or end."""
+        lo, hi = self._valid
+        if not lo <= t < hi:
+            active = (self.start <= t) & (t < self.end)
+            self._current = self._on @ (self.wrench * active[:, None])
+            i = int(np.searchsorted(self._edges, t, side="right"))
+            lo = float(self._edges[i - 1]) if i > 0 else -np.inf
+            hi = float(self._edges[i]) if i < len(self._edges) else np.inf
+            self._valid = (lo, hi)
+        xfrc_applied[self.bodies] = self._current
 
 
 def push_schedule(
@@ -127,12 +139,18 @@ class SensorFaultStage:
     ) -> None:
         names = sorted(set(groups))
         self._group_of = np.array([names.index(g) for g in groups])
-        self._drops = np.array([g in dropping for g in names])
+        drops = np.array([g in dropping for g in names])
+        #: the channels that can hold (those of the dropping groups)
+        self._dropping = drops[self._group_of]
         self.m = len(groups)
         self._ring = np.zeros((delay_ticks + 1, self.m))
         self._out = np.zeros(self.m)
-        self._prob = float(prob)
-        self._windows = np.asarray(windows, dtype=float).reshape(-1, 2)
+        self._prob = float(prob) if drops.any() else 0.0
+        self._windows = (
+            [(float(a), float(b)) for a, b in np.asarray(windows).reshape(-1, 2)]
+            if drops.any()
+            else []
+        )
         self._rng = np.random.default_rng(np.random.SeedSequence((seed, 0xD509)))
         self._block = block
         self._draws = np.empty((0, len(names)), dtype=bool)
@@ -144,18 +162,22 @@ class SensorFaultStage:
         self._head = -1
         self._filled = 0
 
-    def _dropped_groups(self, t: float) -> np.ndarray:
-        held = np.zeros(len(self._drops), dtype=bool)
+    def _held(self, t: float) -> np.ndarray | None:
+        """The channels held at ``t`` (``None``: none)."""
+        held = None
         if self._prob > 0.0:
             if self._k >= len(self._draws):
-                self._draws = self._rng.random((self._block, len(self._drops))) < self._prob
+                n_groups = self._draws.shape[1]
+                self._draws = self._rng.random((self._block, n_groups)) < self._prob
                 self._k = 0
-            held |= self._draws[self._k]
+            row = self._draws[self._k]
             self._k += 1
-        w = self._windows
-        if len(w) and bool(np.any((w[:, 0] <= t) & (t < w[:, 1]))):
-            held[:] = True
-        return held & self._drops
+            if row.any():
+                held = row[self._group_of] & self._dropping
+        for start, end in self._windows:  # a few windows: cheaper than array operations
+            if start <= t < end:
+                return self._dropping
+        return held
 
     def __call__(self, x: np.ndarray, t: float) -> np.ndarray:
         """The reading delivered at time ``t`` [s] for the reading ``x`` taken now (a buffer
@@ -171,8 +193,11 @@ class SensorFaultStage:
         if first:
             self._out[:] = delayed
             return self._out
-        held = self._dropped_groups(t)[self._group_of]
-        np.copyto(self._out, delayed, where=~held)
+        held = self._held(t)
+        if held is None:
+            self._out[:] = delayed
+        else:
+            np.copyto(self._out, delayed, where=~held)
         return self._out
 
 

@@ -171,11 +171,12 @@ class Plant:
             mujoco.mju_quatIntegrate(quat_wxyz, rv, 1.0)
         p, v = d.qpos[:3].copy(), d.qvel[:3].copy()
         if self._sensor_faults is not None:  # delayed or held readings (faults)
-            x = self._sensor_faults(np.concatenate([q, qd, tau, p, quat_wxyz, v, gyro]), d.time)
+            packed = np.concatenate([q, qd, tau, p, quat_wxyz, v, gyro])
+            x = self._sensor_faults(packed, d.time).copy()  # one copy; the fields view it
             n = self.n
-            q, qd, tau = x[:n].copy(), x[n : 2 * n].copy(), x[2 * n : 3 * n].copy()
-            p, quat_wxyz = x[3 * n : 3 * n + 3].copy(), x[3 * n + 3 : 3 * n + 7].copy()
-            v, gyro = x[3 * n + 7 : 3 * n + 10].copy(), x[3 * n + 10 :].copy()
+            q, qd, tau = x[:n], x[n : 2 * n], x[2 * n : 3 * n]
+            p, quat_wxyz = x[3 * n : 3 * n + 3], x[3 * n + 3 : 3 * n + 7]
+            v, gyro = x[3 * n + 7 : 3 * n + 10], x[3 * n + 10 :]
         R = quat_to_matrix_wxyz(quat_wxyz)
         return Measurement(
             t=float(d.time),
