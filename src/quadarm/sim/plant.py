@@ -1,5 +1,9 @@
 """The simulated robot: MuJoCo physics, hydraulic torque loops, sensors, payload and pushes.
 
+Faults (``PlantConfig.faults``, :mod:`quadarm.sim.faults`) are applied here: pushes, foot
+friction, the noise multiple, delayed or held readings, delayed commands, a failed joint, a
+payload drop (:mod:`quadarm.sim.fault_runtime`; none by default).
+
 The controller talks to it only through :class:`~quadarm.sim.measurement.Measurement` (what
 sensors give) and torque commands in actuated order; it never reads MuJoCo's structures.
 """

@@ -26,6 +26,11 @@ A delay of ``delay_samples`` ticks applies to every channel (a ring buffer of th
 ``k − delay_samples`` (``t`` of the measurement is the current time, ``imu.t`` the sample's).
 Before ``delay_samples`` ticks have passed the oldest reading is repeated.
 
+The plant's faults (:mod:`quadarm.sim.faults`) act here too: ``sensor_noise_scale`` multiplies
+the IMU's error terms, the torque noise and offsets and the encoder noise (``imu_spec`` stays
+the datasheet's: what an estimator is told); ``sensor_delay_s`` and the dropouts run the
+reading through :class:`~quadarm.sim.fault_runtime.SensorFaultStage` after the delay line.
+
 Seeds: one :class:`numpy.random.SeedSequence` per run spawns independent streams for the IMU,
 the encoders and the torque sensors, so changing one sensor's settings does not change the
 others' draws. Noise is drawn in blocks of ``block`` ticks (no per-tick generator calls).
