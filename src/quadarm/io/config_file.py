@@ -22,7 +22,6 @@ value and what is valid.
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 import types
 import typing
@@ -209,9 +208,4 @@ def _tuple(kind: Any, value: Any, key: str, where: str) -> tuple[Any, ...]:
     )
 
 
-def is_finite_number(value: Any) -> bool:
-    """A number that is not a boolean and is finite."""
-    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
-
-
-__all__ = ["config_from_data", "is_finite_number", "read_config"]
+__all__ = ["config_from_data", "read_config"]
