@@ -96,9 +96,9 @@ def test_unknown_mount_lists_valid_names() -> None:
 
 def test_mount_file(tmp_path) -> None:
     path = tmp_path / "side.toml"
-    path.write_text('name = "side"\nxyz = [0.4, 0.1, 0.05]\nrpy = [0.0, 0.0, 1.0]\n')
+    path.write_text('name = "side"\nxyz = [0.4, 0.1, 0.1]\nrpy = [0.0, 0.0, 1.0]\n')
     m = get_mount(str(path))
-    assert m == Mount("side", (0.4, 0.1, 0.05), (0.0, 0.0, 1.0), m.description)
+    assert m == Mount("side", (0.4, 0.1, 0.1), (0.0, 0.0, 1.0), m.description)
     d = build_description(m)
     assert d.mount.name == "side"
     bad = tmp_path / "bad.toml"
