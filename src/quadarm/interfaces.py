@@ -78,6 +78,10 @@ class Reference:
         stance: which legs (LF RF LH RH) are in stance.
         feet_W: desired foot positions (n_legs, 3) [m]: the stance foot holds, swing targets.
         feet_vel_W: desired foot velocities (n_legs, 3) [m/s].
+        hand_contact: the hand is a contact of the GRF QP this tick (a fifth limb, see
+            :mod:`quadarm.control.hand_contact`); default False (the paper's four feet).
+        hand_f_max_N: upper bound of the hand's normal force this tick [N] (a planner ramps it
+            to load the hand gradually); ``None``: the controller's own bound.
     """
 
     com_W: np.ndarray
@@ -90,6 +94,8 @@ class Reference:
     stance: np.ndarray = field(default_factory=lambda: np.ones(4, dtype=bool))
     feet_W: np.ndarray | None = None
     feet_vel_W: np.ndarray | None = None
+    hand_contact: bool = False
+    hand_f_max_N: float | None = None
 
 
 @dataclass

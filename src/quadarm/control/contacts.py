@@ -7,7 +7,8 @@ The QP is written in stacked arrays, :class:`ContactFrames`, made in one of two 
   bounds, validated;
 * :func:`flat_ground_contacts` from arrays that are already stacked — contacts on flat ground
   with the configuration's μ and bounds (the stance feet): the per-tick path of the platform
-  controller, which builds no per-contact objects and re-stacks nothing.
+  controller, which builds no per-contact objects and re-stacks nothing;
+* :func:`append_contact` adds one :class:`Contact` (a hand) after frames made either way.
 
 Both resolve a contact's missing μ and bounds to the defaults given (a
 :class:`~quadarm.control.grf.GrfConfig`), which the frames remember.
@@ -28,6 +29,7 @@ __all__ = [
     "Contact",
     "ContactDefaults",
     "ContactFrames",
+    "append_contact",
     "flat_ground_contacts",
     "stack_contacts",
     "tangent_frames",
@@ -137,6 +139,41 @@ def flat_ground_contacts(
     normals, tangents = _flat_frames(c)
     mu, lo, up = _uniform_limits(*key, c)
     return ContactFrames(names, positions_W, normals, tangents, mu, lo, up, jacobians, key, True)
+
+
+def append_contact(frames: ContactFrames, contact: Contact) -> ContactFrames:
+    """``frames`` with ``contact`` appended as the last contact (e.g. a hand after the stance
+    feet), its missing μ and bounds taken from the frames' defaults.
+
+    The result carries no Jacobians (a hand's arm Jacobian is wider than a foot's leg
+    Jacobian): blocks that need them get their own
+    (:class:`~quadarm.control.grf_constraints.JointTorqueLimits` ``jacobians``). It is not
+    ``uniform``, so eq. (6)'s rows are built for it, not taken from the cache.
+
+    Raises:
+        ConfigError: A position or normal that is not 3 numbers, a zero normal, or limits out
+            of range.
+    """
+    mu0, lo0, up0 = frames.defaults
+    one = stack_contacts([contact._replace(jacobian=None)], _Defaults(mu0, lo0, up0))
+    return ContactFrames(
+        names=(*frames.names, contact.name),
+        positions_W=np.concatenate((frames.positions_W, one.positions_W)),
+        normals_W=np.concatenate((frames.normals_W, one.normals_W)),
+        tangents_W=np.concatenate((frames.tangents_W, one.tangents_W)),
+        mu=np.concatenate((frames.mu, one.mu)),
+        f_min=np.concatenate((frames.f_min, one.f_min)),
+        f_max=np.concatenate((frames.f_max, one.f_max)),
+        jacobians=None,
+        defaults=frames.defaults,
+        uniform=False,
+    )
+
+
+class _Defaults(NamedTuple):
+    mu: float
+    f_min: float
+    f_max: float
 
 
 def stack_contacts(contacts: Sequence[Contact], defaults: ContactDefaults) -> ContactFrames:

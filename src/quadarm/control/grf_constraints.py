@@ -12,12 +12,18 @@ block's margin is the smallest slack of its rows (≥ 0 ⇔ the block holds):
 * :class:`NormalForceBounds` (eq. 6 b): ``f_min,i ≤ n·f_i ≤ f_max,i``; margin
   ``min_i min(n·f_i − f_min,i, f_max,i − n·f_i)`` [N];
 * :class:`LegTorqueLimits` (not in the paper): the joint torques of eq. (7) plus a bias,
-  ``τ_i = τ_bias,i − J_iᵀ f_i``, within ``±τ_max,i``; margin ``min_i min_j (τ_max − |τ|)`` [N·m].
+  ``τ_i = τ_bias,i − J_iᵀ f_i``, within ``±τ_max,i``; margin ``min_i min_j (τ_max − |τ|)`` [N·m];
+* :class:`ArmTorqueLimits` (not in the paper): the same rows for a hand contact and the arm
+  joints that carry it (eq. 7's analogue for the arm, ``τ_arm = τ_bias − J_handᵀ f_hand``).
+
+A block constrains every contact, or only the contacts it names by index
+(:attr:`ConstraintBlock.contacts`): with a hand among the stance feet the leg torque rows cover
+the feet and the arm torque rows the hand, each with its own Jacobian width.
 
 Stacking (:func:`assemble`): the rows of eq. (6) come first, contact by contact — contact ``i``
 owns rows ``5i … 5i+4``: its four pyramid rows, then its normal-force row (the paper's ``C``) —
-then every further block's rows, contact by contact. :class:`RowLayout` records which rows of
-``C`` belong to which block, by name.
+then every further block's rows, contact by contact (its own contacts only). :class:`RowLayout`
+records which rows of ``C`` belong to which block, by name.
 """
 
 from __future__ import annotations
@@ -35,9 +41,11 @@ from quadarm.control.contacts import ContactFrames, flat_ground_contacts
 from quadarm.errors import ConfigError
 
 __all__ = [
+    "ArmTorqueLimits",
     "BlockRows",
     "ConstraintBlock",
     "FrictionPyramid",
+    "JointTorqueLimits",
     "LegTorqueLimits",
     "NormalForceBounds",
     "RowLayout",
@@ -62,14 +70,23 @@ class BlockRows(NamedTuple):
 
 
 class ConstraintBlock:
-    """A named group of per-contact constraint rows; subclasses set ``name`` and ``unit``."""
+    """A named group of per-contact constraint rows; subclasses set ``name`` and ``unit``.
+
+    :attr:`contacts` is ``None`` (the block constrains every contact) or the indices of the
+    contacts it constrains, ascending; :meth:`rows` then gives rows for those only.
+    """
 
     __slots__ = ()
     name: ClassVar[str]
     unit: ClassVar[str]
 
+    @property
+    def contacts(self) -> tuple[int, ...] | None:
+        """Indices of the contacts this block constrains (``None``: all)."""
+        return None
+
     def rows(self, frames: ContactFrames) -> BlockRows:
-        """The block's rows for the contacts ``frames`` (see :class:`BlockRows`)."""
+        """The block's rows for its contacts of ``frames`` (see :class:`BlockRows`)."""
         raise NotImplementedError
 
 
@@ -107,42 +124,88 @@ class NormalForceBounds(ConstraintBlock):
         return BlockRows(frames.normals_W[:, None, :], frames.f_min[:, None], frames.f_max[:, None])
 
 
-class LegTorqueLimits(ConstraintBlock):
+class JointTorqueLimits(ConstraintBlock):
     """Keep each contact's joint torques ``τ_i = τ_bias,i − J_iᵀ f_i`` within ``±τ_max,i``.
 
-    ``J_i`` is the contact's :attr:`~quadarm.control.contacts.Contact.jacobian` (3, n_j): with
-    ``f_i`` the force on the robot, ``−J_iᵀ f_i`` is eq. (7)'s feed-forward torque of the
-    joints carrying the contact, and ``τ_bias`` adds e.g. the leg's own gravity torques. One
-    two-sided row per joint, ``−τ_max − τ_bias ≤ −J_iᵀ f_i ≤ τ_max − τ_bias``; margin
+    ``J_i`` (3, n_j) maps the joints that carry contact ``i`` to its point's velocity
+    (world-aligned rows): with ``f_i`` the force on the robot, ``−J_iᵀ f_i`` is eq. (7)'s
+    feed-forward torque of those joints, and ``τ_bias`` adds e.g. their own gravity torques.
+    One two-sided row per joint, ``−τ_max − τ_bias ≤ −J_iᵀ f_i ≤ τ_max − τ_bias``; margin
     ``min (τ_max − |τ|)`` [N·m]. Not in the paper: it lets the QP trade the wrench's accuracy
-    for torques the actuators can produce.
+    for torques the actuators can produce. Subclasses name the joints (legs, arm).
 
     Args:
-        tau_bias: Torque bias per contact and joint, shape (c, n_j) [N·m].
-        tau_max: Torque limit per contact and joint, shape (c, n_j) [N·m], > 0.
+        tau_bias: Torque bias per constrained contact and joint, shape (c_b, n_j) [N·m].
+        tau_max: Torque limit per constrained contact and joint, shape (c_b, n_j) [N·m], > 0.
+        jacobians: The constrained contacts' Jacobians, shape (c_b, 3, n_j) [m/rad]; ``None``
+            takes :attr:`~quadarm.control.contacts.Contact.jacobian` from the frames.
+        contacts: Indices of the constrained contacts (``None``: every contact, c_b = c).
     """
 
-    __slots__ = ("tau_bias", "tau_max")
-    name = "leg_torque_limits"
+    __slots__ = ("_contacts", "jacobians", "tau_bias", "tau_max")
     unit = "N·m"
 
-    def __init__(self, tau_bias: ArrayLike, tau_max: ArrayLike) -> None:
+    def __init__(
+        self,
+        tau_bias: ArrayLike,
+        tau_max: ArrayLike,
+        jacobians: ArrayLike | None = None,
+        contacts: Sequence[int] | None = None,
+    ) -> None:
         self.tau_bias = np.asarray(tau_bias, dtype=np.float64)
         self.tau_max = np.asarray(tau_max, dtype=np.float64)
+        self.jacobians = None if jacobians is None else np.asarray(jacobians, dtype=np.float64)
+        self._contacts = None if contacts is None else tuple(int(i) for i in contacts)
+
+    @property
+    def contacts(self) -> tuple[int, ...] | None:
+        return self._contacts
 
     def rows(self, frames: ContactFrames) -> BlockRows:
-        J = frames.jacobians
+        J = self.jacobians
         if J is None:
-            raise ConfigError("LegTorqueLimits needs Contact.jacobian on every contact, got none")
-        shape = (frames.n, J.shape[2])
+            J = frames.jacobians
+            if J is None:
+                raise ConfigError(
+                    f"{type(self).__name__} needs Contact.jacobian on every contact or its own "
+                    "jacobians, got none"
+                )
+            if self._contacts is not None:
+                J = J[list(self._contacts)]
+        n_b = frames.n if self._contacts is None else len(self._contacts)
+        if J.ndim != 3 or J.shape[:2] != (n_b, 3):
+            raise ConfigError(
+                f"{type(self).__name__} jacobians must have shape ({n_b}, 3, n_j), got {J.shape}"
+            )
+        shape = (n_b, J.shape[2])
         if self.tau_bias.shape != shape or self.tau_max.shape != shape:
             raise ConfigError(
-                f"LegTorqueLimits tau_bias, tau_max must have shape {shape} (contacts, joints), "
-                f"got {self.tau_bias.shape}, {self.tau_max.shape}"
+                f"{type(self).__name__} tau_bias, tau_max must have shape {shape} (contacts, "
+                f"joints), got {self.tau_bias.shape}, {self.tau_max.shape}"
             )
         lower = -self.tau_max - self.tau_bias
         upper = self.tau_max - self.tau_bias
         return BlockRows(-np.swapaxes(J, 1, 2), lower, upper)
+
+
+class LegTorqueLimits(JointTorqueLimits):
+    """:class:`JointTorqueLimits` of the stance legs: each foot's own 3 joints (eq. 7)."""
+
+    __slots__ = ()
+    name = "leg_torque_limits"
+
+
+class ArmTorqueLimits(JointTorqueLimits):
+    """:class:`JointTorqueLimits` of a hand contact: the arm joints between trunk and hand,
+    ``τ_arm = τ_bias − J_handᵀ f_hand`` (eq. 7's analogue for the arm) within ``±τ_max``.
+
+    The hand's force loads the arm's joints only (in the quasi-static mapping of eq. 7 a contact
+    force reaches the joints of its own chain), so the leg block does not apply to it; without
+    this block the QP could ask the hand for a force the arm cannot hold.
+    """
+
+    __slots__ = ()
+    name = "arm_torque_limits"
 
 
 #: The blocks of eq. (6), always present and stacked first, interleaved per contact.
@@ -158,7 +221,8 @@ class RowLayout:
 
     Attributes:
         names: Block names, eq. (6)'s first.
-        rows: Per block, the indices of its rows in ``C`` (contact-major), shape (c·m,).
+        rows: Per block, the indices of its rows in ``C`` (contact-major), shape (c_b·m,) for
+            a block of c_b contacts.
         n_rows: Number of rows p of ``C``.
     """
 
@@ -178,9 +242,10 @@ class RowLayout:
 
 
 @lru_cache(maxsize=64)
-def _layout(c: int, extra: tuple[tuple[str, int], ...]) -> RowLayout:
-    """Layout for ``c`` contacts: eq. (6)'s rows, then ``extra`` = (name, rows per contact)."""
-    names = tuple(name for name, _ in (*EQ6_LAYOUT, *extra))
+def _layout(c: int, extra: tuple[tuple[str, int, tuple[int, ...] | None], ...]) -> RowLayout:
+    """Layout for ``c`` contacts: eq. (6)'s rows, then ``extra`` = (name, rows per contact,
+    indices of the block's contacts or ``None`` for all)."""
+    names = tuple(e[0] for e in (*EQ6_LAYOUT, *extra))
     if len(set(names)) != len(names):
         raise ConfigError(f"constraint block names must be unique, got {names}")
     group = np.arange(c * EQ6_ROWS).reshape(c, EQ6_ROWS)
@@ -192,14 +257,21 @@ def _layout(c: int, extra: tuple[tuple[str, int], ...]) -> RowLayout:
     k = 3 * c
     scatter = []
     offset = c * EQ6_ROWS
-    for _, m in extra:
-        block_rows = np.arange(offset, offset + c * m)
+    for name, m, sel in extra:
+        idx = np.arange(c) if sel is None else np.asarray(sel, dtype=np.intp)
+        if idx.size == 0 or np.any(idx < 0) or np.any(idx >= c) or np.any(np.diff(idx) <= 0):
+            raise ConfigError(
+                f"block {name!r} constrains contacts {sel}; valid: distinct ascending indices "
+                f"in 0 … {c - 1}"
+            )
+        n_b = idx.size
+        block_rows = np.arange(offset, offset + n_b * m)
         rows.append(block_rows)
-        # C[offset + m·i + j, 3i + a] = coef[i, j, a]: block-diagonal over contacts.
-        i, j, a = np.meshgrid(np.arange(c), np.arange(m), np.arange(3), indexing="ij")
-        dst = ((offset + m * i + j) * k + 3 * i + a).ravel()
-        scatter.append((offset, offset + c * m, dst))
-        offset += c * m
+        # C[offset + m·i + j, 3·idx[i] + a] = coef[i, j, a]: block-diagonal over its contacts.
+        i, j, a = np.meshgrid(np.arange(n_b), np.arange(m), np.arange(3), indexing="ij")
+        dst = ((offset + m * i + j) * k + 3 * idx[i] + a).ravel()
+        scatter.append((offset, offset + n_b * m, dst))
+        offset += n_b * m
     perm = np.concatenate(rows)
     starts = np.cumsum([0] + [r.size for r in rows[:-1]])
     for arr in (*rows, perm, starts, *(d for *_, d in scatter)):
@@ -244,7 +316,8 @@ def assemble(
     frames: ContactFrames, extra: Sequence[ConstraintBlock] = ()
 ) -> tuple[FloatArray, FloatArray, FloatArray, RowLayout]:
     """Stack eq. (6)'s blocks and then ``extra`` into ``C``, ``lower``, ``upper`` (fresh,
-    writeable arrays) and their :class:`RowLayout` (module docstring for the order)."""
+    writeable arrays) and their :class:`RowLayout` (module docstring for the order); a block
+    with :attr:`~ConstraintBlock.contacts` fills the columns of those contacts only."""
     c = frames.n
     if frames.uniform:
         C0, lo0, up0 = _uniform_eq6_rows(*frames.defaults, c)
@@ -256,7 +329,10 @@ def assemble(
         return C0, lo0, up0, _layout(c, ())
     parts = [blk.rows(frames) for blk in extra]  # shapes: BlockRows' contract
     layout = _layout(
-        c, tuple((blk.name, p.coef.shape[1]) for blk, p in zip(extra, parts, strict=True))
+        c,
+        tuple(
+            (blk.name, p.coef.shape[1], blk.contacts) for blk, p in zip(extra, parts, strict=True)
+        ),
     )
     n0 = c * EQ6_ROWS
     C = np.zeros((layout.n_rows, 3 * c))

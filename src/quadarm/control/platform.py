@@ -16,9 +16,10 @@ import numpy as np
 import pinocchio as pin
 
 from quadarm.control.centroidal import CentroidalGains, desired_accelerations
-from quadarm.control.contacts import flat_ground_contacts
+from quadarm.control.contacts import Contact, append_contact, flat_ground_contacts
 from quadarm.control.grf import GrfConfig, GrfSolution, build_grf_qp, solve_grf
-from quadarm.control.grf_constraints import LegTorqueLimits
+from quadarm.control.grf_constraints import ArmTorqueLimits, ConstraintBlock, LegTorqueLimits
+from quadarm.control.hand_contact import HandContactConfig, hand_jacobian
 from quadarm.control.leg_ik import LegIK
 from quadarm.control.state import ModelState
 from quadarm.errors import check_range
@@ -53,6 +54,8 @@ class PlatformConfig:
             trunk pose with the CoM offset frozen at the first tick after a reset, so the PD
             targets do not follow the arm's CoM and the PD pulls against the GRF feed-forward
             when the arm moves (see docs/experiment-a.md, the ablation table).
+        hand: limits of the hand as a fifth contact, used on the ticks whose reference sets
+            ``hand_contact`` (:mod:`quadarm.control.hand_contact`; beyond the paper).
     """
 
     gains: CentroidalGains = field(default_factory=CentroidalGains)
@@ -64,6 +67,7 @@ class PlatformConfig:
     leg_gravity: bool = True
     torque_limit_ratio: float | None = 0.9
     stance_ik_compensation: bool = True
+    hand: HandContactConfig = field(default_factory=HandContactConfig)
 
     def __post_init__(self) -> None:
         for name in ("kp_stance", "kd_stance", "kp_swing", "kd_swing"):
@@ -78,6 +82,8 @@ class PlatformOutput:
     forces_W: np.ndarray  # (n_legs, 3) [N]
     solution: GrfSolution | None
     q_legs_des: np.ndarray  # (n_leg_joints,)
+    hand_force_W: np.ndarray | None = None  # (3,) [N] on the robot, when the hand is a contact
+    tau_arm_ff: np.ndarray | None = None  # (n_arm,) [Nm]: −J_handᵀ f_hand (eq. 7's analogue)
 
 
 class PlatformController:
@@ -99,7 +105,10 @@ class PlatformController:
             robot.leg_slice
         ].reshape(self.n_feet, 3)
         self._stance: np.ndarray | None = None
+        self._hand = False  # whether the hand was a contact at the last tick
         self._com_B0: np.ndarray | None = None  # CoM offset at the first tick (uncompensated)
+        self.arm_v = robot.v_idx[robot.arm_slice]
+        self.effort_arm = robot.effort[robot.arm_slice]
 
     def reset(self, q_legs: np.ndarray) -> None:
         self._q_des = np.asarray(q_legs, dtype=float).reshape(self.n_feet, 3).copy()
@@ -115,25 +124,32 @@ class PlatformController:
             ref.w_base_W, s.w_W,
         )  # fmt: skip
         feet_ref = s.feet_W if ref.feet_W is None else ref.feet_W
-        g_legs = (
-            pin.computeGeneralizedGravity(self.robot.model, self.robot.data, s.q)[self.leg_v]
-            if cfg.leg_gravity
-            else np.zeros(self.n_leg_joints)
+        hand = ref.hand_contact
+        g_full = (
+            pin.computeGeneralizedGravity(self.robot.model, self.robot.data, s.q)
+            if cfg.leg_gravity or hand
+            else np.zeros(self.robot.nv)
         )
-        if self._stance is None or not np.array_equal(self._stance, stance):
-            self._previous = None  # a previous solution belongs to another set of feet
+        g_legs = g_full[self.leg_v] if cfg.leg_gravity else np.zeros(self.n_leg_joints)
+        if self._stance is None or not np.array_equal(self._stance, stance) or hand != self._hand:
+            self._previous = None  # a previous solution belongs to another set of contacts
             self._stance = stance.copy()
+            self._hand = hand
             self._legs = np.flatnonzero(stance)
             self._names = tuple(self._leg_names[i] for i in self._legs)
         legs = self._legs
         J_legs = None
-        blocks: tuple[LegTorqueLimits, ...] = ()
+        blocks: tuple[ConstraintBlock, ...] = ()
         if cfg.torque_limit_ratio is not None:
             n, nf = len(legs), self.n_feet
             J = s.Jc.reshape(nf, 3, -1)[legs][:, :, self.leg_v].reshape(n, 3, nf, 3)
             J_legs = J[np.arange(n), :, legs, :]  # each leg's own 3×3 block
             tau_max = cfg.torque_limit_ratio * self.effort_legs[legs]
             blocks = (LegTorqueLimits(g_legs.reshape(nf, 3)[legs], tau_max),)
+        if hand:
+            return self._with_hand(
+                s, ref, stance, xdd_d, wd_d, g_legs, g_full[self.arm_v], J_legs, q_legs, qd_legs
+            )
         feet = flat_ground_contacts(self._names, s.feet_W[legs], cfg.grf, J_legs)  # stance feet
         problem = build_grf_qp(feet, s.com_W, s.mass, s.I_G, xdd_d, wd_d, cfg.grf, blocks=blocks)
         sol = solve_grf(problem, self._previous)  # fallbacks are counted by the loop
@@ -141,6 +157,67 @@ class PlatformController:
         forces = np.zeros((self.n_feet, 3))
         forces[stance] = sol.forces
         tau_ff = -(s.Jc.T @ forces.ravel())[self.leg_v] + g_legs  # eq. (7) (+ leg weight)
+        tau_pd, q_des = self._joint_pd(s, ref, stance, feet_ref, q_legs, qd_legs)
+        # swing legs carry no force: their feed-forward is zero by construction (forces = 0)
+        return PlatformOutput(tau_ff + tau_pd, forces, sol, q_des.copy())
+
+    def _with_hand(
+        self,
+        s: ModelState,
+        ref: Reference,
+        stance: np.ndarray,
+        xdd_d: np.ndarray,
+        wd_d: np.ndarray,
+        g_legs: np.ndarray,
+        g_arm: np.ndarray,
+        J_legs: np.ndarray | None,
+        q_legs: np.ndarray,
+        qd_legs: np.ndarray,
+    ) -> PlatformOutput:
+        """:meth:`compute` with the hand as a contact after the stance feet (see
+        :mod:`quadarm.control.hand_contact`): eqs. (5)–(6) over feet and hand, eq. (7) for the
+        legs, ``τ_ff,arm = −J_handᵀ f_hand`` for the arm."""
+        cfg = self.config
+        hc = cfg.hand
+        legs = self._legs
+        n = len(legs)
+        p_hand, J_hand_full = hand_jacobian(self.robot, hc)
+        J_hand = J_hand_full[:, self.arm_v]
+        f_max = hc.f_max if ref.hand_f_max_N is None else min(hc.f_max, ref.hand_f_max_N)
+        f_max = max(f_max, hc.f_min + 1e-3)
+        feet = flat_ground_contacts(self._names, s.feet_W[legs], cfg.grf)
+        hand = Contact("hand", p_hand, mu=hc.mu, f_min=hc.f_min, f_max=f_max)
+        frames = append_contact(feet, hand)
+        blocks: list[ConstraintBlock] = []
+        if cfg.torque_limit_ratio is not None and J_legs is not None:
+            tau_max = cfg.torque_limit_ratio * self.effort_legs[legs]
+            g3 = g_legs.reshape(self.n_feet, 3)[legs]
+            blocks.append(LegTorqueLimits(g3, tau_max, J_legs, contacts=range(n)))
+        tau_arm_max = hc.torque_limit_ratio * self.effort_arm
+        blocks.append(ArmTorqueLimits(g_arm[None], tau_arm_max[None], J_hand[None], (n,)))
+        problem = build_grf_qp(frames, s.com_W, s.mass, s.I_G, xdd_d, wd_d, cfg.grf, blocks=blocks)
+        sol = solve_grf(problem, self._previous)
+        self._previous = sol
+        forces = np.zeros((self.n_feet, 3))
+        forces[stance] = sol.forces[:n]
+        f_hand = sol.forces[n].copy()
+        tau_ff = -(s.Jc.T @ forces.ravel())[self.leg_v] + g_legs  # eq. (7) (+ leg weight)
+        feet_ref = s.feet_W if ref.feet_W is None else ref.feet_W
+        tau_pd, q_des = self._joint_pd(s, ref, stance, feet_ref, q_legs, qd_legs)
+        tau_arm_ff = -(J_hand.T @ f_hand)  # eq. (7)'s analogue for the arm
+        return PlatformOutput(tau_ff + tau_pd, forces, sol, q_des.copy(), f_hand, tau_arm_ff)
+
+    def _joint_pd(
+        self,
+        s: ModelState,
+        ref: Reference,
+        stance: np.ndarray,
+        feet_ref: np.ndarray,
+        q_legs: np.ndarray,
+        qd_legs: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The legs' low-gain joint PD (higher on swing legs) and its references."""
+        cfg = self.config
 
         # joint PD references: IK of the desired trunk pose with the feet at their targets
         com_B = s.R.T @ (s.com_W - s.q[:3])
@@ -160,8 +237,7 @@ class PlatformController:
         kp = np.where(np.repeat(stance, 3), cfg.kp_stance, cfg.kp_swing)
         kd = np.where(np.repeat(stance, 3), cfg.kd_stance, cfg.kd_swing)
         tau_pd = kp * (q_des - q_legs) + kd * (qd_des - qd_legs)
-        # swing legs carry no force: their feed-forward is zero by construction (forces = 0)
-        return PlatformOutput(tau_ff + tau_pd, forces, sol, q_des.copy())
+        return tau_pd, q_des
 
 
 @dataclass(frozen=True)

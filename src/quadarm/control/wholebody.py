@@ -51,10 +51,15 @@ class WholeBodyController:
         self.arm_sl = robot.arm_slice
         self.payload_estimate_kg = 0.0
         self.state: ModelState | None = None
+        #: The hand's GRF-QP force of the last tick [N] on the robot, W (None: not a contact).
+        self.hand_force_W: np.ndarray | None = None
+        self._tau_arm_ff: np.ndarray | None = None  # the arm's feed-forward of the last tick
 
     def reset(self, meas: Measurement) -> None:
         self.platform.reset(meas.q[self.legs])
         self.arm.reset(meas.q[self.arm_sl], meas.tau[self.arm_sl])
+        self.hand_force_W = None
+        self._tau_arm_ff = None
 
     def update_payload(self, mass_kg: float) -> None:
         """Use an estimate [kg]; the model takes it clipped to its valid range."""
@@ -69,9 +74,19 @@ class WholeBodyController:
         self.state = s
         legs = self.platform.compute(s, ref, meas.q[self.legs], meas.qd[self.legs])
         a = self.arm_sl
+        tau_prev = meas.tau[a]
+        if self._tau_arm_ff is not None:
+            # the hand's feed-forward is known: the TDE's estimate (eq. 19) leaves it out, so it
+            # is neither counted twice nor turned into a joint acceleration
+            tau_prev = tau_prev - self._tau_arm_ff
         tau_arm = self.arm.compute(
-            meas.q[a], meas.qd[a], meas.tau[a], ref.arm_q, ref.arm_qd, ref.arm_qdd
+            meas.q[a], meas.qd[a], tau_prev, ref.arm_q, ref.arm_qd, ref.arm_qdd
         )
+        tau_ff = getattr(legs, "tau_arm_ff", None)
+        if tau_ff is not None:
+            tau_arm = tau_arm + tau_ff  # −J_handᵀ f_hand beside the TDE term
+        self._tau_arm_ff = tau_ff
+        self.hand_force_W = getattr(legs, "hand_force_W", None)
         sol = legs.solution
         return ControlOutput(
             tau=np.concatenate([legs.tau_legs, tau_arm]),

@@ -27,6 +27,7 @@ EXPERIMENTS: dict[str, str | Experiment] = {
     "payload": "quadarm.experiments.payload",
     "walk": "quadarm.experiments.walk",
     "hand-hold": "quadarm.experiments.hand_hold",
+    "brace": "quadarm.experiments.brace",
 }
 
 #: Parameters that set the config's ``setup`` (a :class:`RobotSetup`), not a field of its own.

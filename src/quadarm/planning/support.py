@@ -69,6 +69,18 @@ def stability_margin(com_xy: np.ndarray, feet_xy: np.ndarray) -> float:
     return -math.hypot(px - (ax + t * ex), py - (ay + t * ey))
 
 
+def support_margin(
+    com_xy: np.ndarray, feet_xy: np.ndarray, hand_xy: np.ndarray | None = None
+) -> float:
+    """:func:`stability_margin` of the support polygon of the stance feet ``feet_xy`` (n, 2)
+    and, where the hand is a contact, its contact point ``hand_xy`` (2,) [m]: the hand on the
+    ground is one more point the polygon's convex hull is taken over (flat ground)."""
+    if hand_xy is None:
+        return stability_margin(com_xy, feet_xy)
+    pts = np.vstack((np.asarray(feet_xy, dtype=float)[:, :2], np.asarray(hand_xy)[None, :2]))
+    return stability_margin(com_xy, pts)
+
+
 def _ccw(tri: list[tuple[float, float]]) -> list[tuple[float, float]]:
     """A triangle's vertices in counter-clockwise order."""
     (ax, ay), (bx, by), (cx, cy) = tri

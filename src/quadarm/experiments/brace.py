@@ -1,0 +1,580 @@
+"""Brace (beyond the paper): the hand braces on the ground in front of the trunk as a fifth
+limb, then one front leg lifts and is held — the "balance assistance" the elbow-up mount was
+chosen for (Section III) with the arm in the GRF optimisation "as if it was a fifth leg"
+(Section VII).
+
+The sequence, standing (times in :data:`PHASES`):
+
+1. the arm moves from home to a pose that holds the hand ``hover_m`` above a ground point
+   ahead of the trunk (``hand_x_m``, ``hand_y_m`` in the trunk frame at the start; joint-space
+   minimum jerk to the pose from :class:`~quadarm.control.hand_ik.HandIK`, position only);
+2. with hand support, the hand descends to the ground point: every tick one differential-IK
+   step towards a world target moving down (the base pose the controller has), ending
+   ``press_m`` below the touching height; then the arm's joint reference is frozen, so the
+   arm holds the hand as a strut (the TDE keeps its joints, the hand cannot be pushed further
+   than the frozen pose);
+3. the hand becomes a contact of the GRF QP (``Reference.hand_contact``) and its normal-force
+   bound ramps from 0 to the controller's own over ``load`` (the QP moves load onto it);
+4. the CoM moves into the support polygon of the three feet that stay (with the hand's point
+   when braced), ``margin_m`` inside every edge (:func:`~quadarm.planning.support.project_into`;
+   with the hand there it usually lies inside already and does not move);
+5. the front leg ``leg`` lifts ``lift_m`` (minimum jerk) and is held for ``duration_s``.
+
+Without hand support the same sequence runs with the hand held at its hover pose and never a
+contact: the CoM must move into the three feet's triangle. Metrics (docs/metrics.md) use the
+plant's ground truth: CoM, feet, hand site and the hand's contact force with the floor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from quadarm.errors import ConfigError, UnknownNameError, check_range
+from quadarm.experiments.base import Experiment, Log, Setup
+from quadarm.experiments.common import RobotSetup, require_arm
+from quadarm.experiments.paper import CaseResult, PaperCase, PaperSection
+from quadarm.planning.crawl import min_jerk
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from quadarm.control.hand_ik import HandIK
+    from quadarm.control.wholebody import WholeBodyController
+    from quadarm.experiments.loop import LoopStats
+    from quadarm.interfaces import GroundTruth, Measurement, Reference
+    from quadarm.model.robot_model import RobotModel
+    from quadarm.sim.plant import Plant
+
+LEGS = ("LF", "RF")
+
+#: Phase durations [s]: settle, reach (home → hover), descend, load the hand, shift the CoM,
+#: wait, lift the foot. The hold (``duration_s``) starts when the foot leaves the ground.
+PHASES: dict[str, float] = {
+    "settle": 0.3,
+    "reach": 1.5,
+    "descend": 1.0,
+    "load": 1.0,
+    "shift": 1.5,
+    "wait": 0.3,
+    "lift": 0.5,
+}
+#: Samples of the hand's ground truth are taken every this many ticks.
+SAMPLE_TICKS = 10
+
+
+@dataclass(frozen=True)
+class BraceConfig:
+    """Brace.
+
+    Attributes:
+        leg: the front leg that lifts: LF or RF.
+        hand_support: brace the hand on the ground (a fifth contact of the GRF QP); false: the
+            same sequence with the hand held above the ground, no contact.
+        duration_s: how long the lifted leg is held [s] (the run adds the preparation, 6.1 s).
+        hand_x_m: the hand's ground point ahead of the trunk origin, trunk frame at the start [m].
+        hand_y_m: its lateral offset, to the left [m] (HyArm reaches the ground in front on
+            the right side only: its SAA range ends at −1.57 rad, straight ahead).
+        hover_m: height of the hand above its ground point before it descends [m] (without
+            hand support the hand stays there: 0.10 m keeps it off the floor when the trunk
+            leans towards the lifted leg; 0.05 m let it touch, measured).
+        press_m: how far below the touching height the descent's target ends [m].
+        margin_m: distance the CoM target keeps from every edge of the support polygon [m].
+        lift_m: how high the foot is lifted [m].
+        seed: sensor-noise seed.
+        setup: robot, plant and controller settings.
+    """
+
+    leg: Literal["LF", "RF"] = "LF"
+    hand_support: bool = True
+    duration_s: float = 10.0
+    hand_x_m: float = 0.85
+    hand_y_m: float = -0.15
+    hover_m: float = 0.10
+    press_m: float = 0.002
+    margin_m: float = 0.06
+    lift_m: float = 0.08
+    seed: int = 0
+    setup: RobotSetup = field(default_factory=RobotSetup)
+
+    def __post_init__(self) -> None:
+        if self.leg not in LEGS:
+            raise UnknownNameError(f"unknown leg {self.leg!r} (--leg); valid: {', '.join(LEGS)}")
+        require_arm(self.setup, "brace")
+        check_range("duration_s (--duration-s)", self.duration_s, 0.5, 3600.0, "s")
+        check_range("hand_x_m (--hand-x-m)", self.hand_x_m, 0.2, 2.0, "m")
+        check_range("hand_y_m (--hand-y-m)", self.hand_y_m, -1.0, 1.0, "m")
+        check_range("hover_m (--hover-m)", self.hover_m, 0.01, 0.3, "m")
+        check_range("press_m (--press-m)", self.press_m, 0.0, 0.02, "m")
+        check_range("margin_m (--margin-m)", self.margin_m, 0.0, 0.15, "m")
+        check_range("lift_m (--lift-m)", self.lift_m, 0.01, 0.2, "m")
+
+
+@dataclass(frozen=True)
+class Timeline:
+    """When each phase starts [s] (see :data:`PHASES`)."""
+
+    reach: float
+    descend: float
+    contact: float
+    shift: float
+    lift: float
+    end: float
+
+    @classmethod
+    def make(cls, duration_s: float) -> Timeline:
+        p = PHASES
+        reach = p["settle"]
+        descend = reach + p["reach"]
+        contact = descend + p["descend"]
+        shift = contact + p["load"]
+        lift = shift + p["shift"] + p["wait"]
+        return cls(reach, descend, contact, shift, lift, lift + duration_s)
+
+
+def hand_tip(plant: Plant) -> tuple[np.ndarray, float]:
+    """The hand's tip sphere in the plant: its centre in the end-effector frame [m] and its
+    radius [m]. The tip is the far end (from the wrist joint) of the collision capsule (or the
+    sphere) on the end effector's body or its parent; a hand without one is a point."""
+    m = plant.model
+    site = plant.ee_site_id
+    body = int(m.site_bodyid[site])
+    parent = int(m.body_parentid[body])
+    # the end effector's frame in the parent body: body pose, then the site's offset in it
+    R_pb = _quat_matrix(m.body_quat[body])
+    R_bs = _quat_matrix(m.site_quat[site])
+    p_ps = m.body_pos[body] + R_pb @ m.site_pos[site]
+    R_ps = R_pb @ R_bs
+    best: tuple[float, np.ndarray, float] | None = None
+    for g in range(m.ngeom):
+        b = int(m.geom_bodyid[g])
+        kind = int(m.geom_type[g])
+        if b not in (body, parent) or not m.geom_contype[g]:
+            continue
+        if kind not in (int(mujoco.mjtGeom.mjGEOM_SPHERE), int(mujoco.mjtGeom.mjGEOM_CAPSULE)):
+            continue
+        R_g = _quat_matrix(m.geom_quat[g])
+        half = float(m.geom_size[g, 1]) if kind == int(mujoco.mjtGeom.mjGEOM_CAPSULE) else 0.0
+        for sign in (1.0, -1.0):
+            c_b = m.geom_pos[g] + sign * half * R_g[:, 2]
+            c_p = c_b if b == parent else m.body_pos[body] + R_pb @ c_b
+            reach = float(np.linalg.norm(c_p))  # from the parent's (the wrist joint's) origin
+            if best is None or reach > best[0]:
+                best = (reach, R_ps.T @ (c_p - p_ps), float(m.geom_size[g, 0]))
+    if best is None:
+        return np.zeros(3), 0.0
+    return best[1], best[2]
+
+
+def _quat_matrix(quat_wxyz: np.ndarray) -> np.ndarray:
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, np.asarray(quat_wxyz, dtype=np.float64))
+    return R.reshape(3, 3)
+
+
+class HandFloorForce:
+    """The floor's normal force on the arm's geoms [N] in the plant (ground truth, metrics)."""
+
+    def __init__(self, plant: Plant) -> None:
+        m = plant.model
+        arm_bodies = [m.body(name).id for name in plant.desc.arm_links if _has_body(m, name)]
+        self._arm_geom = np.isin(m.geom_bodyid, arm_bodies)
+        self._floor = plant.floor_geom
+        self._f6 = np.zeros(6)
+
+    def __call__(self, plant: Plant) -> float:
+        d = plant.data
+        total = 0.0
+        for i in range(d.ncon):  # a handful of contacts, sampled every SAMPLE_TICKS ticks
+            g1, g2 = int(d.contact.geom1[i]), int(d.contact.geom2[i])
+            if (g1 == self._floor and self._arm_geom[g2]) or (
+                g2 == self._floor and self._arm_geom[g1]
+            ):
+                mujoco.mj_contactForce(plant.model, d, i, self._f6)
+                total += float(self._f6[0])
+        return total
+
+
+def _has_body(m: mujoco.MjModel, name: str) -> bool:
+    try:
+        m.body(name)
+    except KeyError:
+        return False
+    return True
+
+
+class BraceReference:
+    """Standing reference with the brace sequence (module docstring); it also samples the
+    hand's ground truth for the metrics (never for control)."""
+
+    def __init__(
+        self,
+        config: BraceConfig,
+        plant: Plant,
+        robot: RobotModel,
+        controller: WholeBodyController,
+        ik: HandIK,
+    ) -> None:
+        from quadarm.control.state import model_state
+        from quadarm.interfaces import Reference
+        from quadarm.planning.crawl import LEG_INDEX
+
+        self.config = config
+        self.plant = plant
+        self.controller = controller
+        self.ik = ik
+        self.dt = plant.dt
+        self.times = Timeline.make(config.duration_s)
+        meas = plant.measure()
+        s = model_state(robot, meas)
+        yaw = float(np.arctan2(s.R[1, 0], s.R[0, 0]))
+        c, si = np.cos(yaw), np.sin(yaw)
+        R_yaw = np.array([[c, -si, 0.0], [si, c, 0.0], [0.0, 0.0, 1.0]])
+        self.leg = LEG_INDEX[config.leg]
+        self.tip_E, self.radius = hand_tip(plant)
+        # the ground point: ahead of the trunk origin, in the heading frame, on the floor
+        ground = meas.p_base_W + R_yaw @ np.array([config.hand_x_m, config.hand_y_m, 0.0])
+        ground[2] = 0.0
+        self.ground_W = ground
+        base0 = pin.SE3(meas.R_base_to_world, meas.p_base_W)
+        self.q_home = meas.q[robot.arm_slice].copy()
+        hover = self.ground_W + np.array([0.0, 0.0, self.radius + config.hover_m])
+        res = self._solve_tip(base0, hover, ik.q_home)
+        low = self._solve_tip(base0, hover - np.array([0.0, 0.0, config.hover_m]), res.q)
+        if not (res.reachable and low.reachable):
+            raise ConfigError(
+                f"hand_x_m={config.hand_x_m}, hand_y_m={config.hand_y_m}: the hand cannot reach "
+                f"that ground point ({max(res.position_error_m, low.position_error_m):.3f} m "
+                "short); valid: a point of the arm's workspace on the floor (HyArm: x 0.7–1.0, "
+                "y −0.25–0 m)"
+            )
+        self.q_hover = res.q
+        self.q_ref = self.q_hover.copy()
+        self.descend_from_W: np.ndarray | None = None
+        self.feet0_W = s.feet_W.copy()
+        self.com0_W = s.com_W.copy()
+        self.com_target_W = self.com0_W.copy()
+        self.com_target_W[:2] = self._com_target(self.com0_W[:2])
+        self.ref = Reference(
+            com_W=self.com0_W.copy(),
+            com_vel_W=np.zeros(3),
+            R_base_W=R_yaw,
+            w_base_W=np.zeros(3),
+            arm_q=self.q_home.copy(),
+            arm_qd=np.zeros_like(self.q_home),
+            arm_qdd=np.zeros_like(self.q_home),
+            stance=np.ones(len(s.feet_W), dtype=bool),
+            feet_W=self.feet0_W.copy(),
+            feet_vel_W=np.zeros_like(self.feet0_W),
+        )
+        self.f_max = controller.platform.config.hand.f_max  # type: ignore[attr-defined]
+        self._k = 0
+        self._force = HandFloorForce(plant)
+        #: samples: t, hand site xyz (truth), floor force on the arm [N], QP's hand force xyz
+        self.samples: list[tuple[float, ...]] = []
+
+    def _solve_tip(self, base: pin.SE3, tip_W: np.ndarray, q0: np.ndarray) -> Any:
+        """IK putting the tip sphere's centre at ``tip_W`` [m] (the end effector's target moved
+        by the tip offset at the solution's orientation; three passes)."""
+        res = None
+        q = q0
+        for _ in range(3):
+            R_W = base.rotation @ self.ik.forward(q).rotation
+            res = self.ik.solve(base.actInv(pin.SE3(np.eye(3), tip_W - R_W @ self.tip_E)), q)
+            q = res.q
+        return res
+
+    def tip_W(self, q_arm: np.ndarray, p_base_W: np.ndarray, R_base: np.ndarray) -> np.ndarray:
+        """Centre of the tip sphere [m], W, for arm angles ``q_arm`` and a base pose."""
+        T_B = self.ik.forward(q_arm)
+        return p_base_W + R_base @ (T_B.translation + T_B.rotation @ self.tip_E)
+
+    @property
+    def support(self) -> bool:
+        """Whether the hand braces on the ground."""
+        return self.config.hand_support
+
+    def support_points_xy(self, lifted: bool) -> np.ndarray:
+        """The planned support points (x, y) [m]: the stance feet, and the hand where it braces."""
+        feet = self.feet0_W[:, :2]
+        if lifted:
+            feet = np.delete(feet, self.leg, axis=0)
+        if self.support:
+            feet = np.vstack((feet, self.ground_W[None, :2]))
+        return feet
+
+    def _com_target(self, com_xy: np.ndarray) -> np.ndarray:
+        from quadarm.planning.support import convex_hull_2d, project_into
+
+        poly = convex_hull_2d(self.support_points_xy(lifted=True))
+        return project_into(com_xy, [poly], self.config.margin_m)
+
+    def hand_contact(self, t: float) -> bool:
+        """Whether the hand is a contact of the GRF QP at ``t``."""
+        return self.support and t >= self.times.contact
+
+    def __call__(self, t: float, meas: Measurement) -> Reference:
+        ref = self.ref
+        T = self.times
+        self._arm(t, meas)
+        # the hand's load: its normal-force bound ramps from 0 over the load phase
+        ref.hand_contact = self.hand_contact(t)
+        if ref.hand_contact:
+            s_load, _, _ = min_jerk((t - T.contact) / PHASES["load"])
+            ref.hand_f_max_N = max(s_load * self.f_max, 1.0)
+        # the CoM shift
+        s, ds, _ = min_jerk((t - T.shift) / PHASES["shift"])
+        ref.com_W = self.com0_W + s * (self.com_target_W - self.com0_W)
+        ref.com_vel_W = ds / PHASES["shift"] * (self.com_target_W - self.com0_W)
+        # the lift
+        if t >= T.lift:
+            ref.stance[self.leg] = False
+            h, dh, _ = min_jerk((t - T.lift) / PHASES["lift"])
+            ref.feet_W[self.leg, 2] = self.feet0_W[self.leg, 2] + h * self.config.lift_m
+            ref.feet_vel_W[self.leg, 2] = dh / PHASES["lift"] * self.config.lift_m
+        if self._k % SAMPLE_TICKS == 0:
+            self._sample(t)
+        self._k += 1
+        return ref
+
+    def _arm(self, t: float, meas: Measurement) -> None:
+        ref = self.ref
+        T = self.times
+        if t < T.descend:  # home → hover, joint-space minimum jerk
+            s, ds, dds = min_jerk((t - T.reach) / PHASES["reach"])
+            d = self.q_hover - self.q_home
+            ref.arm_q = self.q_home + s * d
+            ref.arm_qd = ds / PHASES["reach"] * d
+            ref.arm_qdd = dds / PHASES["reach"] ** 2 * d
+            self.q_ref = ref.arm_q.copy()
+            return
+        ref.arm_qd = np.zeros_like(self.q_ref)
+        ref.arm_qdd = np.zeros_like(self.q_ref)
+        if not self.support or t >= T.contact:  # held: hover pose, or frozen on the ground
+            ref.arm_q = self.q_ref
+            return
+        # descend: one differential-IK step a tick towards a world target moving down
+        R_base = meas.R_base_to_world
+        if self.descend_from_W is None:
+            self.descend_from_W = self.tip_W(self.q_ref, meas.p_base_W, R_base)
+        goal = self.ground_W + np.array([0.0, 0.0, self.radius - self.config.press_m])
+        s, _, _ = min_jerk((t - T.descend) / PHASES["descend"])
+        tip = self.descend_from_W + s * (goal - self.descend_from_W)
+        R_ee_W = R_base @ self.ik.forward(self.q_ref).rotation
+        target_W = pin.SE3(np.eye(3), tip - R_ee_W @ self.tip_E)
+        target_B = self.ik.target_in_trunk(target_W, meas.p_base_W, R_base)
+        self.q_ref, qd = self.ik.step(target_B, self.q_ref, self.dt)
+        ref.arm_q = self.q_ref
+        ref.arm_qd = qd
+
+    def tip_true_W(self) -> np.ndarray:
+        """The plant's tip-sphere centre [m], W (ground truth)."""
+        d, site = self.plant.data, self.plant.ee_site_id
+        out: np.ndarray = d.site_xpos[site] + d.site_xmat[site].reshape(3, 3) @ self.tip_E
+        return out
+
+    def _sample(self, t: float) -> None:
+        p = self.tip_true_W()
+        f = self.controller.hand_force_W
+        fq = (np.nan, np.nan, np.nan) if f is None else (float(f[0]), float(f[1]), float(f[2]))
+        self.samples.append(
+            (t, float(p[0]), float(p[1]), float(p[2]), self._force(self.plant), *fq)
+        )
+
+    def margin(self, ref: Reference, gt: GroundTruth) -> float:
+        """Stability margin [m] of the plant's CoM: the support polygon of the stance feet and,
+        while braced, the hand's point (the end effector's ground projection)."""
+        from quadarm.planning.support import support_margin
+
+        hand = self.tip_true_W()[:2] if ref.hand_contact else None
+        return support_margin(gt.com_W[:2], gt.feet_W[ref.stance][:, :2], hand)
+
+
+class Brace(Experiment):
+    """The hand braces on the ground, then a front leg lifts (beyond the paper)."""
+
+    name = "brace"
+    needs_arm = True
+    description = (
+        "Beyond the paper: the hand braces on the ground as a fifth limb, then a front leg lifts."
+    )
+    Config = BraceConfig
+    main_metric = "com_shift_m"
+    deprecated_flags: ClassVar[dict[str, str]] = {}
+    paper = PaperSection(
+        key="brace",
+        title="Beyond the paper — bracing with the hand, one front leg lifted",
+        paper_text="The elbow-up mount was chosen so that the arm can give balance assistance "
+        "by acting as a fifth leg (Section III); the future work incorporates the arm in the "
+        "optimisation as if it was a fifth leg (Section VII). Not shown in the paper.",
+        figures=("brace-LF/fig_brace.png", "brace-LF-none/fig_brace.png"),
+    )
+
+    def build(self, config: BraceConfig) -> Setup:
+        from quadarm.control.hand_ik import HandIK, HandIKConfig
+        from quadarm.control.platform import PlatformController
+        from quadarm.experiments.common import build_system
+
+        plant, robot, controller = build_system(config.setup, True, "tde", config.seed)
+        ik = HandIK(plant.desc, HandIKConfig(orientation_cost=0.0))
+        reference = BraceReference(config, plant, robot, controller, ik)
+        platform = controller.platform
+        if isinstance(platform, PlatformController):  # the hand's tip is the contact point
+            hand = replace(platform.config.hand, tip_E=tuple(reference.tip_E.tolist()),
+                           tip_radius_m=reference.radius)  # fmt: skip
+            platform.config = replace(platform.config, hand=hand)
+        support = "hand support" if config.hand_support else "no hand support"
+        return Setup(
+            plant, robot, controller, reference, reference.times.end,
+            stability_margin=reference.margin, label=f"brace {config.leg}, {support}",
+            attrs={"leg": config.leg, "hand_support": config.hand_support},
+        )  # fmt: skip
+
+    def metrics(
+        self, config: BraceConfig, log: Log, stats: LoopStats, setup: Setup
+    ) -> dict[str, Any]:
+        ref: BraceReference = setup.reference  # type: ignore[assignment]
+        return brace_metrics(config, log, stats, ref)
+
+    def figures(self, config: BraceConfig, log: Log, setup: Setup, out_dir: Path) -> None:
+        from quadarm.experiments.brace_figures import brace_figure
+
+        ref: BraceReference = setup.reference  # type: ignore[assignment]
+        brace_figure(config, log, ref, setup.plant.effort[setup.robot.leg_slice], out_dir)
+
+    # ------------------------------------------------------------------ beyond the paper
+    def paper_cases(self, quick: bool) -> tuple[PaperCase, ...]:
+        hold = 3.0 if quick else 10.0
+        cases = []
+        for leg in LEGS:
+            for support in (True, False):
+                tail = "" if support else "-none"
+                label = f"{leg} lifted, {'hand support' if support else 'no hand support'}"
+                cases.append(
+                    PaperCase(
+                        f"brace-{leg}{tail}",
+                        (("leg", leg), ("hand_support", support), ("duration_s", hold)),
+                        f"brace-{leg}{tail}",
+                        label,
+                    )
+                )
+        return tuple(cases)
+
+    def paper_goals(self, results: Sequence[CaseResult]) -> list[dict[str, Any]]:
+        return brace_goals(results)
+
+
+def brace_metrics(
+    config: BraceConfig, log: Log, stats: LoopStats, ref: BraceReference
+) -> dict[str, Any]:
+    """The brace's metrics (docs/metrics.md) from the log and the reference's hand samples."""
+    T = ref.times
+    t = log["t"]
+    com = log["com_W"]
+    i_shift = int(np.searchsorted(t, T.shift))
+    i_lift = min(int(np.searchsorted(t, T.lift)), len(t) - 1)
+    lifted = t >= T.lift
+    margins = log["stability_margin_m"][lifted]
+    smp = np.array(ref.samples).reshape(-1, 8)
+    ts = smp[:, 0]
+    braced = ts >= T.contact if ref.support else np.zeros(len(ts), dtype=bool)
+    held = ts >= T.lift
+    slip = float("nan")
+    force = force_qp = float("nan")
+    if ref.support and braced.any():
+        xy = smp[braced, 1:3]
+        slip = float(np.max(np.linalg.norm(xy - xy[0], axis=1)))
+    if ref.support and (braced & held).any():
+        force = float(np.mean(smp[braced & held, 4]))
+        force_qp = float(np.mean(smp[braced & held, 7]))
+    legs = slice(0, ref.controller.robot.n_legs)
+    tau = np.abs(log["tau_cmd"][:, legs]) / ref.plant.effort[legs]
+    return {
+        "experiment": "brace",
+        "leg": config.leg,
+        "hand_support": config.hand_support,
+        "min_stability_margin_m": float(np.nanmin(margins)) if margins.size else float("nan"),
+        "max_leg_torque_ratio": stats.max_torque_ratio_legs,
+        "max_leg_torque_ratio_lifted": float(tau[lifted].max()) if lifted.any() else float("nan"),
+        "com_shift_m": float(np.linalg.norm(com[i_lift, :2] - com[i_shift, :2])),
+        "com_shift_planned_m": float(np.linalg.norm(ref.com_target_W[:2] - ref.com0_W[:2])),
+        "hand_force_N": force,
+        "hand_force_qp_N": force_qp,
+        "hand_slip_m": slip,
+        # the floor's largest force on the arm where the hand should not touch (no support)
+        "hand_unplanned_contact_N": float(np.nanmax(smp[~braced, 4])) if (~braced).any() else 0.0,
+        "lift_time_s": T.lift,
+        "hold_s": config.duration_s,
+        **stats.metrics(),
+        "seed": config.seed,
+    }
+
+
+#: The issue's goals: with hand support the CoM shift ≥ 50 % smaller and the leg torque ratio
+#: ≥ 20 % lower than without; margin ≥ 0.03 m; hand slip ≤ 5 mm; no fall.
+GOAL_SHIFT_REDUCTION = 0.5
+GOAL_TORQUE_REDUCTION = 0.2
+GOAL_MARGIN_M = 0.03
+GOAL_SLIP_M = 0.005
+
+
+def brace_goal_checks(with_hand: dict[str, Any], without: dict[str, Any]) -> dict[str, bool]:
+    """Each goal of one leg, met or not, from the metrics with and without hand support."""
+    shift_w, shift_0 = with_hand["com_shift_m"], without["com_shift_m"]
+    tau_w, tau_0 = with_hand["max_leg_torque_ratio"], without["max_leg_torque_ratio"]
+    return {
+        "com_shift": bool(shift_w <= (1.0 - GOAL_SHIFT_REDUCTION) * shift_0),
+        "leg_torque": bool(tau_w <= (1.0 - GOAL_TORQUE_REDUCTION) * tau_0),
+        "margin": bool(with_hand["min_stability_margin_m"] >= GOAL_MARGIN_M),
+        "slip": bool(with_hand["hand_slip_m"] <= GOAL_SLIP_M),
+        "no_fall": bool(not with_hand["fell"] and not without["fell"]),
+    }
+
+
+def brace_goals(results: Sequence[CaseResult]) -> list[dict[str, Any]]:
+    """Goal rows (:mod:`quadarm.report.goals`' format, experiment ``brace``) for each leg whose
+    runs with and without hand support both succeeded."""
+    by = {(r.metrics.get("leg"), r.metrics.get("hand_support")): r.metrics for r in results if r.ok}
+    rows: list[dict[str, Any]] = []
+
+    def row(quantity: str, ours: str, goal: str, met: bool | None) -> None:
+        rows.append(
+            {"experiment": "brace", "quantity": quantity, "ours": ours, "paper": "—",
+             "goal": goal, "met": met}
+        )  # fmt: skip
+
+    for leg in LEGS:
+        w, n = by.get((leg, True)), by.get((leg, False))
+        if w is None or n is None:
+            continue
+        ok = brace_goal_checks(w, n)
+        row(
+            f"{leg}: CoM shift before lift-off, hand / none [m]",
+            f"{w['com_shift_m']:.3f} / {n['com_shift_m']:.3f}",
+            "≥ 50 % smaller",
+            ok["com_shift"],
+        )
+        row(
+            f"{leg}: max leg torque ratio, hand / none",
+            f"{w['max_leg_torque_ratio']:.3f} / {n['max_leg_torque_ratio']:.3f}",
+            "≥ 20 % lower",
+            ok["leg_torque"],
+        )
+        row(
+            f"{leg}: min stability margin with the hand [m]",
+            f"{w['min_stability_margin_m']:.3f}",
+            "≥ 0.03",
+            ok["margin"],
+        )
+        row(f"{leg}: hand slip [m]", f"{w['hand_slip_m']:.4f}", "≤ 0.005", ok["slip"])
+        row(f"{leg}: mean hand normal force [N]", f"{w['hand_force_N']:.0f}", "—", None)
+        row(f"{leg}: fell (hand / none)", f"{w['fell']} / {n['fell']}", "no", ok["no_fall"])
+    return rows
+
+
+EXPERIMENT = Brace()
