@@ -245,7 +245,7 @@ class RowLayout:
 def _layout(c: int, extra: tuple[tuple[str, int, tuple[int, ...] | None], ...]) -> RowLayout:
     """Layout for ``c`` contacts: eq. (6)'s rows, then ``extra`` = (name, rows per contact,
     indices of the block's contacts or ``None`` for all)."""
-    names = tuple(e[0] for e in (*EQ6_LAYOUT, *extra))
+    names = tuple(str(e[0]) for e in (*EQ6_LAYOUT, *extra))
     if len(set(names)) != len(names):
         raise ConfigError(f"constraint block names must be unique, got {names}")
     group = np.arange(c * EQ6_ROWS).reshape(c, EQ6_ROWS)

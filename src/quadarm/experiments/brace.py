@@ -20,9 +20,12 @@ The sequence, standing (times in :data:`PHASES`):
    with the hand there it usually lies inside already and does not move);
 5. the front leg ``leg`` lifts ``lift_m`` (minimum jerk) and is held for ``duration_s``.
 
-Without hand support the same sequence runs with the hand held at its hover pose and never a
-contact: the CoM must move into the three feet's triangle. Metrics (docs/metrics.md) use the
-plant's ground truth: CoM, feet, hand site and the hand's contact force with the floor.
+Without hand support the same sequence runs with the arm held at home (its hand 0.3 m above
+the floor) and never a contact: the CoM must move into the three feet's triangle. (Held at the
+hover pose instead, 0.05 or 0.10 m above the floor, the hand touched it when the trunk leaned
+towards the lifted leg, which then rested on it: measured, ``hand_unplanned_contact_N``.)
+Metrics (docs/metrics.md) use the plant's ground truth: CoM, feet, hand tip and the hand's
+contact force with the floor.
 """
 
 from __future__ import annotations
@@ -75,14 +78,12 @@ class BraceConfig:
     Attributes:
         leg: the front leg that lifts: LF or RF.
         hand_support: brace the hand on the ground (a fifth contact of the GRF QP); false: the
-            same sequence with the hand held above the ground, no contact.
+            same sequence with the arm held at home, no contact.
         duration_s: how long the lifted leg is held [s] (the run adds the preparation, 6.1 s).
         hand_x_m: the hand's ground point ahead of the trunk origin, trunk frame at the start [m].
         hand_y_m: its lateral offset, to the left [m] (HyArm reaches the ground in front on
             the right side only: its SAA range ends at −1.57 rad, straight ahead).
-        hover_m: height of the hand above its ground point before it descends [m] (without
-            hand support the hand stays there: 0.10 m keeps it off the floor when the trunk
-            leans towards the lifted leg; 0.05 m let it touch, measured).
+        hover_m: height of the hand above its ground point before it descends [m].
         press_m: how far below the touching height the descent's target ends [m].
         margin_m: distance the CoM target keeps from every edge of the support polygon [m].
         lift_m: how high the foot is lifted [m].
@@ -333,6 +334,7 @@ class BraceReference:
         ref.com_vel_W = ds / PHASES["shift"] * (self.com_target_W - self.com0_W)
         # the lift
         if t >= T.lift:
+            assert ref.feet_W is not None and ref.feet_vel_W is not None
             ref.stance[self.leg] = False
             h, dh, _ = min_jerk((t - T.lift) / PHASES["lift"])
             ref.feet_W[self.leg, 2] = self.feet0_W[self.leg, 2] + h * self.config.lift_m
@@ -345,6 +347,8 @@ class BraceReference:
     def _arm(self, t: float, meas: Measurement) -> None:
         ref = self.ref
         T = self.times
+        if not self.support:  # the arm stays home (arm_q, arm_qd, arm_qdd as made)
+            return
         if t < T.descend:  # home → hover, joint-space minimum jerk
             s, ds, dds = min_jerk((t - T.reach) / PHASES["reach"])
             d = self.q_hover - self.q_home
@@ -355,7 +359,7 @@ class BraceReference:
             return
         ref.arm_qd = np.zeros_like(self.q_ref)
         ref.arm_qdd = np.zeros_like(self.q_ref)
-        if not self.support or t >= T.contact:  # held: hover pose, or frozen on the ground
+        if t >= T.contact:  # frozen on the ground: the arm is a strut
             ref.arm_q = self.q_ref
             return
         # descend: one differential-IK step a tick towards a world target moving down
@@ -438,6 +442,8 @@ class Brace(Experiment):
     def metrics(
         self, config: BraceConfig, log: Log, stats: LoopStats, setup: Setup
     ) -> dict[str, Any]:
+        from quadarm.experiments.brace_metrics import brace_metrics
+
         ref: BraceReference = setup.reference  # type: ignore[assignment]
         return brace_metrics(config, log, stats, ref)
 
@@ -466,115 +472,9 @@ class Brace(Experiment):
         return tuple(cases)
 
     def paper_goals(self, results: Sequence[CaseResult]) -> list[dict[str, Any]]:
+        from quadarm.experiments.brace_metrics import brace_goals
+
         return brace_goals(results)
-
-
-def brace_metrics(
-    config: BraceConfig, log: Log, stats: LoopStats, ref: BraceReference
-) -> dict[str, Any]:
-    """The brace's metrics (docs/metrics.md) from the log and the reference's hand samples."""
-    T = ref.times
-    t = log["t"]
-    com = log["com_W"]
-    i_shift = int(np.searchsorted(t, T.shift))
-    i_lift = min(int(np.searchsorted(t, T.lift)), len(t) - 1)
-    lifted = t >= T.lift
-    margins = log["stability_margin_m"][lifted]
-    smp = np.array(ref.samples).reshape(-1, 8)
-    ts = smp[:, 0]
-    braced = ts >= T.contact if ref.support else np.zeros(len(ts), dtype=bool)
-    held = ts >= T.lift
-    slip = float("nan")
-    force = force_qp = float("nan")
-    if ref.support and braced.any():
-        xy = smp[braced, 1:3]
-        slip = float(np.max(np.linalg.norm(xy - xy[0], axis=1)))
-    if ref.support and (braced & held).any():
-        force = float(np.mean(smp[braced & held, 4]))
-        force_qp = float(np.mean(smp[braced & held, 7]))
-    legs = slice(0, ref.controller.robot.n_legs)
-    tau = np.abs(log["tau_cmd"][:, legs]) / ref.plant.effort[legs]
-    return {
-        "experiment": "brace",
-        "leg": config.leg,
-        "hand_support": config.hand_support,
-        "min_stability_margin_m": float(np.nanmin(margins)) if margins.size else float("nan"),
-        "max_leg_torque_ratio": stats.max_torque_ratio_legs,
-        "max_leg_torque_ratio_lifted": float(tau[lifted].max()) if lifted.any() else float("nan"),
-        "com_shift_m": float(np.linalg.norm(com[i_lift, :2] - com[i_shift, :2])),
-        "com_shift_planned_m": float(np.linalg.norm(ref.com_target_W[:2] - ref.com0_W[:2])),
-        "hand_force_N": force,
-        "hand_force_qp_N": force_qp,
-        "hand_slip_m": slip,
-        # the floor's largest force on the arm where the hand should not touch (no support)
-        "hand_unplanned_contact_N": float(np.nanmax(smp[~braced, 4])) if (~braced).any() else 0.0,
-        "lift_time_s": T.lift,
-        "hold_s": config.duration_s,
-        **stats.metrics(),
-        "seed": config.seed,
-    }
-
-
-#: The issue's goals: with hand support the CoM shift ≥ 50 % smaller and the leg torque ratio
-#: ≥ 20 % lower than without; margin ≥ 0.03 m; hand slip ≤ 5 mm; no fall.
-GOAL_SHIFT_REDUCTION = 0.5
-GOAL_TORQUE_REDUCTION = 0.2
-GOAL_MARGIN_M = 0.03
-GOAL_SLIP_M = 0.005
-
-
-def brace_goal_checks(with_hand: dict[str, Any], without: dict[str, Any]) -> dict[str, bool]:
-    """Each goal of one leg, met or not, from the metrics with and without hand support."""
-    shift_w, shift_0 = with_hand["com_shift_m"], without["com_shift_m"]
-    tau_w, tau_0 = with_hand["max_leg_torque_ratio"], without["max_leg_torque_ratio"]
-    return {
-        "com_shift": bool(shift_w <= (1.0 - GOAL_SHIFT_REDUCTION) * shift_0),
-        "leg_torque": bool(tau_w <= (1.0 - GOAL_TORQUE_REDUCTION) * tau_0),
-        "margin": bool(with_hand["min_stability_margin_m"] >= GOAL_MARGIN_M),
-        "slip": bool(with_hand["hand_slip_m"] <= GOAL_SLIP_M),
-        "no_fall": bool(not with_hand["fell"] and not without["fell"]),
-    }
-
-
-def brace_goals(results: Sequence[CaseResult]) -> list[dict[str, Any]]:
-    """Goal rows (:mod:`quadarm.report.goals`' format, experiment ``brace``) for each leg whose
-    runs with and without hand support both succeeded."""
-    by = {(r.metrics.get("leg"), r.metrics.get("hand_support")): r.metrics for r in results if r.ok}
-    rows: list[dict[str, Any]] = []
-
-    def row(quantity: str, ours: str, goal: str, met: bool | None) -> None:
-        rows.append(
-            {"experiment": "brace", "quantity": quantity, "ours": ours, "paper": "—",
-             "goal": goal, "met": met}
-        )  # fmt: skip
-
-    for leg in LEGS:
-        w, n = by.get((leg, True)), by.get((leg, False))
-        if w is None or n is None:
-            continue
-        ok = brace_goal_checks(w, n)
-        row(
-            f"{leg}: CoM shift before lift-off, hand / none [m]",
-            f"{w['com_shift_m']:.3f} / {n['com_shift_m']:.3f}",
-            "≥ 50 % smaller",
-            ok["com_shift"],
-        )
-        row(
-            f"{leg}: max leg torque ratio, hand / none",
-            f"{w['max_leg_torque_ratio']:.3f} / {n['max_leg_torque_ratio']:.3f}",
-            "≥ 20 % lower",
-            ok["leg_torque"],
-        )
-        row(
-            f"{leg}: min stability margin with the hand [m]",
-            f"{w['min_stability_margin_m']:.3f}",
-            "≥ 0.03",
-            ok["margin"],
-        )
-        row(f"{leg}: hand slip [m]", f"{w['hand_slip_m']:.4f}", "≤ 0.005", ok["slip"])
-        row(f"{leg}: mean hand normal force [N]", f"{w['hand_force_N']:.0f}", "—", None)
-        row(f"{leg}: fell (hand / none)", f"{w['fell']} / {n['fell']}", "no", ok["no_fall"])
-    return rows
 
 
 EXPERIMENT = Brace()
