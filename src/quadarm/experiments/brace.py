@@ -8,11 +8,15 @@ The sequence, standing (times in :data:`PHASES`):
 1. the arm moves from home to a pose that holds the hand ``hover_m`` above a ground point
    ahead of the trunk (``hand_x_m``, ``hand_y_m`` in the trunk frame at the start; joint-space
    minimum jerk to the pose from :class:`~quadarm.control.hand_ik.HandIK`, position only);
-2. with hand support, the hand descends to the ground point: every tick one differential-IK
-   step towards a world target moving down (the base pose the controller has), ending
-   ``press_m`` below the touching height; then the arm's joint reference is frozen, so the
-   arm holds the hand as a strut (the TDE keeps its joints, the hand cannot be pushed further
-   than the frozen pose);
+2. with hand support, the hand descends to the ground point, ``press_m`` below the touching
+   height (joint-space minimum jerk to the IK pose of that point, solved with the base pose
+   the controller has when the descent starts, moved by the trunk's coming shift: the CoM is
+   held, so lowering the arm raises the trunk, by ≈ 25 mm while reaching and ≈ 7 mm while
+   descending, measured); then the arm's joint
+   reference stays there, so the arm holds the hand as a strut (the TDE keeps its joints).
+   A differential-IK step every tick towards a world target moving down chattered: with the
+   hand's orientation free (position task) the steps jumped in the null space, up to 6 rad/s
+   from one tick to the next, and the TDE asked SFE for 1.6× its limit (measured);
 3. the hand becomes a contact of the GRF QP (``Reference.hand_contact``) and its normal-force
    bound ramps from 0 to the controller's own over ``load`` (the QP moves load onto it);
 4. the CoM moves into the support polygon of the three feet that stay (with the hand's point
@@ -227,9 +231,9 @@ class BraceReference:
 
         self.config = config
         self.plant = plant
+        self.robot = robot
         self.controller = controller
         self.ik = ik
-        self.dt = plant.dt
         self.times = Timeline.make(config.duration_s)
         meas = plant.measure()
         s = model_state(robot, meas)
@@ -246,7 +250,8 @@ class BraceReference:
         self.q_home = meas.q[robot.arm_slice].copy()
         hover = self.ground_W + np.array([0.0, 0.0, self.radius + config.hover_m])
         res = self._solve_tip(base0, hover, ik.q_home)
-        low = self._solve_tip(base0, hover - np.array([0.0, 0.0, config.hover_m]), res.q)
+        down = np.array([0.0, 0.0, config.hover_m + config.press_m])
+        low = self._solve_tip(base0, hover - down, res.q)
         if not (res.reachable and low.reachable):
             raise ConfigError(
                 f"hand_x_m={config.hand_x_m}, hand_y_m={config.hand_y_m}: the hand cannot reach "
@@ -255,8 +260,8 @@ class BraceReference:
                 "y −0.25–0 m)"
             )
         self.q_hover = res.q
-        self.q_ref = self.q_hover.copy()
-        self.descend_from_W: np.ndarray | None = None
+        self.q_ground = low.q  # solved again when the descent starts, from the base pose then
+        self._descent_solved = False
         self.feet0_W = s.feet_W.copy()
         self.com0_W = s.com_W.copy()
         self.com_target_W = self.com0_W.copy()
@@ -289,11 +294,6 @@ class BraceReference:
             res = self.ik.solve(base.actInv(pin.SE3(np.eye(3), tip_W - R_W @ self.tip_E)), q)
             q = res.q
         return res
-
-    def tip_W(self, q_arm: np.ndarray, p_base_W: np.ndarray, R_base: np.ndarray) -> np.ndarray:
-        """Centre of the tip sphere [m], W, for arm angles ``q_arm`` and a base pose."""
-        T_B = self.ik.forward(q_arm)
-        return p_base_W + R_base @ (T_B.translation + T_B.rotation @ self.tip_E)
 
     @property
     def support(self) -> bool:
@@ -349,32 +349,43 @@ class BraceReference:
         T = self.times
         if not self.support:  # the arm stays home (arm_q, arm_qd, arm_qdd as made)
             return
-        if t < T.descend:  # home → hover, joint-space minimum jerk
-            s, ds, dds = min_jerk((t - T.reach) / PHASES["reach"])
-            d = self.q_hover - self.q_home
-            ref.arm_q = self.q_home + s * d
-            ref.arm_qd = ds / PHASES["reach"] * d
-            ref.arm_qdd = dds / PHASES["reach"] ** 2 * d
-            self.q_ref = ref.arm_q.copy()
-            return
-        ref.arm_qd = np.zeros_like(self.q_ref)
-        ref.arm_qdd = np.zeros_like(self.q_ref)
-        if t >= T.contact:  # frozen on the ground: the arm is a strut
-            ref.arm_q = self.q_ref
-            return
-        # descend: one differential-IK step a tick towards a world target moving down
-        R_base = meas.R_base_to_world
-        if self.descend_from_W is None:
-            self.descend_from_W = self.tip_W(self.q_ref, meas.p_base_W, R_base)
+        if t < T.descend:  # home → hover
+            q0, q1, t0, dur = self.q_home, self.q_hover, T.reach, PHASES["reach"]
+        else:  # hover → ground, then held there (a strut)
+            if not self._descent_solved:
+                self._solve_descent(meas)
+            q0, q1, t0, dur = self.q_hover, self.q_ground, T.descend, PHASES["descend"]
+        s, ds, dds = min_jerk((t - t0) / dur)  # joint-space minimum jerk
+        d = q1 - q0
+        ref.arm_q = q0 + s * d
+        ref.arm_qd = ds / dur * d
+        ref.arm_qdd = dds / dur**2 * d
+
+    def _solve_descent(self, meas: Measurement) -> None:
+        """The ground pose of the arm from the base pose at the descent's start, moved by the
+        trunk's coming shift: with the CoM held, the trunk moves by −Δ when lowering the arm
+        moves the CoM by Δ (two passes)."""
         goal = self.ground_W + np.array([0.0, 0.0, self.radius - self.config.press_m])
-        s, _, _ = min_jerk((t - T.descend) / PHASES["descend"])
-        tip = self.descend_from_W + s * (goal - self.descend_from_W)
-        R_ee_W = R_base @ self.ik.forward(self.q_ref).rotation
-        target_W = pin.SE3(np.eye(3), tip - R_ee_W @ self.tip_E)
-        target_B = self.ik.target_in_trunk(target_W, meas.p_base_W, R_base)
-        self.q_ref, qd = self.ik.step(target_B, self.q_ref, self.dt)
-        ref.arm_q = self.q_ref
-        ref.arm_qd = qd
+        q = meas.q.copy()
+        arm = self.robot.arm_slice
+        q[arm] = self.q_hover
+        com_hover = self._com(q, meas)
+        q_ground = self.q_ground
+        for _ in range(2):
+            q[arm] = q_ground
+            shift = self._com(q, meas) - com_hover
+            base = pin.SE3(meas.R_base_to_world, meas.p_base_W - shift)
+            res = self._solve_tip(base, goal, q_ground)
+            if not res.reachable:
+                break
+            q_ground = res.q
+        self.q_ground = q_ground
+        self._descent_solved = True
+
+    def _com(self, q_joints: np.ndarray, meas: Measurement) -> np.ndarray:
+        """The model's whole-body CoM [m], W, with these joint angles at the measured base."""
+        qp = self.robot.q_from(q_joints, meas.p_base_W, meas.quat_base_xyzw)
+        return np.asarray(self.robot.com(qp)[0], dtype=float).copy()
 
     def tip_true_W(self) -> np.ndarray:
         """The plant's tip-sphere centre [m], W (ground truth)."""

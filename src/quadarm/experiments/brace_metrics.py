@@ -15,6 +15,8 @@ if TYPE_CHECKING:
     from quadarm.experiments.loop import LoopStats
 
 LEGS = ("LF", "RF")
+#: The hand counts as touching the floor above this normal force [N] (for the slip).
+TOUCH_N = 10.0
 
 
 def brace_metrics(
@@ -35,8 +37,9 @@ def brace_metrics(
     free = ts < T.descend if ref.support else np.ones(len(ts), dtype=bool)  # must not touch
     slip = float("nan")
     force = force_qp = float("nan")
-    if ref.support and braced.any():
-        xy = smp[braced, 1:3]
+    touching = braced & (smp[:, 4] > TOUCH_N)
+    if ref.support and touching.any():  # from touchdown on, the samples in contact
+        xy = smp[touching, 1:3]
         slip = float(np.max(np.linalg.norm(xy - xy[0], axis=1)))
     if ref.support and (braced & held).any():
         force = float(np.mean(smp[braced & held, 4]))
