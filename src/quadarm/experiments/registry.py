@@ -31,6 +31,7 @@ EXPERIMENTS: dict[str, str | Experiment] = {
     "walk": "quadarm.experiments.walk",
     "hand-hold": "quadarm.experiments.hand_hold",
     "impedance": "quadarm.experiments.impedance",
+    "brace": "quadarm.experiments.brace",
 }
 
 #: Parameters that set the config's ``setup`` (a :class:`RobotSetup`), not a field of its own.
