@@ -22,7 +22,7 @@ def test_quick_reproduction_report(tmp_path, capsys) -> None:
     html = (out / "report.html").read_text()
     md = (out / "report.md").read_text()
     for title in ("Experiment A", "Experiment B", "Experiment C", "Experiment D", "Workspace",
-                  "Beyond the paper", "Hand-hold"):  # fmt: skip
+                  "Beyond the paper", "Hand-hold", "Brace", "Impedance"):  # fmt: skip
         assert title in html and title in md
     assert md.index("Workspace of the three mounts") < md.index("## Beyond the paper")
     # every table cell is filled
@@ -64,7 +64,7 @@ def test_quick_reproduction_report(tmp_path, capsys) -> None:
             ("workspace", "elbow-down-aligned larger in front than elbow-up [m³]"),
         ]
     ), not_met
-    assert metrics["goals_met"] >= 46 and metrics["goals_not_met"] == len(not_met)
+    assert metrics["goals_met"] >= 65 and metrics["goals_not_met"] == len(not_met)
     assert len(metrics["table2"]) == 3
     for sub in ("A-table2", "B-tracking-tde", "C-payload", "D-walk", "workspace", "X-hand-hold"):
         assert (out / sub).is_dir()
@@ -90,12 +90,17 @@ def test_plan_comes_from_the_experiments_paper_cases(tmp_path) -> None:
            for w in ("with", "without")},
         "B-tde": "B-tracking-tde", "B-pd": "B-tracking-pd", "C": "C-payload",
     }  # fmt: skip
-    beyond = {"hand-hold": "X-hand-hold"}  # stated for the oracle world: not run again there
+    beyond = {
+        "hand-hold": "X-hand-hold",
+        **{f"brace-{leg}{t}": f"brace-{leg}{t}" for leg in ("LF", "RF") for t in ("", "-none")},
+        **{f"impedance-{k}": f"impedance/k{k}" for k in (200, 500, 1000)},
+    }
+    fixed = {"hand-hold", "impedance-200", "impedance-500", "impedance-1000"}  # oracle, once
     # quick: one seed in the realistic world, then the oracle world's column
     assert folders == {
         **cases,
         **beyond,
-        **{f"{k}@oracle": f"oracle/{v}" for k, v in cases.items()},
+        **{f"{k}@oracle": f"oracle/{v}" for k, v in {**cases, **beyond}.items() if k not in fixed},
         "workspace": "workspace",
     }
     oracle = [t for t in tasks if t.variant == "oracle"]
@@ -114,6 +119,7 @@ def test_plan_comes_from_the_experiments_paper_cases(tmp_path) -> None:
         len(plan(ReproduceConfig(out=tmp_path, quick=True, oracle=False)))
         == len(cases) + len(beyond) + 1
     )
+    assert not [t for t in full if t.variant and t.key.partition("@")[0] in fixed]
     # a robot without an arm: the arm experiments are left out, not run into their refusal
     bare = plan(ReproduceConfig(out=tmp_path, quick=True, oracle=False, robot="go2"))
     assert {t.name for t in bare} == {"static-arm", "walk"}
@@ -128,6 +134,8 @@ def test_plan_comes_from_the_experiments_paper_cases(tmp_path) -> None:
         "video-A": ["A-table2/0.7hz-with/log.h5", "A-table2/0.7hz-without/log.h5"],
         "video-D": ["D-walk/log.h5"],
         "video-hand-hold": ["X-hand-hold/log.h5"],
+        "video-brace": ["brace-LF/log.h5", "brace-LF-none/log.h5"],
+        "video-impedance": ["impedance/k500/log.h5"],
     }
     walk = get_experiment("walk")
     ok = {"mean_speed_mps": 0.11, "fell": False, "min_stability_margin_m": 0.03,

@@ -2,12 +2,12 @@
 
 Every experiment's paper cases (``Experiment.paper_cases``: A, Table II's six cases; B, TDE and
 PD; C, 5 kg payload; D, crawl with the arm moving, without and with a 5 kg payload), the cases
-beyond the paper (its future work: hand-hold) and the workspace comparison run as independent
-simulations in worker processes (two by default, one per core here), then the report is
-assembled: ``report.html`` (self-contained, figures embedded), ``report.md``, ``metrics.json``
-for the whole run, ``figures/`` (PNG and SVG) and each experiment's own folder; with ``video``,
-MP4s of experiment A (with and without optimization side by side), D and hand-hold in
-``videos/``.
+beyond the paper (its future work: hand-hold, brace, impedance) and the workspace comparison
+run as independent simulations in worker processes (two by default, one per core here), then
+the report is assembled: ``report.html`` (self-contained, figures embedded), ``report.md``,
+``metrics.json`` for the whole run, ``figures/`` (PNG and SVG) and each experiment's own
+folder; with ``video``, MP4s of experiment A (with and without optimization side by side), D
+and the experiments beyond the paper in ``videos/``.
 """
 
 from __future__ import annotations
@@ -28,11 +28,11 @@ from quadarm.robots.registry import PAPER_ROBOT
 #: The paper's experiments, in the report's order (sections A–D) …
 PAPER_EXPERIMENTS = ("static-arm", "arm-tracking", "payload", "walk")
 #: … the experiments beyond the paper (its future work), in the report's "beyond" part …
-BEYOND_EXPERIMENTS = ("hand-hold",)
+BEYOND_EXPERIMENTS = ("hand-hold", "brace", "impedance")
 #: … every section of the report, in order …
 REPORT_EXPERIMENTS = PAPER_EXPERIMENTS + BEYOND_EXPERIMENTS
 #: … and in the order their cases start: longest first (they share the workers better).
-RUN_ORDER = ("walk", "hand-hold", "static-arm", "arm-tracking", "payload")
+RUN_ORDER = ("walk", "hand-hold", "brace", "impedance", "static-arm", "arm-tracking", "payload")
 
 
 @dataclass(frozen=True)
@@ -149,8 +149,8 @@ def plan(config: ReproduceConfig) -> list[Task]:
         base = variant_dir(out, variant)
         for name in names:
             for case in get_experiment(name).paper_cases(config.quick):
-                fixed = dict(case.overrides).get("world")  # a case stated for one world
-                if fixed is not None and variant == "oracle":
+                fixed = dict(case.overrides).get("world")  # a case stated for one world: once
+                if fixed is not None and variant:
                     continue
                 overrides = (*robot_overrides(config.robot, name, case.overrides),
                              *((("world", world),) if fixed is None else ()),

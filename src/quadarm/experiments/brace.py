@@ -45,7 +45,7 @@ import pinocchio as pin
 from quadarm.errors import ConfigError, UnknownNameError, check_range
 from quadarm.experiments.base import Experiment, Log, Setup
 from quadarm.experiments.common import RobotSetup, require_arm
-from quadarm.experiments.paper import CaseResult, PaperCase, PaperSection
+from quadarm.experiments.paper import CaseResult, PaperCase, PaperSection, PaperVideo
 from quadarm.planning.crawl import min_jerk
 
 if TYPE_CHECKING:
@@ -423,11 +423,13 @@ class Brace(Experiment):
     deprecated_flags: ClassVar[dict[str, str]] = {}
     paper = PaperSection(
         key="brace",
-        title="Beyond the paper — bracing with the hand, one front leg lifted",
+        title="Brace — the hand as a fifth leg, one front leg lifted",
         paper_text="The elbow-up mount was chosen so that the arm can give balance assistance "
         "by acting as a fifth leg (Section III); the future work incorporates the arm in the "
         "optimisation as if it was a fifth leg (Section VII). Not shown in the paper.",
         figures=("brace-LF/fig_brace.png", "brace-LF-none/fig_brace.png"),
+        beyond=True,
+        goal_robots=("hyq-hyarm",),
     )
 
     def build(self, config: BraceConfig) -> Setup:
@@ -486,6 +488,12 @@ class Brace(Experiment):
         from quadarm.experiments.brace_metrics import brace_goals
 
         return brace_goals(results)
+
+    def paper_videos(self) -> tuple[PaperVideo, ...]:
+        return (
+            PaperVideo("video-brace", "brace_LF.mp4", ("brace-LF", "brace-LF-none"),
+                       ("hand support", "no hand support")),
+        )  # fmt: skip
 
 
 EXPERIMENT = Brace()

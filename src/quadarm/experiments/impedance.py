@@ -39,7 +39,7 @@ import numpy as np
 from quadarm.errors import ConfigError, check_range
 from quadarm.experiments.base import Experiment, Log, Setup
 from quadarm.experiments.common import RobotSetup, require_arm
-from quadarm.experiments.paper import CaseResult, PaperCase, PaperSection
+from quadarm.experiments.paper import CaseResult, PaperCase, PaperSection, PaperVideo
 
 if TYPE_CHECKING:
     from quadarm.control.impedance import ImpedanceArmController
@@ -284,17 +284,21 @@ class Impedance(Experiment):
     deprecated_flags: ClassVar[dict[str, str]] = {}
     paper = PaperSection(
         key="impedance",
-        title="Beyond the paper — hand impedance and force control",
+        title="Impedance — a compliant hand and a held contact force",
         paper_text="Section VII: 'The arm controller will be extended to achieve active "
         "impedance behaviour. It will allow the manipulator to be compliant when interacting "
         "with the environment but stiff otherwise.' Goals (this project): apparent stiffness "
         "within 15 % of commanded for 200, 500 and 1000 N/m; a 20 N contact force held with "
-        "RMS error ≤ 2 N; the trunk balanced throughout.",
+        "RMS error ≤ 2 N; the trunk balanced throughout. The hand's target is held in the "
+        "world, so the goals are for the oracle world (a world-frame target needs world "
+        "localisation; docs/impedance.md gives the realistic world's numbers).",
         figures=(
             "impedance/k500/fig_impedance_displacement.png",
             "impedance/k500/fig_impedance_contact_force.png",
         ),
         folder="impedance",
+        beyond=True,
+        goal_robots=("hyq-hyarm",),
     )
 
     def build(self, config: ImpedanceExperimentConfig) -> Setup:
@@ -386,7 +390,7 @@ class Impedance(Experiment):
         return tuple(
             PaperCase(
                 f"impedance-{k:g}",
-                (("stiffness_n_per_m", k), ("force_n", 20.0), ("axes", axes)),
+                (("stiffness_n_per_m", k), ("force_n", 20.0), ("axes", axes), ("world", "oracle")),
                 f"impedance/k{k:g}",
                 f"K = {k:g} N/m, 20 N on the surface",
             )
@@ -397,6 +401,9 @@ class Impedance(Experiment):
         from quadarm.experiments.impedance_analysis import impedance_goals
 
         return [row for r in results if r.ok for row in impedance_goals(r.metrics)]
+
+    def paper_videos(self) -> tuple[PaperVideo, ...]:
+        return (PaperVideo("video-impedance", "impedance_k500.mp4", ("impedance-500",)),)
 
 
 EXPERIMENT = Impedance()

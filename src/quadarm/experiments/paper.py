@@ -19,8 +19,8 @@ class PaperCase:
         label: what it is, for the report (``0.7 Hz, with optimization``).
 
     A case whose ``overrides`` set ``world`` runs in that world whatever the reproduction's
-    (a goal stated for one world, e.g. hand-hold's ``--world oracle``), and not again as the
-    oracle column.
+    (a goal stated for one world, e.g. hand-hold's ``--world oracle``), once: with seed 0 and
+    not again as the oracle column (in the oracle world a seed draws only the sensor noise).
     """
 
     key: str
@@ -56,7 +56,10 @@ class PaperSection:
         table: name of the section's table in the reproduction's ``metrics.json``, or None.
         beyond: the section is beyond the paper (its future work, Section VII): ``paper_text``
             then quotes what the paper promised, and its goals are quadarm's own; on a robot
-            other than the paper's they still apply (the experiment states them per robot).
+            other than the paper's they still apply (the experiment states them per robot)
+            unless ``goal_robots`` names the robots they are stated for.
+        goal_robots: the robots a beyond-the-paper section's goals are stated for (None: every
+            robot; the paper's own sections: the paper's robot only, always).
     """
 
     key: str
@@ -66,6 +69,7 @@ class PaperSection:
     folder: str | None = None
     table: str | None = None
     beyond: bool = False
+    goal_robots: tuple[str, ...] | None = None
 
 
 @dataclass(frozen=True)

@@ -139,10 +139,10 @@ def write_report(config, tasks, results, videos, wall_time_s: float) -> dict[str
             s.info = replace(
                 s.info, figures=tuple(f for f in s.info.figures if "workspace" not in f)
             )
-            if s.info.beyond:  # quadarm's own goals, stated per robot by the experiment
-                continue
+            if s.info.beyond and (s.info.goal_robots is None or robot in s.info.goal_robots):
+                continue  # quadarm's own goals, stated for this robot by the experiment
             for r in s.rows:
-                r["paper"], r["goal"], r["met"] = "—", "(paper robot only)", None
+                r["paper"], r["goal"], r["met"] = "—", f"({PAPER_ROBOT} only)", None
         sections = [s for s in sections if s.info.title != WORKSPACE.title]
         for s in sections:
             if s.table_md is not None:
