@@ -70,8 +70,11 @@ def test_tde_stability_condition(name: str) -> None:
 #: Robots whose rated-payload estimate misses the 3 % goal today (measured values; the issue
 #: note tracks them). Strict: the test fails as soon as a robot starts meeting the goal.
 PAYLOAD_GOAL_NOT_MET = {
-    # the HyArm under TDE swings slowly with 10 kg (raw estimate 7–13 kg even when the estimate
-    # is not fed to the balance model); the paper's 5 kg case reads 5.015 kg (experiment C)
+    # with 10 kg at the home pose the HyArm's shoulder and elbow keep a 0.03 rad limit cycle
+    # under the TDE (raw estimate 7.5–12.6 kg): the hydraulic torque loop's lag destabilises
+    # eq. (19) when m̄/m is small. Measured (3.5 s): without the actuator lag 9.97 kg and no
+    # cycle; with SFE's and EFE's m̄ ×1.5 9.95 kg (M̄ is the HyArm's documented value, chosen on
+    # the arm without payload); the paper's 5 kg case reads 5.015 kg (experiment C)
     "hyq-hyarm": "10 kg read 8.88 kg 1.5 s after attachment",
 }
 
