@@ -9,14 +9,23 @@ QP as DAQP).
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from quadarm.bench import PLATFORM_PARTS, STAGES, grf_step, run_ticks, stand_scenario, walk_scenario
+from quadarm.bench import (
+    PLATFORM_PARTS,
+    STAGES,
+    grf_step,
+    run_scenario,
+    stand_scenario,
+    walk_scenario,
+)
 from quadarm.cli import main
 from quadarm.control.state import model_state
+from quadarm.experiments.loop import run_closed_loop
 
 SCENARIO_KEYS = {"tick_median_us", "tick_p99_us", "mj_step_median_us", "ratio", "realtime_factor"}
 GRF_KEYS = {"step_median_us", "daqp_call_us", "wrapper_overhead_us", "quadprog_us"}
@@ -25,10 +34,12 @@ GRF_KEYS = {"step_median_us", "daqp_call_us", "wrapper_overhead_us", "quadprog_u
 def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "--json", "--ticks", "200"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert {"stand", "walk", "grf", "machine"} <= out.keys()
+    assert {"stand", "walk", "grf", "machine", "oracle"} <= out.keys()
+    assert out["world"] == "realistic" and out["stand"]["base_estimator"]
     assert out["machine"]["cpu_count"] >= 1 and len(out["machine"]["load_average"]) == 3
-    for name in ("stand", "walk"):
-        r = out[name]
+    both = [(out, "stand"), (out, "walk"), (out["oracle"], "stand"), (out["oracle"], "walk")]
+    for parent, name in both:
+        r = parent[name]
         assert SCENARIO_KEYS <= r.keys() and set(r["stages"]) == set(STAGES), name
         assert set(r["platform_parts"]) == set(PLATFORM_PARTS)
         assert all(r[k] > 0 for k in SCENARIO_KEYS), r
@@ -39,7 +50,11 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
         assert sum(r["stages"].values()) <= 1.5 * r["tick_median_us"]
         assert sum(r["platform_parts"].values()) <= 1.5 * r["stages"]["platform"]
         assert r["stages"]["platform"] > 0 and r["stages"]["step"] > 0
-    assert out["walk"]["payload_estimator"] and out["walk"]["stages"]["payload_estimator"] > 0
+        # the estimator runs (and is timed) in the realistic world only
+        assert (r["stages"]["base_estimator"] > 0) == (r["world"] == "realistic"), r["world"]
+    assert out["oracle"]["stand"]["world"] == "oracle"
+    for r in (out["walk"], out["oracle"]["walk"]):
+        assert r["payload_estimator"] and r["stages"]["payload_estimator"] > 0
     g = out["grf"]
     assert GRF_KEYS <= g.keys() and all(g[k] is not None and g[k] > 0 for k in GRF_KEYS - {
         "wrapper_overhead_us"})  # fmt: skip
@@ -47,47 +62,41 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
     assert g["step_median_us"] >= g["daqp_call_us"]  # the step contains the solve
     # quadprog, a second solver (dual active set, Goldfarb–Idnani), finds DAQP's optimum
     assert g["quadprog_max_force_diff_N"] < 1e-6
-    for name in ("stand", "walk"):  # the same step, right after the Python tick
-        assert out[name]["mj_step_interleaved_median_us"] > 0
+    for parent, name in both:  # the same step, right after the Python tick
+        assert parent[name]["mj_step_interleaved_median_us"] > 0
 
 
-def _plain_loop(plant, ctrl, reference, ticks: int) -> None:  # type: ignore[no-untyped-def]
-    ctrl.reset(plant.measure())
-    for _ in range(ticks):
-        meas = plant.measure()
-        plant.apply(ctrl.compute(meas, reference(plant.time, meas)).tau)
-        plant.step()
+def _plain_loop(sc, ticks: int, tmp: Path) -> None:  # type: ignore[no-untyped-def]
+    run_closed_loop(
+        sc.plant, sc.controller, sc.reference, ticks * sc.plant.dt, tmp / "log.h5",
+        progress=False, stability_margin=sc.stability_margin, sensing=sc.sensing,
+    )  # fmt: skip
 
 
+@pytest.mark.parametrize("world", ["realistic", "oracle"])
 @pytest.mark.parametrize("scenario", ["stand", "walk"])
-def test_instrumented_tick_is_the_loop_tick(scenario: str) -> None:
-    """The bench's stage-by-stage tick and WholeBodyController.compute move the robot the same
-    (same seeds, 60 ticks; the walk's payload estimator included)."""
-
-    def build():  # type: ignore[no-untyped-def]
-        if scenario == "stand":
-            return stand_scenario("hyq-hyarm")
-        plant, ctrl, ref, margin, _ = walk_scenario("hyq-hyarm")
-        return plant, ctrl, ref, margin
-
-    plant_a, ctrl_a, ref_a, margin_a = build()
-    plant_b, ctrl_b, ref_b, _ = build()
-    times = run_ticks(plant_a, ctrl_a, ref_a, 40, 20, margin_a)
-    _plain_loop(plant_b, ctrl_b, ref_b, 60)
+def test_instrumented_tick_is_the_loop_tick(scenario: str, world: str, tmp_path: Path) -> None:
+    """The bench's stage-by-stage tick and the experiment loop (run_closed_loop, with the
+    realistic world's estimator where it runs) move the robot the same (same seeds, 60 ticks;
+    the walk's payload estimator included)."""
+    build = stand_scenario if scenario == "stand" else walk_scenario
+    a, b = build("hyq-hyarm", world), build("hyq-hyarm", world)
+    times = run_scenario(a, 40, 20 - a.start)
+    _plain_loop(b, 60, tmp_path)
     assert times.stages.shape == (40, len(STAGES))
-    np.testing.assert_allclose(plant_a.data.qpos, plant_b.data.qpos, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(plant_a.data.qvel, plant_b.data.qvel, rtol=0, atol=1e-12)
-    assert ctrl_a.payload_estimate_kg == ctrl_b.payload_estimate_kg
+    np.testing.assert_allclose(a.plant.data.qpos, b.plant.data.qpos, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.plant.data.qvel, b.plant.data.qvel, rtol=0, atol=1e-12)
+    assert a.controller.payload_estimate_kg == b.controller.payload_estimate_kg
     # the wrapped platform calls were restored
-    assert "solve" not in vars(ctrl_a.platform.ik)
+    assert "solve" not in vars(a.controller.platform.ik)
 
 
 def test_grf_step_is_the_controllers() -> None:
     """grf_step's forces and eq. (7) torques equal the platform controller's own."""
-    plant, ctrl, ref_fn, _ = stand_scenario("hyq-hyarm")
-    meas = plant.measure()
-    ref = ref_fn(plant.time, meas)
-    platform = ctrl.platform
+    sc = stand_scenario("hyq-hyarm", "oracle")
+    meas = sc.plant.measure()
+    ref = sc.reference(sc.plant.time, meas)
+    platform = sc.controller.platform
     robot = platform.robot
     s = model_state(robot, meas)
     platform.reset(meas.q[robot.leg_slice])
@@ -100,7 +109,9 @@ def test_grf_step_is_the_controllers() -> None:
 
 
 @pytest.mark.parametrize(
-    "args", [["--ticks", "3"], ["--robot", "no-such-robot"]], ids=["ticks", "robot"]
+    "args",
+    [["--ticks", "3"], ["--robot", "no-such-robot"], ["--world", "moon"]],
+    ids=["ticks", "robot", "world"],
 )
 def test_bad_input_is_refused_in_one_line(args: list[str], capsys) -> None:  # type: ignore[no-untyped-def]
     assert main(["bench", *args]) == 2

@@ -12,9 +12,13 @@ One process measures, on one robot:
 
 Each tick runs the loop of :func:`quadarm.experiments.loop.run_closed_loop` stage by stage,
 with ``time.perf_counter_ns`` between the stages (the controller's own calls, not a copy of
-its arithmetic): measure, reference, payload estimator, model state, platform controller, arm
-controller, control output, apply, loop statistics, ground truth, stability margin, recorder
-(the real :class:`~quadarm.io.recorder.Recorder` writing to a temporary file) and plant step.
+its arithmetic): sensing (the plant's measurement in the oracle world; the real sensors'
+reading in the realistic one), base-state estimator (the realistic world's contact estimator
+and EKF, :meth:`~quadarm.sim.sensing.EstimatedSensing.update`; 0 in the oracle world),
+reference, payload estimator, model state, platform controller, arm controller, control output,
+apply, loop statistics, ground truth, stability margin, recorder (the real
+:class:`~quadarm.io.recorder.Recorder` writing to a temporary file, the estimate's columns
+included in the realistic world) and plant step.
 Inside the platform controller the GRF build, the GRF solve and the leg IK are timed by
 wrapping those calls for the run (restored afterwards).
 
@@ -25,9 +29,9 @@ and after the ticks one bare ``mj_step`` from each saved state is timed in a blo
 physics-only loop runs). ``mj_step_interleaved_median_us`` is the same step timed right after
 each tick instead, with the caches as the Python tick leaves them.
 
-Both scenarios run in the oracle world (the plant's base state, no model error): the tick here
-is the controller's; the base-state estimator of the realistic world is measured on its own by
-``benchmarks/bench_base_ekf.py``.
+Both scenarios run in the default world, realistic (base-state estimator on real sensors, model
+error, the realistic floor: what ``quadarm experiment`` and ``reproduce`` run), and again in
+the oracle world (the plant's base state, no model error) under ``oracle``.
 
 Times are medians and 99th percentiles over the measured ticks [µs]; the instrumentation adds
 ≈ 1 µs per tick (about 20 clock reads). ``realtime_factor`` is simulated time over wall time of
@@ -46,7 +50,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import daqp
 import mujoco
@@ -60,15 +64,17 @@ from quadarm.control.grf_constraints import ConstraintBlock, LegTorqueLimits
 from quadarm.control.platform import PlatformController
 from quadarm.control.state import ModelState, model_state
 from quadarm.control.wholebody import WholeBodyController
-from quadarm.errors import check_range
+from quadarm.errors import ConfigError, check_range
+from quadarm.experiments.world import World
 from quadarm.interfaces import ControlOutput, GroundTruth, Measurement, Reference
 from quadarm.io.recorder import Recorder
 from quadarm.sim.plant import Plant
+from quadarm.sim.sensing import EstimatedSensing
 
 #: The tick's stages, in the order they run.
 STAGES = (
-    "measure", "reference", "payload_estimator", "model_state", "platform", "arm", "output",
-    "apply", "loop_stats", "ground_truth", "stability_margin", "recorder", "step",
+    "sensing", "base_estimator", "reference", "payload_estimator", "model_state", "platform",
+    "arm", "output", "apply", "loop_stats", "ground_truth", "stability_margin", "recorder", "step",
 )  # fmt: skip
 #: Calls inside the platform controller timed on their own (part of ``platform``).
 PLATFORM_PARTS = ("grf_build", "grf_solve", "leg_ik")
@@ -158,12 +164,14 @@ def run_ticks(
     ticks: int,
     warmup: int,
     stability_margin: MarginFn | None = None,
+    sensing: EstimatedSensing | None = None,
 ) -> TickTimes:
     """Run ``warmup`` then ``ticks`` closed-loop ticks stage by stage; times of the latter.
 
     The tick is :func:`~quadarm.experiments.loop.run_closed_loop`'s (without plant events) and
     :meth:`WholeBodyController.compute`'s, called piece by piece; the robot moves exactly as
-    under the experiment loop (tests/test_bench.py checks it).
+    under the experiment loop (tests/test_bench.py checks it). ``sensing``: the realistic
+    world's estimator (reset here, as the loop does); ``None``: the plant's measurement.
     """
     from quadarm.experiments.loop import rpy_from_matrix, signals
 
@@ -186,33 +194,42 @@ def run_ticks(
     estimator = ctrl.payload_estimator
     max_ratio = max_ratio_legs = 0.0
     qp_failures = 0
-    ctrl.reset(plant.measure())
+    ctrl.reset(plant.measure() if sensing is None else sensing.reset(plant))
+    stance: np.ndarray | None = None
+    est: dict[str, Any] = {}
     with (
         tempfile.TemporaryDirectory(prefix="quadarm-bench-") as tmp,
-        Recorder(Path(tmp) / "log.h5", signals(plant)) as rec,
+        Recorder(Path(tmp) / "log.h5", signals(plant, sensing is not None)) as rec,
         _timed_platform_parts(ctrl, acc),
     ):
         for k in range(warmup + ticks):
             acc[:] = 0
             stamps[0] = clock()
             t = plant.time
-            meas = plant.measure()
-            stamps[1] = clock()
+            if sensing is None:
+                meas = plant.measure()
+                stamps[1] = stamps[2] = clock()
+            else:
+                raw = sensing.sensors.measure(plant)
+                stamps[1] = clock()
+                meas = sensing.update(raw, stance)
+                stamps[2] = clock()
             ref = reference(t, meas)
-            stamps[2] = clock()
+            stance = ref.stance
+            stamps[3] = clock()
             if estimator is not None:
                 ctrl.update_payload(estimator.update(robot, meas))
-            stamps[3] = clock()
+            stamps[4] = clock()
             s = model_state(robot, meas)
             ctrl.state = s
-            stamps[4] = clock()
-            out_legs = ctrl.platform.compute(s, ref, meas.q[legs], meas.qd[legs])
             stamps[5] = clock()
+            out_legs = ctrl.platform.compute(s, ref, meas.q[legs], meas.qd[legs])
+            stamps[6] = clock()
             tau_arm = ctrl.arm.compute(
                 meas.q[arm_sl], meas.qd[arm_sl], meas.tau[arm_sl], ref.arm_q, ref.arm_qd,
                 ref.arm_qdd,
             )  # fmt: skip
-            stamps[6] = clock()
+            stamps[7] = clock()
             sol = out_legs.solution
             out = ControlOutput(
                 tau=np.concatenate([out_legs.tau_legs, tau_arm]),
@@ -223,20 +240,27 @@ def run_ticks(
                 cone_margin_N=np.nan if sol is None else sol.min_cone_margin,
                 com_W=s.com_W,
             )
-            stamps[7] = clock()
-            plant.apply(out.tau)
             stamps[8] = clock()
+            plant.apply(out.tau)
+            stamps[9] = clock()
             ratio = np.abs(out.tau) / effort
             max_ratio = max(max_ratio, float(ratio.max()))
             max_ratio_legs = max(max_ratio_legs, float(ratio[legs].max()))
             qp_failures += int(out.qp_fallback)
-            stamps[9] = clock()
-            gt = plant.ground_truth()
             stamps[10] = clock()
-            margin = np.nan if stability_margin is None else stability_margin(ref, gt)
+            gt = plant.ground_truth()
             stamps[11] = clock()
+            margin = np.nan if stability_margin is None else stability_margin(ref, gt)
+            stamps[12] = clock()
+            if sensing is not None:
+                est = {
+                    "base_pos_est_W": meas.p_base_W,
+                    "base_vel_est_W": meas.v_base_W,
+                    "base_rpy_est": rpy_from_matrix(meas.R_base_to_world),
+                    "contact_est": sensing.contact,
+                }
             rec.record(
-                t=t, com_W=gt.com_W, com_des_W=ref.com_W, com_model_W=out.com_W,
+                **est, t=t, com_W=gt.com_W, com_des_W=ref.com_W, com_model_W=out.com_W,
                 base_pos_W=gt.p_base_W, base_rpy=rpy_from_matrix(gt.R_base_to_world),
                 q=meas.q, qd=meas.qd, arm_q_des=ref.arm_q, tau_cmd=out.tau, tau_meas=meas.tau,
                 forces_W=out.forces_W.ravel(), feet_W=gt.feet_W.ravel(), stance=ref.stance,
@@ -245,9 +269,9 @@ def run_ticks(
                 payload_est_kg=ctrl.payload_estimate_kg, stability_margin_m=margin,
                 qpos_true=data.qpos, base_vel_W=data.qvel[:3],
             )  # fmt: skip
-            stamps[12] = clock()
-            plant.step()
             stamps[13] = clock()
+            plant.step()
+            stamps[14] = clock()
             mujoco.mj_copyData(bare, model, data)  # not timed: the same state, stepped bare
             t0 = clock()
             mujoco.mj_step(model, bare)
@@ -269,35 +293,73 @@ def run_ticks(
 # ------------------------------------------------------------------ the scenarios
 
 
-def stand_scenario(robot: str) -> tuple[Plant, WholeBodyController, ReferenceFn, None]:
-    """Standing, arm held: plant, controller, reference, no stability margin."""
-    from quadarm.experiments.common import RobotSetup, StandingReference, build_system, home_arm
+#: The worlds a scenario runs in (docs/worlds.md); the first is the default.
+WORLDS = ("realistic", "oracle")
+
+
+@dataclass
+class Scenario:
+    """One benchmarked setup: plant, controller, reference, stability margin (or None), the
+    realistic world's estimator (None in the oracle world) and the ticks before the measured
+    motion starts (the walk's crawl start; 0 standing)."""
+
+    plant: Plant
+    controller: WholeBodyController
+    reference: ReferenceFn
+    stability_margin: MarginFn | None
+    sensing: EstimatedSensing | None
+    start: int = 0
+
+
+def stand_scenario(robot: str, world: str = "realistic") -> Scenario:
+    """Standing, arm held, in ``world``; the reference holds the pose of the first estimate."""
+    from quadarm.experiments.common import (
+        RobotSetup,
+        StandingReference,
+        build_system,
+        home_arm,
+        make_sensing,
+    )
     from quadarm.planning.arm_trajectories import ArmTrajectory
 
-    plant, model, wbc = build_system(RobotSetup(robot=robot, world="oracle"))
-    return (
-        plant,
-        wbc,
-        StandingReference(model, plant.measure(), ArmTrajectory(home_arm(model))),
-        None,
-    )
+    setup = RobotSetup(robot=robot, world=_world(world))
+    plant, model, wbc = build_system(setup)
+    sensing = make_sensing(setup, plant)
+    meas = plant.measure() if sensing is None else sensing.reset(plant)
+    reference = StandingReference(model, meas, ArmTrajectory(home_arm(model)))
+    return Scenario(plant, wbc, reference, None, sensing)
 
 
-def walk_scenario(
-    robot: str,
-) -> tuple[Plant, WholeBodyController, ReferenceFn, MarginFn | None, int]:
-    """Experiment D's pieces (arm moving, payload estimator on, the robot's walking speed as
-    ``quadarm reproduce --robot`` uses it): plant, controller, reference, stability margin and
-    the ticks before the crawl starts."""
+def walk_scenario(robot: str, world: str = "realistic") -> Scenario:
+    """Experiment D's pieces in ``world`` (arm moving, payload estimator on, the robot's walking
+    speed as ``quadarm reproduce --robot`` uses it), built by the walk experiment itself."""
+    from quadarm.experiments.common import make_sensing
     from quadarm.experiments.registry import get_experiment, make_config
     from quadarm.reproduce import robot_overrides
 
     # the reproduction's walk on this robot: its derived speed (hyq-hyarm: the paper's case)
     case = robot_overrides(robot, "walk", (("arm_motion", "sine"), ("duration_s", 60.0)))
-    config = make_config("walk", {**dict(case), "robot": robot, "world": "oracle"})
+    config = make_config("walk", {**dict(case), "robot": robot, "world": _world(world)})
     setup = get_experiment("walk").build(config)
     start = round(config.crawl.start_s / setup.plant.dt)
-    return setup.plant, setup.controller, setup.reference, setup.stability_margin, start
+    sensing = make_sensing(config.setup, setup.plant)
+    return Scenario(
+        setup.plant, setup.controller, setup.reference, setup.stability_margin, sensing, start
+    )
+
+
+def _world(world: str) -> World:
+    if world not in WORLDS:
+        raise ConfigError(f"world (--world)={world!r} is unknown; valid: {', '.join(WORLDS)}")
+    return cast(World, world)
+
+
+def run_scenario(sc: Scenario, ticks: int, warmup: int) -> TickTimes:
+    """:func:`run_ticks` of a scenario, the measured ticks after ``sc.start + warmup``."""
+    return run_ticks(
+        sc.plant, sc.controller, sc.reference, ticks, sc.start + warmup, sc.stability_margin,
+        sc.sensing,
+    )  # fmt: skip
 
 
 # ------------------------------------------------------------------ the GRF step
@@ -420,31 +482,55 @@ def machine() -> dict[str, Any]:
     }
 
 
-def run_bench(robot: str = "hyq-hyarm", ticks: int = 2000, warmup: int = WARMUP_TICKS) -> dict:
-    """``quadarm bench``'s measurements (its ``--json`` object)."""
-    check_range("ticks (--ticks)", ticks, 10, 1_000_000)
-    before = machine()
-    plant, wbc, ref_fn, margin = stand_scenario(robot)
-    stand = run_ticks(plant, wbc, ref_fn, ticks, warmup, margin).summary()
-    meas = plant.measure()
-    platform = wbc.platform
-    grf: dict[str, Any] = {}
-    if isinstance(platform, PlatformController):
-        grf = bench_grf(platform, meas, ref_fn(plant.time, meas), max(ticks, 200))
-    wplant, wwbc, wref, wmargin, start = walk_scenario(robot)
-    walk = run_ticks(wplant, wwbc, wref, ticks, start + warmup, wmargin).summary()
+def run_world(robot: str, world: str, ticks: int, warmup: int) -> dict[str, Any]:
+    """Stand and walk of ``robot`` in ``world``: their summaries and the standing scenario."""
+    stand_sc = stand_scenario(robot, world)
+    stand = run_scenario(stand_sc, ticks, warmup).summary()
+    walk_sc = walk_scenario(robot, world)
+    walk = run_scenario(walk_sc, ticks, warmup).summary()
     walk["walking"] = True
-    walk["payload_estimator"] = wwbc.payload_estimator is not None
-    after = machine()["load_average"]
-    return {
+    walk["payload_estimator"] = walk_sc.controller.payload_estimator is not None
+    for r, sc in ((stand, stand_sc), (walk, walk_sc)):
+        r["world"] = world
+        r["base_estimator"] = sc.sensing is not None
+        r["warmup_ticks"] = sc.start + warmup
+    return {"stand": stand, "walk": walk, "_stand": stand_sc}
+
+
+def run_bench(
+    robot: str = "hyq-hyarm",
+    ticks: int = 2000,
+    warmup: int = WARMUP_TICKS,
+    world: str = "realistic",
+    oracle: bool = True,
+) -> dict:
+    """``quadarm bench``'s measurements (its ``--json`` object): ``stand`` and ``walk`` in
+    ``world`` and, when that is the realistic world and ``oracle``, again in the oracle world
+    (``oracle``: its ``stand`` and ``walk``); ``grf`` on the oracle's standing robot."""
+    check_range("ticks (--ticks)", ticks, 10, 1_000_000)
+    _world(world)
+    before = machine()
+    main = run_world(robot, world, ticks, warmup)
+    result: dict[str, Any] = {
         "robot": robot,
         "ticks": ticks,
-        "warmup_ticks": {"stand": warmup, "walk": start + warmup},
-        "machine": {**before, "load_average_after": after},
-        "stand": stand,
-        "walk": walk,
-        "grf": grf,
+        "world": world,
+        "stand": main["stand"],
+        "walk": main["walk"],
     }
+    sc = main["_stand"]
+    if world != "oracle" and oracle:
+        extra = run_world(robot, "oracle", ticks, warmup)
+        result["oracle"] = {"stand": extra["stand"], "walk": extra["walk"]}
+        sc = extra["_stand"]
+    meas = sc.plant.measure()
+    platform = sc.controller.platform
+    grf: dict[str, Any] = {}
+    if isinstance(platform, PlatformController):
+        grf = bench_grf(platform, meas, sc.reference(sc.plant.time, meas), max(ticks, 200))
+    result["grf"] = grf
+    result["machine"] = {**before, "load_average_after": machine()["load_average"]}
+    return result
 
 
 def _fmt(x: float | None) -> str:
@@ -457,47 +543,42 @@ def print_table(result: dict[str, Any]) -> None:
     from rich.table import Table
 
     m = result["machine"]
-    console = Console(width=120)
+    console = Console(width=140)
     console.print(
         f"quadarm bench — {result['robot']}, {result['ticks']} ticks per scenario; "
         f"{m['processor']}, {m['cpu_count']} cores, load average {m['load_average']} → "
         f"{m['load_average_after']}"
     )
-    stand, walk = result["stand"], result["walk"]
+    cols = [
+        (f"{result['world']} stand", result["stand"]),
+        (f"{result['world']} walk", result["walk"]),
+    ]
+    if "oracle" in result:
+        cols += [
+            ("oracle stand", result["oracle"]["stand"]),
+            ("oracle walk", result["oracle"]["walk"]),
+        ]
     table = Table(title="closed-loop tick [µs] (medians; p99 in brackets)")
-    for col in ("stage", "stand", "walk"):
-        table.add_column(col, justify="left" if col == "stage" else "right")
+    table.add_column("stage")
+    for label, _ in cols:
+        table.add_column(label, justify="right")
+    rs = [r for _, r in cols]
     for k in STAGES:
-        table.add_row(
-            k,
-            f"{_fmt(stand['stages'][k])} ({_fmt(stand['stages_p99'][k])})",
-            f"{_fmt(walk['stages'][k])} ({_fmt(walk['stages_p99'][k])})",
-        )
+        table.add_row(k, *(f"{_fmt(r['stages'][k])} ({_fmt(r['stages_p99'][k])})" for r in rs))
     for k in PLATFORM_PARTS:
-        table.add_row(
-            f"  platform: {k}", _fmt(stand["platform_parts"][k]), _fmt(walk["platform_parts"][k])
-        )
+        table.add_row(f"  platform: {k}", *(_fmt(r["platform_parts"][k]) for r in rs))
     rows = (
         ("tick", "tick_median_us", "tick_p99_us"),
         ("bare mj_step", "mj_step_median_us", "mj_step_p99_us"),
     )
     for label, med, p99 in rows:
-        table.add_row(
-            f"[b]{label}[/b]",
-            f"{_fmt(stand[med])} ({_fmt(stand[p99])})",
-            f"{_fmt(walk[med])} ({_fmt(walk[p99])})",
-        )
+        table.add_row(f"[b]{label}[/b]", *(f"{_fmt(r[med])} ({_fmt(r[p99])})" for r in rs))
     table.add_row(
         "bare mj_step, right after each tick",
-        _fmt(stand["mj_step_interleaved_median_us"]),
-        _fmt(walk["mj_step_interleaved_median_us"]),
+        *(_fmt(r["mj_step_interleaved_median_us"]) for r in rs),
     )
-    table.add_row("[b]tick / mj_step[/b]", f"{stand['ratio']:.1f}×", f"{walk['ratio']:.1f}×")
-    table.add_row(
-        "[b]real-time factor[/b]",
-        f"{stand['realtime_factor']:.2f}×",
-        f"{walk['realtime_factor']:.2f}×",
-    )
+    table.add_row("[b]tick / mj_step[/b]", *(f"{r['ratio']:.1f}×" for r in rs))
+    table.add_row("[b]real-time factor[/b]", *(f"{r['realtime_factor']:.2f}×" for r in rs))
     console.print(table)
     grf = result["grf"]
     if grf:
