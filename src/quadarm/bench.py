@@ -148,13 +148,17 @@ def _timed_platform_parts(controller: WholeBodyController, acc: np.ndarray) -> I
     build, solve = platform_mod.build_grf_qp, platform_mod.solve_grf
     platform_mod.build_grf_qp = wrap(0, build)  # type: ignore[assignment]
     platform_mod.solve_grf = wrap(1, solve)  # type: ignore[assignment]
+    ws = platform.grf  # the in-place path (the reference's calls above: the hand's path)
+    ws.build = wrap(0, ws.build)  # type: ignore[method-assign]
+    ws.solve = wrap(1, ws.solve)  # type: ignore[method-assign]
     platform.ik.solve = wrap(2, platform.ik.solve)  # type: ignore[method-assign]
     try:
         yield
     finally:
         platform_mod.build_grf_qp = build
         platform_mod.solve_grf = solve
-        del platform.ik.solve  # the instance attribute; the method shows again
+        del ws.build, ws.solve  # the instance attributes; the methods show again
+        del platform.ik.solve
 
 
 def run_ticks(
@@ -370,8 +374,36 @@ def grf_step(
 ) -> tuple[GrfProblem, GrfSolution, np.ndarray]:
     """The platform controller's GRF step alone (:meth:`PlatformController.compute`'s lines,
     without the leg gravity, computed once by the caller, and the joint PD): centroidal PD
-    (eqs. 3–4), contacts and torque-limit rows, the QP (eqs. 5–6), its solution, and the leg
-    torques of eq. (7) [Nm]. Returns the problem, the solution and those torques."""
+    (eqs. 3–4), the stance feet's QP (eqs. 5–6) built in place and solved
+    (:class:`~quadarm.control.grf_fast.GrfWorkspace`), and the leg torques of eq. (7) [Nm].
+    Returns the problem, the solution and those torques."""
+    _, sol, tau_ff = _grf_step(platform, s, ref, g_legs)
+    return platform.grf.problem(), sol, tau_ff
+
+
+def _grf_step(
+    platform: PlatformController, s: ModelState, ref: Reference, g_legs: np.ndarray
+) -> tuple[Any, GrfSolution, np.ndarray]:
+    cfg = platform.config
+    stance = ref.stance
+    xdd_d, wd_d = desired_accelerations(
+        cfg.gains, ref.com_W, s.com_W, ref.com_vel_W, s.com_vel_W, ref.R_base_W, s.R,
+        ref.w_base_W, s.w_W,
+    )  # fmt: skip
+    ws = platform.grf
+    buf = ws.build(stance, s.feet_W, s.com_W, s.mass, s.I_G, xdd_d, wd_d, s.Jc, g_legs)
+    sol = ws.solve(buf)
+    forces = np.zeros((platform.n_feet, 3))
+    forces[stance] = sol.forces
+    tau_ff = -(s.Jc.T @ forces.ravel())[platform.leg_v] + g_legs
+    return buf, sol, tau_ff
+
+
+def reference_grf_step(
+    platform: PlatformController, s: ModelState, ref: Reference, g_legs: np.ndarray
+) -> tuple[GrfProblem, GrfSolution, np.ndarray]:
+    """:func:`grf_step` on the reference path (``build_grf_qp``, ``solve_grf``): the
+    contacts, torque-limit block and problem objects made anew, as before the in-place path."""
     cfg = platform.config
     stance = ref.stance
     xdd_d, wd_d = desired_accelerations(
@@ -396,6 +428,16 @@ def grf_step(
     forces[stance] = sol.forces
     tau_ff = -(s.Jc.T @ forces.ravel())[platform.leg_v] + g_legs
     return problem, sol, tau_ff
+
+
+def _accelerations(
+    platform: PlatformController, s: ModelState, ref: Reference
+) -> tuple[np.ndarray, np.ndarray]:
+    cfg = platform.config
+    return desired_accelerations(
+        cfg.gains, ref.com_W, s.com_W, ref.com_vel_W, s.com_vel_W, ref.R_base_W, s.R,
+        ref.w_base_W, s.w_W,
+    )  # fmt: skip
 
 
 def quadprog_form(problem: GrfProblem) -> tuple[np.ndarray, ...]:
@@ -431,15 +473,26 @@ def bench_grf(
     s = model_state(robot, meas)
     g_legs = pin.computeGeneralizedGravity(robot.model, robot.data, s.q)[platform.leg_v]
     problem, sol, _ = grf_step(platform, s, ref, g_legs)
-    H, g, C, lo, up = problem.H, problem.g, problem.C, problem.lower, problem.upper
-    step = _median_call_us(lambda: grf_step(platform, s, ref, g_legs), calls)
-    solve = _median_call_us(lambda: solve_grf(problem), calls)
-    daqp_call = _median_call_us(lambda: daqp.solve(H, g, C, up, lo), calls)
+    H, C = problem.H, problem.C
+    ws = platform.grf
+    buf = ws.build(
+        ref.stance, s.feet_W, s.com_W, s.mass, s.I_G, *_accelerations(platform, s, ref), s.Jc,
+        g_legs,
+    )  # fmt: skip
+    step = _median_call_us(lambda: _grf_step(platform, s, ref, g_legs), calls)
+    solve = _median_call_us(lambda: ws.solve(buf), calls)
+    daqp_call = _median_call_us(
+        lambda: daqp.solve(buf.H, buf.g, buf.C, buf.upper, buf.lower), calls
+    )
+    ref_step = _median_call_us(lambda: reference_grf_step(platform, s, ref, g_legs), calls)
+    ref_solve = _median_call_us(lambda: solve_grf(problem), calls)
     out: dict[str, Any] = {
         "step_median_us": step,
         "solve_grf_us": solve,
         "daqp_call_us": daqp_call,
         "wrapper_overhead_us": solve - daqp_call,
+        "reference_step_median_us": ref_step,
+        "reference_solve_grf_us": ref_solve,
         "quadprog_us": None,
         "quadprog_note": "",
         "quadprog_max_force_diff_N": None,
@@ -589,9 +642,13 @@ def print_table(result: dict[str, Any]) -> None:
         t.add_column("what")
         t.add_column("median", justify="right")
         t.add_row("GRF step (PD law + problem + solve + torques)", _fmt(grf["step_median_us"]))
-        t.add_row("solve_grf", _fmt(grf["solve_grf_us"]))
+        t.add_row("GrfWorkspace.solve (solve_grf's result)", _fmt(grf["solve_grf_us"]))
         t.add_row("bare daqp.solve", _fmt(grf["daqp_call_us"]))
-        t.add_row("wrapper overhead (solve_grf − daqp.solve)", _fmt(grf["wrapper_overhead_us"]))
+        t.add_row("wrapper overhead (solve − daqp.solve)", _fmt(grf["wrapper_overhead_us"]))
+        t.add_row(
+            "reference GRF step (build_grf_qp, solve_grf)", _fmt(grf["reference_step_median_us"])
+        )
+        t.add_row("reference solve_grf", _fmt(grf["reference_solve_grf_us"]))
         t.add_row("quadprog.solve_qp, same QP", _fmt(grf["quadprog_us"]) + (
             f"  ({grf['quadprog_note']})" if grf["quadprog_note"] else ""))  # fmt: skip
         console.print(t)

@@ -19,6 +19,7 @@ from quadarm.control.centroidal import CentroidalGains, desired_accelerations
 from quadarm.control.contacts import Contact, append_contact, flat_ground_contacts
 from quadarm.control.grf import GrfConfig, GrfSolution, build_grf_qp, solve_grf
 from quadarm.control.grf_constraints import ArmTorqueLimits, ConstraintBlock, LegTorqueLimits
+from quadarm.control.grf_fast import GrfWorkspace
 from quadarm.control.hand_contact import HandContactConfig, hand_jacobian
 from quadarm.control.leg_ik import LegIK
 from quadarm.control.state import ModelState
@@ -109,6 +110,14 @@ class PlatformController:
         self._com_B0: np.ndarray | None = None  # CoM offset at the first tick (uncompensated)
         self.arm_v = robot.v_idx[robot.arm_slice]
         self.effort_arm = robot.effort[robot.arm_slice]
+        ratio = self.config.torque_limit_ratio
+        #: The stance feet's QP built in place; ``fast_grf = False`` takes the reference path
+        #: (build_grf_qp, solve_grf) it equals (tests/test_grf_fast.py).
+        self.grf = GrfWorkspace(
+            self.config.grf, self._leg_names, self.leg_v,
+            None if ratio is None else ratio * self.effort_legs,
+        )  # fmt: skip
+        self.fast_grf = True
 
     def reset(self, q_legs: np.ndarray) -> None:
         self._q_des = np.asarray(q_legs, dtype=float).reshape(self.n_feet, 3).copy()
@@ -137,22 +146,23 @@ class PlatformController:
             self._hand = hand
             self._legs = np.flatnonzero(stance)
             self._names = tuple(self._leg_names[i] for i in self._legs)
-        legs = self._legs
-        J_legs = None
-        blocks: tuple[ConstraintBlock, ...] = ()
-        if cfg.torque_limit_ratio is not None:
-            n, nf = len(legs), self.n_feet
-            J = s.Jc.reshape(nf, 3, -1)[legs][:, :, self.leg_v].reshape(n, 3, nf, 3)
-            J_legs = J[np.arange(n), :, legs, :]  # each leg's own 3×3 block
-            tau_max = cfg.torque_limit_ratio * self.effort_legs[legs]
-            blocks = (LegTorqueLimits(g_legs.reshape(nf, 3)[legs], tau_max),)
-        if hand:
-            return self._with_hand(
-                s, ref, stance, xdd_d, wd_d, g_legs, g_full[self.arm_v], J_legs, q_legs, qd_legs
+        if hand or not self.fast_grf:
+            J_legs, blocks = self._leg_blocks(s, g_legs)
+            if hand:
+                g_arm = g_full[self.arm_v]
+                return self._with_hand(
+                    s, ref, stance, xdd_d, wd_d, g_legs, g_arm, J_legs, q_legs, qd_legs
+                )
+            feet = flat_ground_contacts(self._names, s.feet_W[self._legs], cfg.grf, J_legs)
+            problem = build_grf_qp(
+                feet, s.com_W, s.mass, s.I_G, xdd_d, wd_d, cfg.grf, blocks=blocks
             )
-        feet = flat_ground_contacts(self._names, s.feet_W[legs], cfg.grf, J_legs)  # stance feet
-        problem = build_grf_qp(feet, s.com_W, s.mass, s.I_G, xdd_d, wd_d, cfg.grf, blocks=blocks)
-        sol = solve_grf(problem, self._previous)  # fallbacks are counted by the loop
+            sol = solve_grf(problem, self._previous)  # fallbacks are counted by the loop
+        else:  # the same QP and solution, built in place (grf_fast.py)
+            buf = self.grf.build(
+                stance, s.feet_W, s.com_W, s.mass, s.I_G, xdd_d, wd_d, s.Jc, g_legs
+            )
+            sol = self.grf.solve(buf, self._previous)
         self._previous = sol
         forces = np.zeros((self.n_feet, 3))
         forces[stance] = sol.forces
@@ -160,6 +170,21 @@ class PlatformController:
         tau_pd, q_des = self._joint_pd(s, ref, stance, feet_ref, q_legs, qd_legs)
         # swing legs carry no force: their feed-forward is zero by construction (forces = 0)
         return PlatformOutput(tau_ff + tau_pd, forces, sol, q_des.copy())
+
+    def _leg_blocks(
+        self, s: ModelState, g_legs: np.ndarray
+    ) -> tuple[np.ndarray | None, tuple[ConstraintBlock, ...]]:
+        """The stance legs' own 3×3 Jacobian blocks and their torque-limit block (reference
+        path; none without ``torque_limit_ratio``)."""
+        cfg = self.config
+        if cfg.torque_limit_ratio is None:
+            return None, ()
+        legs = self._legs
+        n, nf = len(legs), self.n_feet
+        J = s.Jc.reshape(nf, 3, -1)[legs][:, :, self.leg_v].reshape(n, 3, nf, 3)
+        J_legs = J[np.arange(n), :, legs, :]  # each leg's own 3×3 block
+        tau_max = cfg.torque_limit_ratio * self.effort_legs[legs]
+        return J_legs, (LegTorqueLimits(g_legs.reshape(nf, 3)[legs], tau_max),)
 
     def _with_hand(
         self,

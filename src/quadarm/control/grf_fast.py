@@ -1,0 +1,291 @@
+"""The per-tick GRF QP of the stance feet, built in place (eqs. 5–6) and solved with DAQP.
+
+:class:`GrfWorkspace` is the platform controller's path for the stance feet on flat ground
+with the configuration's μ and bounds and, optionally, the legs' torque-limit rows
+(:class:`~quadarm.control.grf_constraints.LegTorqueLimits`). It computes exactly what
+:func:`~quadarm.control.grf.build_grf_qp` and :func:`~quadarm.control.grf.solve_grf` compute
+(the same BLAS products, and element-wise steps that round as NumPy's in one compiled call,
+:mod:`quadarm.control.grf_kernel`: the same bits; tests/test_grf_fast.py checks it on recorded
+and random problems), without their per-tick allocations and checks:
+
+* one set of buffers per stance set (at most ``2^n_feet``), made at its first use: ``A`` with
+  its ``[I … I]`` rows, ``b``, ``SA``, ``H`` (with a view on its diagonal), ``g``, ``C`` with
+  eq. (6)'s rows already in place, ``lower``/``upper`` with eq. (6)'s bounds, and the index
+  maps that scatter the lever arms ``[p_i×]`` into ``A``, the stance legs' Jacobian entries
+  ``−J_iᵀ`` straight from the stacked foot Jacobian into ``C``'s torque rows, and the leg
+  gravity torques into their bounds (no Python loop over legs or joints);
+* the solution's diagnostics (every one :class:`~quadarm.control.grf.GrfSolution` has: the
+  per-block margins, of which ``cone_margin_N`` is logged, the wrench error and residual, the
+  duals, the solve time) from ``C f`` into a preallocated row buffer and one compiled pass, and
+  the solution object made without the frozen dataclass's per-field ``__setattr__``.
+
+The reference path stays the definition: a fallback (DAQP failed, non-finite data) builds a
+:class:`~quadarm.control.grf.GrfProblem` from copies of the buffers and takes
+:func:`~quadarm.control.grf.solve_grf`'s fallback, unchanged. :meth:`GrfWorkspace.problem`
+gives the current problem the same way (tests, benchmarks).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import daqp
+import numpy as np
+from numpy.typing import NDArray
+
+from quadarm.control.contacts import flat_ground_contacts
+from quadarm.control.grf import (
+    _DAQP_STATUS,
+    _GRAVITY_W,
+    STATUS_EXCEPTION,
+    STATUS_INVALID_INPUT,
+    GrfConfig,
+    GrfProblem,
+    GrfSolution,
+    _a_template,
+    _fallback,
+)
+from quadarm.control.grf_constraints import (
+    EQ6_ROWS,
+    LegTorqueLimits,
+    RowLayout,
+    _layout,
+    _uniform_eq6_rows,
+)
+from quadarm.control.grf_kernel import (
+    block_margins,
+    fill_before_products,
+    finish_cost,
+    finite_sum,
+)
+from quadarm.errors import ConfigError
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+_MESSAGES = {1: _DAQP_STATUS[1], 2: _DAQP_STATUS[2]}
+_EMPTY = np.zeros(0)
+
+
+@dataclass(eq=False)
+class _Buffers:
+    """Everything one stance set's QP is written into (shapes for c stance feet, k = 3c)."""
+
+    legs: IntArray  # stance legs, ascending (c,)
+    names: tuple[str, ...]
+    A: FloatArray  # (6, k)
+    A_flat: FloatArray
+    a_dst: IntArray  # A.flat targets of the lever arms
+    a_src: IntArray  # their sources in p_com.flat
+    a_sign: FloatArray
+    pos: FloatArray  # (c, 3) stance feet
+    b: FloatArray  # (6,)
+    SA: FloatArray  # (6, k)
+    H: FloatArray  # (k, k)
+    reg: FloatArray  # 2αW's diagonal
+    g: FloatArray  # (k,)
+    C: FloatArray  # (p, k), eq. (6)'s rows in place
+    C_flat: FloatArray
+    lower: FloatArray  # (p,)
+    upper: FloatArray  # (p,)
+    layout: RowLayout
+    n0: int  # eq. (6)'s rows
+    jac_src: IntArray  # Jc.flat entries of −J_iᵀ, in C_flat[jac_dst]'s order
+    jac_dst: IntArray
+    bias_idx: IntArray  # the stance legs' joints in the leg gravity vector, contact-major
+    neg_tau_max: FloatArray  # −τ_max, contact-major
+    tau_max: FloatArray
+    r: FloatArray  # (p,) C f
+    row_block: IntArray  # (p,) the block of each row
+    block_min: FloatArray  # (n_blocks,) each block's margin
+    block_names: tuple[str, ...]
+    finite: bool = True  # H and g finite (set by build)
+
+
+class GrfWorkspace:
+    """The stance feet's GRF QP with preallocated buffers per stance set (module docstring).
+
+    Args:
+        config: the QP's weights and limits (μ, f_min, f_max for every foot).
+        leg_names: the robot's legs, in the order of the stacked foot Jacobian.
+        leg_v: the legs' joint columns in that Jacobian, leg-major (n_feet · 3,).
+        tau_max: the legs' torque limits of the QP rows, (n_feet, 3) [N·m]; ``None``: no
+            torque-limit rows (the paper's QP).
+    """
+
+    def __init__(
+        self,
+        config: GrfConfig,
+        leg_names: tuple[str, ...],
+        leg_v: IntArray,
+        tau_max: FloatArray | None,
+    ) -> None:
+        self.config = config
+        self.leg_names = tuple(leg_names)
+        self.n_feet = len(self.leg_names)
+        self.leg_v = np.asarray(leg_v, dtype=np.intp).reshape(self.n_feet, 3)
+        self.tau_max = None if tau_max is None else np.array(tau_max, dtype=np.float64)
+        self._buffers: dict[bytes, _Buffers] = {}
+        self._s = config._s
+        self.last: _Buffers | None = None
+
+    # ------------------------------------------------------------------ buffers
+
+    def buffers(self, stance: NDArray[np.bool_], nv: int) -> _Buffers:
+        """The buffers of ``stance`` (made at its first use) for a Jacobian of ``nv`` columns."""
+        key = stance.tobytes() + nv.to_bytes(4, "little")
+        buf = self._buffers.get(key)
+        if buf is None:
+            buf = self._make(np.flatnonzero(stance), nv)
+            self._buffers[key] = buf
+        return buf
+
+    def _make(self, legs: IntArray, nv: int) -> _Buffers:
+        cfg = self.config
+        c = int(legs.size)
+        if c < 1:
+            raise ConfigError("stance has no foot; valid: at least one contact")
+        k = 3 * c
+        A0, a_dst, a_src, a_sign = _a_template(c)
+        A = A0.copy()
+        C0, lo0, up0 = _uniform_eq6_rows(cfg.mu, cfg.f_min, cfg.f_max, c)
+        n0 = c * EQ6_ROWS
+        torque = self.tau_max is not None
+        extra = ((LegTorqueLimits.name, 3, None),) if torque else ()
+        layout = _layout(c, extra)
+        p = layout.n_rows
+        C = np.zeros((p, k))
+        C[:n0] = C0
+        lower = np.empty(p)
+        upper = np.empty(p)
+        lower[:n0] = lo0
+        upper[:n0] = up0
+        empty_i = np.zeros(0, dtype=np.intp)
+        jac_src = jac_dst = bias_idx = empty_i
+        neg_tau_max = tau_max = np.zeros(0)
+        if torque:
+            assert self.tau_max is not None
+            # C[n0 + 3i + j, 3i + a] = −J_i[a, j] = −Jc[3 legs[i] + a, leg_v[legs[i], j]]
+            i, j, a = np.meshgrid(np.arange(c), np.arange(3), np.arange(3), indexing="ij")
+            jac_dst = layout._scatter[0][2]  # the same (i, j, a) order (grf_constraints)
+            jac_src = ((3 * legs[i] + a) * nv + self.leg_v[legs[i], j]).ravel()
+            bias_idx = (3 * legs[:, None] + np.arange(3)).ravel()
+            tau_max = self.tau_max[legs].reshape(-1).copy()
+            neg_tau_max = -tau_max
+        names = tuple(self.leg_names[int(i)] for i in legs)
+        row_block = np.empty(p, dtype=np.intp)
+        for q, rows in enumerate(layout.rows):  # once per stance set
+            row_block[rows] = q
+        H = np.empty((k, k))
+        return _Buffers(
+            legs=legs, names=names, A=A, A_flat=A.reshape(-1), a_dst=a_dst, a_src=a_src,
+            a_sign=a_sign, pos=np.empty((c, 3)), b=np.empty(6), SA=np.empty((6, k)), H=H,
+            reg=cfg._reg_diag(c), g=np.empty(k), C=C, C_flat=C.reshape(-1), lower=lower,
+            upper=upper, layout=layout, n0=n0, jac_src=jac_src, jac_dst=jac_dst,
+            bias_idx=bias_idx, neg_tau_max=neg_tau_max, tau_max=tau_max, r=np.empty(p),
+            row_block=row_block, block_min=np.empty(len(layout.names)),
+            block_names=layout.names,
+        )  # fmt: skip
+
+    # ------------------------------------------------------------------ one tick
+
+    def build(
+        self,
+        stance: NDArray[np.bool_],
+        feet_W: FloatArray,
+        com_W: FloatArray,
+        mass: float,
+        I_G_W: FloatArray,
+        xdd_com_des: FloatArray,
+        wd_base_des: FloatArray,
+        Jc: FloatArray | None = None,
+        g_legs: FloatArray | None = None,
+    ) -> _Buffers:
+        """Write this tick's QP into the stance set's buffers (and return them).
+
+        Args:
+            stance: stance flags (n_feet,), at least one.
+            feet_W: every foot's position (n_feet, 3) [m], W.
+            com_W, mass, I_G_W, xdd_com_des, wd_base_des: as
+                :func:`~quadarm.control.grf.build_grf_qp` takes them.
+            Jc: the stacked foot Jacobians (3 n_feet, nv), world-aligned rows [m/rad]; needed
+                with torque-limit rows.
+            g_legs: the legs' torque bias (their gravity torques), (3 n_feet,) [N·m]; needed
+                with torque-limit rows.
+        """
+        nv = 0 if Jc is None else Jc.shape[1]
+        buf = self.buffers(stance, nv)
+        self.last = buf
+        jac, bias = _EMPTY, _EMPTY
+        if buf.jac_src.size:
+            if Jc is None or g_legs is None:
+                raise ConfigError("torque-limit rows need the foot Jacobian Jc and g_legs")
+            jac, bias = Jc.reshape(-1), g_legs
+        with np.errstate(invalid="ignore", over="ignore"):
+            fill_before_products(
+                feet_W, buf.legs, com_W, buf.a_dst, buf.a_src, buf.a_sign, buf.A_flat, buf.pos,
+                xdd_com_des, _GRAVITY_W, float(mass), buf.b, self._s, buf.A, buf.SA,
+                jac, buf.jac_src, buf.jac_dst, buf.C_flat, bias, buf.bias_idx, buf.neg_tau_max, buf.tau_max,
+                buf.lower, buf.upper, buf.n0,
+            )  # fmt: skip
+            np.matmul(I_G_W, wd_base_des, out=buf.b[3:])
+            np.matmul(buf.A.T, buf.SA, out=buf.H)
+            np.matmul(buf.SA.T, buf.b, out=buf.g)
+            buf.finite = finish_cost(buf.H, buf.reg, buf.g)
+        self._mass = float(mass)
+        return buf
+
+    def solve(self, buf: _Buffers, previous: GrfSolution | None = None) -> GrfSolution:
+        """:func:`~quadarm.control.grf.solve_grf` of the problem in ``buf`` (never raises)."""
+        t0 = time.perf_counter()
+        x: FloatArray | None = None
+        if not buf.finite:
+            status = STATUS_INVALID_INPUT
+        else:
+            try:
+                x_raw, _fval, exitflag, info = daqp.solve(buf.H, buf.g, buf.C, buf.upper, buf.lower)
+                status = int(exitflag)
+                if (status == 1 or status == 2) and finite_sum(x_raw):
+                    x = x_raw
+            except Exception:  # a 1 kHz loop must never die in the solver
+                status = STATUS_EXCEPTION
+        if x is None:
+            with np.errstate(all="ignore"):
+                return _fallback(self.problem(buf), previous, status, t0)
+        np.matmul(buf.C, x, out=buf.r)
+        wrench_error = buf.A @ x
+        residual = block_margins(
+            buf.r, buf.lower, buf.upper, buf.row_block, buf.block_min, wrench_error, buf.b
+        )
+        sol = object.__new__(GrfSolution)  # the frozen dataclass's fields, set at once
+        sol.__dict__.update(
+            forces=x.reshape(-1, 3),
+            status=status,
+            ok=True,
+            solve_time_s=time.perf_counter() - t0,
+            margins=dict(zip(buf.block_names, buf.block_min.tolist(), strict=True)),
+            fallback_used=False,
+            residual=residual,
+            wrench_error=wrench_error,
+            duals=info["lam"],
+            message=_MESSAGES.get(status) or _DAQP_STATUS[status],
+        )
+        return sol
+
+    def problem(self, buf: _Buffers | None = None) -> GrfProblem:
+        """The problem in ``buf`` (default: the last built) as a
+        :class:`~quadarm.control.grf.GrfProblem` of copies."""
+        buf = self.last if buf is None else buf
+        if buf is None:
+            raise ValueError("no GRF problem was built yet")
+        frames = flat_ground_contacts(buf.names, buf.pos.copy(), self.config)
+        return GrfProblem(
+            H=buf.H.copy(), g=buf.g.copy(), C=buf.C.copy(), lower=buf.lower.copy(),
+            upper=buf.upper.copy(), A=buf.A.copy(), b=buf.b.copy(), contacts=frames,
+            layout=buf.layout, mass=self._mass, gravity_W=_GRAVITY_W, config=self.config,
+            finite=buf.finite,
+        )  # fmt: skip
+
+
+__all__ = ["GrfWorkspace"]

@@ -1,0 +1,199 @@
+"""The in-place GRF path (control/grf_fast.py) against the reference (build_grf_qp, solve_grf).
+
+The reference is the definition: on random problems (stance subsets, torque-limit rows on and
+off, active friction and torque rows) and on the problems of a recorded walk, the fast path's
+problem data are the same bits and its solution the same forces (1e-9 N asked, equality found),
+with every diagnostic equal; its fallbacks are the reference's; a closed loop on the fast path
+moves the robot exactly as one on the reference path.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from grf_checks import check_kkt, solve_quadprog
+from quadarm.control.contacts import flat_ground_contacts
+from quadarm.control.grf import GrfConfig, GrfSolution, build_grf_qp, solve_grf
+from quadarm.control.grf_constraints import LegTorqueLimits
+from quadarm.control.grf_fast import GrfWorkspace
+from quadarm.errors import ConfigError
+
+LEGS = ("LF", "RF", "LH", "RH")
+NV = 18
+# feet relative to the CoM of a standing HyQ-sized robot [m], W
+FEET = np.array(
+    [[0.37, 0.25, -0.55], [0.37, -0.25, -0.55], [-0.37, 0.25, -0.55], [-0.37, -0.25, -0.55]]
+)
+LEG_V = np.arange(6, 18)  # the legs' columns of the stacked foot Jacobian
+
+
+def _inputs(rng: np.random.Generator) -> dict:
+    com = rng.uniform(-0.5, 0.5, 3)
+    feet = com + FEET + rng.uniform(-0.1, 0.1, (4, 3))
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return {
+        "feet_W": feet,
+        "com_W": com,
+        "mass": float(rng.uniform(60.0, 150.0)),
+        "I_G_W": Q @ np.diag(rng.uniform(2.0, 15.0, 3)) @ Q.T,
+        "xdd_com_des": rng.normal(0.0, 3.0, 3),
+        "wd_base_des": rng.normal(0.0, 10.0, 3),
+        "Jc": rng.normal(0.0, 0.4, (12, NV)),
+        "g_legs": rng.normal(0.0, 20.0, 12),
+    }
+
+
+def _reference(
+    cfg: GrfConfig, tau_max: np.ndarray | None, stance: np.ndarray, x: dict, leg_v=LEG_V
+):  # type: ignore[no-untyped-def]
+    """The platform controller's reference path on the same inputs."""
+    legs = np.flatnonzero(stance)
+    n = legs.size
+    J_legs, blocks = None, ()
+    if tau_max is not None:
+        J = x["Jc"].reshape(4, 3, -1)[legs][:, :, leg_v].reshape(n, 3, 4, 3)
+        J_legs = J[np.arange(n), :, legs, :]
+        blocks = (LegTorqueLimits(x["g_legs"].reshape(4, 3)[legs], tau_max[legs]),)
+    names = tuple(LEGS[i] for i in legs)
+    feet = flat_ground_contacts(names, x["feet_W"][legs], cfg, J_legs)
+    return build_grf_qp(
+        feet, x["com_W"], x["mass"], x["I_G_W"], x["xdd_com_des"], x["wd_base_des"], cfg,
+        blocks=blocks,
+    )  # fmt: skip
+
+
+def _same_solution(a: GrfSolution, b: GrfSolution) -> None:
+    np.testing.assert_allclose(a.forces, b.forces, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(a.forces, b.forces)  # in fact the same bits
+    assert a.margins == b.margins  # cone_margin_N among them
+    assert (a.status, a.ok, a.fallback_used, a.message) == (
+        b.status, b.ok, b.fallback_used, b.message,
+    )  # fmt: skip
+    # ‖A f − b‖₂ (not logged) sums its 6 squares in order, BLAS's ddot in its own: an ulp
+    assert a.residual == pytest.approx(b.residual, rel=1e-14, abs=1e-12)
+    np.testing.assert_array_equal(a.wrench_error, b.wrench_error)
+    np.testing.assert_array_equal(a.duals, b.duals)
+    assert a.min_cone_margin == b.min_cone_margin
+
+
+@pytest.mark.parametrize("torque", [True, False], ids=["torque-rows", "eq6-only"])
+def test_random_problems_equal_the_reference(torque: bool) -> None:
+    rng = np.random.default_rng(7)
+    cfg = GrfConfig(mu=0.6, f_min=10.0, f_max=1000.0)
+    # tight limits on some draws so that torque rows are active
+    effort = np.full((4, 3), 150.0)
+    ws = GrfWorkspace(cfg, LEGS, LEG_V, 0.9 * effort if torque else None)
+    active_torque = 0
+    for trial in range(120):
+        stance = rng.random(4) < 0.75
+        if stance.sum() < 2:
+            stance[:2] = True
+        x = _inputs(rng)
+        tau_max = 0.9 * effort if torque else None
+        ref = _reference(cfg, tau_max, stance, x)
+        buf = ws.build(stance, **x)
+        for name in ("A", "b", "H", "g", "C", "lower", "upper"):
+            np.testing.assert_array_equal(getattr(buf, name), getattr(ref, name), err_msg=name)
+        sol_ref = solve_grf(ref)
+        sol = ws.solve(buf)
+        _same_solution(sol, sol_ref)
+        check_kkt(ws.problem(), sol)  # the fast path's own solution is optimal
+        if sol.ok and trial % 10 == 0:  # and quadprog, a second solver, finds it
+            np.testing.assert_allclose(
+                sol.forces.ravel(), solve_quadprog(ref), rtol=0, atol=1e-6
+            )  # fmt: skip
+        active_torque += torque and sol.margins.get("leg_torque_limits", 1.0) < 1e-7
+    assert not torque or active_torque > 0  # the torque rows were exercised
+
+
+def test_fallbacks_equal_the_reference() -> None:
+    """Non-finite data and an infeasible QP (torque limits no force meets): the reference's
+    fallback, with and without a usable previous solution."""
+    rng = np.random.default_rng(3)
+    cfg = GrfConfig()
+    tau_max = np.full((4, 3), 1e-3)  # with g_legs ≠ 0 no force keeps |τ| this small
+    ws = GrfWorkspace(cfg, LEGS, LEG_V, tau_max)
+    stance = np.ones(4, dtype=bool)
+    x = _inputs(rng)
+    ref = _reference(cfg, tau_max, stance, x)
+    sol_ref = solve_grf(ref)
+    sol = ws.solve(ws.build(stance, **x))
+    assert sol.fallback_used and sol_ref.fallback_used
+    _same_solution(sol, sol_ref)
+    x["com_W"] = np.array([np.nan, 0.0, 0.0])
+    ref = _reference(cfg, tau_max, stance, x)
+    for previous in (None, sol_ref):
+        a = ws.solve(ws.build(stance, **x), previous)
+        b = solve_grf(ref, previous)
+        assert a.status == b.status and a.message == b.message and a.fallback_used
+        np.testing.assert_array_equal(a.forces, b.forces)
+
+
+def test_no_stance_foot_is_refused() -> None:
+    ws = GrfWorkspace(GrfConfig(), LEGS, LEG_V, None)
+    x = _inputs(np.random.default_rng(0))
+    with pytest.raises(ConfigError, match="at least one contact"):
+        ws.build(np.zeros(4, dtype=bool), **x)
+
+
+def test_recorded_walk_problems_equal_the_reference() -> None:
+    """Every GRF problem of a short walk (oracle world; crawl started, feet lifting): the
+    fast path as the controller ran it, the reference rebuilt from the same inputs."""
+    from quadarm.bench import walk_scenario
+
+    sc = walk_scenario("hyq-hyarm", "oracle")
+    platform = sc.controller.platform
+    ws = platform.grf
+    seen: list[tuple] = []
+    build, solve = ws.build, ws.solve
+
+    def record_build(stance, *args):  # type: ignore[no-untyped-def]
+        seen.append((stance.copy(), *(np.array(a, copy=True) for a in args)))
+        return build(stance, *args)
+
+    def record_solve(buf, previous=None):  # type: ignore[no-untyped-def]
+        sol = solve(buf, previous)
+        seen[-1] = (*seen[-1], sol)
+        return sol
+
+    ws.build, ws.solve = record_build, record_solve  # type: ignore[method-assign]
+    plant, ctrl = sc.plant, sc.controller
+    ctrl.reset(plant.measure())
+    swing_ticks = 0
+    while swing_ticks < 150 and len(seen) < 6000:  # into the first swings
+        meas = plant.measure()
+        ref = sc.reference(plant.time, meas)
+        plant.apply(ctrl.compute(meas, ref).tau)
+        plant.step()
+        swing_ticks += int(not ref.stance.all())
+    cfg = platform.config
+    tau_max = cfg.torque_limit_ratio * platform.effort_legs
+    swing = 0
+    for stance, feet, com, mass, I_G, xdd, wd, Jc, g_legs, sol in seen[sc.start :: 2]:
+        x = {
+            "feet_W": feet, "com_W": com, "mass": float(mass), "I_G_W": I_G, "xdd_com_des": xdd,
+            "wd_base_des": wd, "Jc": Jc, "g_legs": g_legs,
+        }  # fmt: skip
+        ref = _reference(cfg.grf, tau_max, stance, x, platform.leg_v)
+        _same_solution(sol, solve_grf(ref))
+        swing += int(not stance.all())
+    assert swing >= 70  # three-foot stances were among them
+
+
+def test_closed_loop_on_either_path_is_the_same() -> None:
+    """Walking (oracle world) with the fast path and with the reference path: same states."""
+    from quadarm.bench import walk_scenario
+
+    runs = []
+    for fast in (True, False):
+        sc = walk_scenario("hyq-hyarm", "oracle")
+        sc.controller.platform.fast_grf = fast
+        plant, ctrl = sc.plant, sc.controller
+        ctrl.reset(plant.measure())
+        for _ in range(sc.start + 300):
+            meas = plant.measure()
+            plant.apply(ctrl.compute(meas, sc.reference(plant.time, meas)).tau)
+            plant.step()
+        runs.append(plant.data.qpos.copy())
+    np.testing.assert_array_equal(runs[0], runs[1])
