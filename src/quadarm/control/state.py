@@ -38,16 +38,18 @@ class ModelState:
 
 
 def model_state(robot: RobotModel, meas: Measurement) -> ModelState:
-    """Compute every model quantity of the tick with one pass of each Pinocchio algorithm."""
+    """Compute every model quantity of the tick with one kinematics pass (``ccrba``'s)."""
     R = meas.R_base_to_world
     q = robot.q_from(meas.q, meas.p_base_W, meas.quat_base_xyzw)
     v = robot.v_from(meas.qd, R.T @ meas.v_base_W, meas.w_base_B)
     m, d = robot.model, robot.data
-    pin.ccrba(m, d, q, v)  # forward kinematics, CoM and the centroidal inertia
+    pin.ccrba(m, d, q, v)  # the tick's forward kinematics, CoM and the centroidal inertia
     com = d.com[0].copy()
     I_G = d.Ig.inertia.copy()
     com_vel = d.hg.linear / robot.total_mass  # centroidal momentum: h_lin = m v_com
-    pin.computeJointJacobians(m, d, q)
+    # the joint Jacobians from ccrba's placements (no second kinematics pass; the same bits as
+    # computeJointJacobians(m, d, q), tests/test_kinematics_passes.py)
+    pin.computeJointJacobians(m, d)
     pin.updateFramePlacements(m, d)
     n_feet = len(robot.foot_frame_ids)
     feet = np.empty((n_feet, 3))
