@@ -148,16 +148,18 @@ def _timed_platform_parts(controller: WholeBodyController, acc: np.ndarray) -> I
     build, solve = platform_mod.build_grf_qp, platform_mod.solve_grf
     platform_mod.build_grf_qp = wrap(0, build)  # type: ignore[assignment]
     platform_mod.solve_grf = wrap(1, solve)  # type: ignore[assignment]
-    ws = platform.grf  # the in-place path (the reference's calls above: the hand's path)
-    ws.build = wrap(0, ws.build)  # type: ignore[method-assign]
-    ws.solve = wrap(1, ws.solve)  # type: ignore[method-assign]
+    ws = getattr(platform, "grf", None)  # the in-place path (the calls above: the hand's)
+    if ws is not None:
+        ws.build = wrap(0, ws.build)
+        ws.solve = wrap(1, ws.solve)
     platform.ik.solve = wrap(2, platform.ik.solve)  # type: ignore[method-assign]
     try:
         yield
     finally:
         platform_mod.build_grf_qp = build
         platform_mod.solve_grf = solve
-        del ws.build, ws.solve  # the instance attributes; the methods show again
+        if ws is not None:
+            del ws.build, ws.solve  # the instance attributes; the methods show again
         del platform.ik.solve
 
 
@@ -472,18 +474,23 @@ def bench_grf(
     robot = platform.robot
     s = model_state(robot, meas)
     g_legs = pin.computeGeneralizedGravity(robot.model, robot.data, s.q)[platform.leg_v]
-    problem, sol, _ = grf_step(platform, s, ref, g_legs)
+    ws = getattr(platform, "grf", None)
+    if ws is None:  # a controller without the in-place path: its reference path alone
+        problem, sol, _ = reference_grf_step(platform, s, ref, g_legs)
+        step = _median_call_us(lambda: reference_grf_step(platform, s, ref, g_legs), calls)
+        solve = _median_call_us(lambda: solve_grf(problem), calls)
+        qp: tuple[np.ndarray, ...] = (problem.H, problem.g, problem.C, problem.upper, problem.lower)
+    else:
+        problem, sol, _ = grf_step(platform, s, ref, g_legs)
+        buf = ws.build(
+            ref.stance, s.feet_W, s.com_W, s.mass, s.I_G, *_accelerations(platform, s, ref),
+            s.Jc, g_legs,
+        )  # fmt: skip
+        step = _median_call_us(lambda: _grf_step(platform, s, ref, g_legs), calls)
+        solve = _median_call_us(lambda: ws.solve(buf), calls)
+        qp = (buf.H, buf.g, buf.C, buf.upper, buf.lower)
     H, C = problem.H, problem.C
-    ws = platform.grf
-    buf = ws.build(
-        ref.stance, s.feet_W, s.com_W, s.mass, s.I_G, *_accelerations(platform, s, ref), s.Jc,
-        g_legs,
-    )  # fmt: skip
-    step = _median_call_us(lambda: _grf_step(platform, s, ref, g_legs), calls)
-    solve = _median_call_us(lambda: ws.solve(buf), calls)
-    daqp_call = _median_call_us(
-        lambda: daqp.solve(buf.H, buf.g, buf.C, buf.upper, buf.lower), calls
-    )
+    daqp_call = _median_call_us(lambda: daqp.solve(*qp), calls)
     ref_step = _median_call_us(lambda: reference_grf_step(platform, s, ref, g_legs), calls)
     ref_solve = _median_call_us(lambda: solve_grf(problem), calls)
     out: dict[str, Any] = {
