@@ -226,8 +226,8 @@ class GrfWorkspace:
             fill_before_products(
                 feet_W, buf.legs, com_W, buf.a_dst, buf.a_src, buf.a_sign, buf.A_flat, buf.pos,
                 xdd_com_des, _GRAVITY_W, float(mass), buf.b, self._s, buf.A, buf.SA,
-                jac, buf.jac_src, buf.jac_dst, buf.C_flat, bias, buf.bias_idx, buf.neg_tau_max, buf.tau_max,
-                buf.lower, buf.upper, buf.n0,
+                jac, buf.jac_src, buf.jac_dst, buf.C_flat, bias, buf.bias_idx, buf.neg_tau_max,
+                buf.tau_max, buf.lower, buf.upper, buf.n0,
             )  # fmt: skip
             np.matmul(I_G_W, wd_base_des, out=buf.b[3:])
             np.matmul(buf.A.T, buf.SA, out=buf.H)
