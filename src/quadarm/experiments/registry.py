@@ -125,7 +125,7 @@ def parameters(config_cls: type) -> dict[str, Parameter]:
             default = setup_field.default  # the declared default (None for mount)
             out[name] = Parameter(name, setup_hints[name], default, setup_docs.get(name, ""))
         fault_hints = typing.get_type_hints(FaultConfig)
-        fault_docs = attribute_docs(FaultConfig)
+        fault_docs = {k: v for c in FaultConfig.__mro__[::-1] for k, v in attribute_docs(c).items()}
         for f in dataclasses.fields(FaultConfig):
             help_text = fault_docs.get(f.name, "") + " (fault, docs/faults.md)"
             out[f.name] = Parameter(f.name, fault_hints[f.name], f.default, help_text)

@@ -1,7 +1,8 @@
 """Faults the plant can be given: pushes, per-foot friction, sensor noise, delays and dropouts, a
-joint's torque loss, the payload dropped. Every field is a scalar, so each is a CLI flag, a key of
-``config.toml`` (``[setup.plant.faults]``) and a sweep parameter under its own name
-(docs/faults.md). The defaults are no fault: the plant is then exactly the one without faults.
+joint's torque loss, the payload dropped, and terrain (:mod:`quadarm.sim.terrain`). Every field
+is a scalar, so each is a CLI flag, a key of ``config.toml`` (``[setup.plant.faults]``) and a
+sweep parameter under its own name (docs/faults.md). The defaults are no fault: the plant is
+then exactly the one without faults.
 
 What the plant does with them is :mod:`quadarm.sim.fault_runtime`.
 """
@@ -15,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from quadarm.errors import ConfigError, check_range
+from quadarm.sim.terrain import TerrainConfig
 
 #: The sensor groups a dropout can hold (``sensor_dropout_sensors``).
 SENSOR_GROUPS: tuple[str, ...] = ("encoders", "torque", "imu")
@@ -87,8 +89,9 @@ def parse_groups(text: str) -> tuple[str, ...]:
 
 
 @dataclass(frozen=True)
-class FaultConfig:
-    """The plant's faults (all off by default; docs/faults.md).
+class FaultConfig(TerrainConfig):
+    """The plant's faults (all off by default; docs/faults.md), and the terrain's fields
+    (``terrain_slope_deg`` …, inherited from :class:`~quadarm.sim.terrain.TerrainConfig`).
 
     Attributes:
         push: pushes on ``push_body`` at its centre of mass: ``t:fx,fy,fz:duration`` items
@@ -148,6 +151,7 @@ class FaultConfig:
     payload_drop_time_s: float | None = None
 
     def __post_init__(self) -> None:
+        super().__post_init__()  # the terrain's fields
         parse_pushes(self.push)
         parse_windows(self.sensor_dropout_windows)
         parse_groups(self.sensor_dropout_sensors)

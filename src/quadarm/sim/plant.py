@@ -87,6 +87,8 @@ class Plant:
         self.payload_geom = m.geom("payload").id
         self.floor_geom = m.geom("floor").id
         self._is_trunk_geom = m.geom_bodyid == self.trunk_id
+        names = [m.geom(i).name for i in range(m.ngeom)]  # the floor and the terrain are ground
+        self._is_ground_geom = np.array([n == "floor" or n.startswith("terrain") for n in names])
         self.foot_site_ids = np.array([m.site(foot_site(leg)).id for leg in self.desc.legs])
         self.ee_site_id = m.site(EE_SITE).id
         self._sens = {
@@ -236,7 +238,7 @@ class Plant:
         if d.ncon == 0:
             return False
         pairs = d.contact.geom[: d.ncon]
-        floor = np.any(pairs == self.floor_geom, axis=1)
+        floor = self._is_ground_geom[pairs].any(axis=1)
         trunk = self._is_trunk_geom[pairs].any(axis=1)
         return bool(np.any(floor & trunk))
 

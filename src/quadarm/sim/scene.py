@@ -15,6 +15,7 @@ from quadarm.robots.actuator_data import get_actuators
 from quadarm.robots.description import RobotDescription
 from quadarm.robots.drives import GearMotorSpec, JointDrive
 from quadarm.sim.config import PlantConfig, SceneBox
+from quadarm.sim.terrain import add_terrain
 
 PAYLOAD_BODY = "payload"
 IMU_SITE = "imu"
@@ -56,6 +57,8 @@ def build_spec(desc: RobotDescription, config: PlantConfig) -> mujoco.MjSpec:
     _floor_and_visuals(spec, config)
     _contacts(spec, desc, config)
     _scene_objects(spec, config.objects)
+    add_terrain(spec, config.faults, config.floor_friction, FLOOR_CONTYPE, FLOOR_CONAFFINITY,
+                FLOOR_SOLREF, FLOOR_SOLIMP)  # fmt: skip
     _joints_and_actuators(spec, desc, config)
     _sites_and_sensors(spec, desc)
     _payload(spec, desc)
