@@ -23,6 +23,7 @@ from quadarm.commands.bench import BenchCmd
 from quadarm.commands.model import ModelCmd
 from quadarm.commands.reproduce import ReproduceCmd
 from quadarm.commands.robots import RobotsCmd
+from quadarm.commands.stress import StressCmd
 from quadarm.commands.sweep import SweepCmd
 from quadarm.commands.view import ViewCmd
 from quadarm.commands.workspace import WorkspaceCmd
@@ -50,6 +51,7 @@ COMMANDS: dict[str, object] = {
     "view": ViewCmd,
     "analyze": AnalyzeGroup,
     "bench": BenchCmd,
+    "stress": StressCmd,
 }
 #: Command groups: ``quadarm GROUP NAME …`` is parsed with the group's own commands (the
 #: top-level entries above only document the group in ``quadarm --help``). ``experiment``

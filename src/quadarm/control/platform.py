@@ -21,6 +21,7 @@ from quadarm.control.grf import GrfConfig, GrfSolution, build_grf_qp, solve_grf
 from quadarm.control.grf_constraints import ArmTorqueLimits, ConstraintBlock, LegTorqueLimits
 from quadarm.control.hand_contact import HandContactConfig, hand_jacobian
 from quadarm.control.leg_ik import LegIK
+from quadarm.control.slip import SlipConfig, SlipDetector
 from quadarm.control.state import ModelState
 from quadarm.errors import check_range
 from quadarm.interfaces import Reference
@@ -56,6 +57,8 @@ class PlatformConfig:
             when the arm moves (see docs/experiment-a.md, the ablation table).
         hand: limits of the hand as a fifth contact, used on the ticks whose reference sets
             ``hand_contact`` (:mod:`quadarm.control.hand_contact`; beyond the paper).
+        slip: slip detection from the stance feet's velocities, lowering the QP's μ online
+            (:mod:`quadarm.control.slip`; off by default; beyond the paper).
     """
 
     gains: CentroidalGains = field(default_factory=CentroidalGains)
@@ -68,6 +71,7 @@ class PlatformConfig:
     torque_limit_ratio: float | None = 0.9
     stance_ik_compensation: bool = True
     hand: HandContactConfig = field(default_factory=HandContactConfig)
+    slip: SlipConfig = field(default_factory=SlipConfig)
 
     def __post_init__(self) -> None:
         for name in ("kp_stance", "kd_stance", "kp_swing", "kd_swing"):
@@ -109,12 +113,19 @@ class PlatformController:
         self._com_B0: np.ndarray | None = None  # CoM offset at the first tick (uncompensated)
         self.arm_v = robot.v_idx[robot.arm_slice]
         self.effort_arm = robot.effort[robot.arm_slice]
+        self.slip = (
+            SlipDetector(self.config.slip, self.config.grf, self.n_feet)
+            if self.config.slip.enabled
+            else None
+        )
 
     def reset(self, q_legs: np.ndarray) -> None:
         self._q_des = np.asarray(q_legs, dtype=float).reshape(self.n_feet, 3).copy()
         self._previous = None
         self._stance = None
         self._com_B0 = None
+        if self.slip is not None:
+            self.slip.reset()
 
     def compute(self, s: ModelState, ref: Reference, q_legs: np.ndarray, qd_legs: np.ndarray):
         cfg = self.config
@@ -150,12 +161,15 @@ class PlatformController:
             return self._with_hand(
                 s, ref, stance, xdd_d, wd_d, g_legs, g_full[self.arm_v], J_legs, q_legs, qd_legs
             )
-        feet = flat_ground_contacts(self._names, s.feet_W[legs], cfg.grf, J_legs)  # stance feet
-        problem = build_grf_qp(feet, s.com_W, s.mass, s.I_G, xdd_d, wd_d, cfg.grf, blocks=blocks)
+        grf = cfg.grf if self.slip is None else self.slip.grf  # μ lowered after a slip
+        feet = flat_ground_contacts(self._names, s.feet_W[legs], grf, J_legs)  # stance feet
+        problem = build_grf_qp(feet, s.com_W, s.mass, s.I_G, xdd_d, wd_d, grf, blocks=blocks)
         sol = solve_grf(problem, self._previous)  # fallbacks are counted by the loop
         self._previous = sol
         forces = np.zeros((self.n_feet, 3))
         forces[stance] = sol.forces
+        if self.slip is not None:  # a loaded stance foot that moves: lower μ (control/slip.py)
+            self.slip.update(stance, self.slip.feet_velocities(s.Jc, s.v), forces[:, 2])
         tau_ff = -(s.Jc.T @ forces.ravel())[self.leg_v] + g_legs  # eq. (7) (+ leg weight)
         tau_pd, q_des = self._joint_pd(s, ref, stance, feet_ref, q_legs, qd_legs)
         # swing legs carry no force: their feed-forward is zero by construction (forces = 0)
