@@ -190,7 +190,8 @@ def parts(figure: Figure, conditions: Conditions, quick: bool) -> tuple[str, ...
     if figure.name == "joint_failure_survived":
         from quadarm.experiments.common import RobotSetup, describe
 
-        return tuple(describe(RobotSetup(robot=conditions.robot)).leg_joints)
+        desc = describe(RobotSetup(robot=conditions.robot))
+        return tuple(desc.actuated_joints[: desc.n_leg_joints])
     return ("",)
 
 
