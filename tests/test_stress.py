@@ -131,3 +131,15 @@ def test_stress_command_refuses_in_one_line(capsys: pytest.CaptureFixture[str]) 
     err = capsys.readouterr().err.strip()
     assert "push_everything" in err and "valid:" in err and "\n" not in err
     assert main(["stress", "--workers", "0"]) == 2
+
+
+def test_weakest_part_decides_whether_the_figure_is_bounded() -> None:
+    results = {
+        "push_walking_min_survived_N": [
+            {"part": "0", "bisection": _bis(300.0)},
+            {"part": "4", "bisection": _bis(1200.0, bounded=False)},
+        ]
+    }
+    s = summarise(results, quick=True, c=Conditions())
+    assert s["push_walking_min_survived_N"] == 300.0
+    assert s["details"]["push_walking_min_survived_N"]["bounded"]

@@ -92,7 +92,9 @@ def summarise(
         if figure.kind == "bisect":
             values = [r["bisection"]["value"] for r in found]
             value = None if not values or any(v is None for v in values) else min(values)
-            bounded = all(r["bisection"]["bounded"] for r in found)
+            # the figure is the weakest part's: bounded when that part found a failure
+            weakest = [r for r in found if r["bisection"]["value"] == value]
+            bounded = all(r["bisection"]["bounded"] for r in weakest)
         elif figure.kind == "sweep":
             value = [r["part"] for r in found if r["trial"]["passed"]]
             bounded = True

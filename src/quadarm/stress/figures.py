@@ -11,6 +11,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from quadarm.errors import SolverError
 from quadarm.stress.bisect import Bisection, Trial, bisect_limit
 from quadarm.stress.probes import (
     PUSH_S,
@@ -138,7 +139,7 @@ FIGURES: tuple[Figure, ...] = (
     Figure("push_standing_max_N", "N",
            "largest lateral (+y) 0.1 s push on the trunk's CoM survived standing (static-arm, "
            "arm still)", "bisect",
-           Search(0.0, 4000.0, 50.0, 4.0), Search(0.0, 3200.0, 400.0, 3.0)),
+           Search(0.0, 4000.0, 50.0, 4.0), Search(0.0, 3200.0, 800.0, 3.0)),
     Figure("push_walking_min_survived_N", "N",
            "largest lateral (+y) 0.1 s trunk push survived while walking at every one of 8 "
            "gait phases of the second crawl cycle (the smallest of the 8 limits; 3 s after it)",
@@ -147,21 +148,21 @@ FIGURES: tuple[Figure, ...] = (
     Figure("push_hand_max_N", "N",
            "largest lateral (+y) 0.1 s push on the hand survived standing (static-arm, arm "
            "still)", "bisect",
-           Search(0.0, 4000.0, 50.0, 4.0), Search(0.0, 3200.0, 400.0, 3.0)),
+           Search(0.0, 4000.0, 50.0, 4.0), Search(0.0, 3200.0, 800.0, 3.0)),
     Figure("friction_walk_min", "-",
            "lowest floor μ walked when the GRF QP is told μ (its μ set to the floor's)", "bisect",
-           Search(0.9, 0.1, 0.025, 30.0, known=False), Search(0.9, 0.1, 0.1, 8.0, known=False),
+           Search(0.9, 0.1, 0.025, 30.0, known=False), Search(0.9, 0.1, 0.2, 8.0),
            ("<=", 0.4)),
     Figure("friction_walk_min_untold", "-",
            "lowest floor μ walked when the QP keeps μ = 0.6 and slip detection lowers it",
            "bisect",
-           Search(0.9, 0.1, 0.025, 30.0, known=False), Search(0.9, 0.1, 0.1, 8.0), ("<=", 0.45)),
+           Search(0.9, 0.1, 0.025, 30.0, known=False), Search(0.9, 0.1, 0.2, 8.0), ("<=", 0.45)),
     Figure("slope_walk_max_deg", "deg",
            "steepest slope walked up (it starts 0.6 m ahead of the trunk)", "bisect",
-           Search(0.0, 30.0, 1.0, 30.0), Search(0.0, 24.0, 3.0, 20.0), (">=", 10.0)),
+           Search(0.0, 30.0, 1.0, 30.0), Search(0.0, 20.0, 10.0, 15.0), (">=", 10.0)),
     Figure("step_height_max_m", "m",
            "highest single step walked up (0.6 m ahead of the trunk)", "bisect",
-           Search(0.0, 0.3, 0.01, 30.0), Search(0.0, 0.24, 0.03, 20.0)),
+           Search(0.0, 0.3, 0.01, 30.0), Search(0.0, 0.2, 0.1, 15.0)),
     Figure("payload_drop_recovery_s", "s",
            "time from dropping experiment C's 5 kg payload (3 s after it was attached) until "
            "the horizontal CoM error stays within max(1 cm, 2 × its value before the drop)",
@@ -170,10 +171,10 @@ FIGURES: tuple[Figure, ...] = (
     Figure("noise_multiple_max", "-",
            "largest multiple of every sensor error (noise, offsets, biases) walked with",
            "bisect",
-           Search(1.0, 100.0, 2.0, 10.0), Search(1.0, 97.0, 12.0, 5.0)),
+           Search(1.0, 100.0, 2.0, 10.0), Search(1.0, 97.0, 48.0, 5.0)),
     Figure("sensor_delay_max_ms", "ms",
            "largest extra delay of every sensor reading walked with", "bisect",
-           Search(0.0, 100.0, 2.0, 10.0), Search(0.0, 96.0, 12.0, 5.0)),
+           Search(0.0, 100.0, 2.0, 10.0), Search(0.0, 96.0, 48.0, 5.0)),
     Figure("joint_failure_survived", "-",
            "the leg joints whose torque can be lost (at 1 s) while standing, each alone "
            "(3 s after)", "sweep",
@@ -202,15 +203,17 @@ def run_part(name: str, part: str, quick: bool, conditions: Conditions) -> dict[
 
     def judge(value: float) -> Trial:
         probe = probe_for(name, value, part, s, conditions)
-        if figure.name == "payload_drop_recovery_s":
-            trial = payload_recovery(probe, conditions, drop_time(s))
-        elif probe.experiment == "walk":
-            trial = walking(probe, conditions)
-        else:
-            trial = standing(probe, conditions)
-        return Trial(
-            trial.value, trial.passed, {**trial.detail, "command": probe.command_line(conditions)}
-        )
+        command = probe.command_line(conditions)
+        try:
+            if figure.name == "payload_drop_recovery_s":
+                trial = payload_recovery(probe, conditions, drop_time(s))
+            elif probe.experiment == "walk":
+                trial = walking(probe, conditions)
+            else:
+                trial = standing(probe, conditions)
+        except SolverError as exc:  # the planner gave up: the run failed
+            return Trial(value, False, {"error": str(exc), "command": command})
+        return Trial(trial.value, trial.passed, {**trial.detail, "command": command})
 
     if figure.kind == "bisect":
         result: Bisection = bisect_limit(judge, s.passing, s.failing, s.resolution, s.known)

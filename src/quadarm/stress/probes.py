@@ -9,7 +9,10 @@ the same run as ``quadarm experiment NAME --FLAG VALUE`` (the command is in
 * standing: the trunk did not fall (:mod:`quadarm.experiments.loop`'s definition);
 * walking: it did not fall and walked at least :data:`MIN_WALK_FRACTION` of the commanded
   speed times the walking time; over terrain its trunk also ended at least
-  :data:`CLIMB_PAST_M` past the terrain's start (every foot on it).
+  :data:`CLIMB_PAST_M` past the terrain's start (every foot on it); a walking push is judged
+  by the fall alone (its runs end 2–3 s after the push, too short for a distance);
+* a run the planner gives up on (a :class:`~quadarm.errors.SolverError`: no CoM target inside
+  the support triangles of feet that slid or caught) fails, its message in the trial.
 """
 
 from __future__ import annotations
@@ -61,6 +64,7 @@ class Probe:
     value: float = float("nan")
     told_mu: float | None = None
     slip: bool = False
+    distance: bool = True
 
     def command_line(self, conditions: Conditions) -> str:
         """The equivalent ``quadarm experiment`` command (the platform settings as a note)."""
@@ -132,7 +136,7 @@ def walking(probe: Probe, conditions: Conditions) -> Trial:
     climbed = True
     if faults.terrain_kind in ("slope", "steps"):
         climbed = bool(base[-1, 0] >= faults.terrain_start_m + CLIMB_PAST_M)
-    passed = (not st.fell) and distance >= needed and climbed
+    passed = (not st.fell) and (distance >= needed or not probe.distance) and climbed
     detail = {
         "fall_time_s": st.fall_time_s,
         "distance_m": round(distance, 4),
