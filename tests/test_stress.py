@@ -92,6 +92,10 @@ def test_probes_are_valid_experiment_runs() -> None:
     assert untold.slip and untold.told_mu is None
     told = probe_for("friction_walk_min", 0.4, "", BY_NAME["friction_walk_min"].full, c)
     assert told.told_mu == 0.4 and not told.slip
+    push = probe_for(
+        "push_walking_min_survived_N", 300.0, "3", BY_NAME["friction_walk_min"].full, c
+    )
+    assert not push.distance and dict(push.params)["push"].startswith(f"{push_time(3, c):g}:0,300")
     times = np.array([push_time(k, c) for k in range(8)])
     np.testing.assert_allclose(np.diff(times), (times[1] - times[0]), atol=2e-3)
 

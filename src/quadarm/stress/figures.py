@@ -93,9 +93,8 @@ def probe_for(figure: str, value: float, part: str, s: Search, c: Conditions) ->
         return Probe("static-arm", _items(params), v)
     if figure == "push_walking_min_survived_N":
         t = push_time(int(part), c)
-        return Probe(
-            "walk", _items({"duration_s": round(t + s.duration_s, 3), "push": _push(t, v)}), v
-        )
+        params = {"duration_s": round(t + s.duration_s, 3), "push": _push(t, v)}
+        return Probe("walk", _items(params), v, distance=False)  # judged by the fall alone
     if figure == "friction_walk_min":
         return Probe(
             "walk", _items({"duration_s": s.duration_s, "floor_friction": v}), v, told_mu=v
