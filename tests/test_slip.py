@@ -137,3 +137,18 @@ def test_platform_qp_uses_the_lowered_mu() -> None:
         f = out.forces_W
         ratios[lowered] = float((np.hypot(f[:, 0], f[:, 1]) / f[:, 2]).max())
     assert ratios[True] <= 0.3 + 1e-6 < ratios[False]
+
+
+def test_on_a_walk_slip_is_found_on_ice_and_not_on_the_lab_floor() -> None:
+    """3 s walks (realistic world, seed 0): on a μ = 0.3 floor the QP's 0.6 is lowered and the
+    robot stays up; on the 0.9 floor nothing is lowered (no false slip)."""
+    from quadarm.stress.probes import Conditions, Probe, simulate
+
+    lowered = {}
+    for mu in (0.3, 0.9):
+        run = simulate(Probe("walk", (("duration_s", 3.0), ("floor_friction", mu)), slip=True),
+                       Conditions())  # fmt: skip
+        assert not run["stats"].fell
+        lowered[mu] = run["lowerings"]
+    assert lowered[0.9] == []
+    assert lowered[0.3] and lowered[0.3][0][0] < 2.0 and lowered[0.3][-1][1] < 0.4
