@@ -28,11 +28,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import mujoco
 import numpy as np
 
 from quadarm.errors import ConfigError, check_range
+
+if TYPE_CHECKING:  # the config is imported by the command line, which loads no MuJoCo
+    import mujoco
 
 #: Geom names of the terrain in the MuJoCo model (the steps are ``terrain_step0`` …).
 SLOPE_GEOM, STEP_GEOM, ROUGH_GEOM = "terrain_slope", "terrain_step", "terrain_rough"
@@ -190,6 +193,8 @@ def add_terrain(
 ) -> None:
     """Add the terrain's geoms to the world body of ``spec`` with the floor's ``friction``,
     collision classes and contact parameters (none: the spec is unchanged)."""
+    import mujoco
+
     kind = t.terrain_kind
     if kind == "none":
         return
