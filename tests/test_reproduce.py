@@ -3,21 +3,38 @@ no figure is empty."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 from matplotlib.image import imread
 
 from quadarm.cli import main
 
 
-def test_quick_reproduction_report(tmp_path, capsys) -> None:
-    out = tmp_path / "rep"
-    code = main(["reproduce", "--quick", "--no-video", "--out", str(out)])
-    printed = capsys.readouterr().out
-    assert code == 0, printed
+@pytest.fixture(scope="module")
+def quick_report(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
+    """``quadarm reproduce --quick --no-video``, once for this module: its folder and output."""
+    out = tmp_path_factory.mktemp("reproduce") / "rep"
+    with contextlib.redirect_stdout(io.StringIO()) as printed:
+        code = main(["reproduce", "--quick", "--no-video", "--out", str(out)])
+    assert code == 0, printed.getvalue()
+    return out, printed.getvalue()
+
+
+def test_quick_report_in_chromium(quick_report: tuple[Path, str]) -> None:
+    """The whole quick report in headless Chromium: no error, every figure decodes."""
+    from test_browser import check_report_page
+
+    check_report_page(quick_report[0])
+
+
+def test_quick_reproduction_report(quick_report: tuple[Path, str]) -> None:
+    out, printed = quick_report
     assert "report:" in printed
     html = (out / "report.html").read_text()
     md = (out / "report.md").read_text()

@@ -83,11 +83,13 @@ def _sections(
         ]
         sections.append(section)
     ws = [t for t in tasks if t.kind == "workspace"]
+    if not ws:  # left out of the plan, as an experiment's section is
+        return sections
     section = Section(WORKSPACE, ws)
-    if ws and _ok(results.get(ws[0].key, {"error": ""})):
-        section.rows = goals.workspace_goals(results[ws[0].key])
-    elif ws:
-        section.rows = [_failed_row("W", "workspace", results.get(ws[0].key, {"error": "missing"}))]
+    result = results.get(ws[0].key, {"error": "missing"})
+    section.rows = (
+        goals.workspace_goals(result) if _ok(result) else [_failed_row("W", "workspace", result)]
+    )
     first_beyond = next((i for i, s in enumerate(sections) if s.info.beyond), len(sections))
     sections.insert(first_beyond, section)  # the paper's sections, then those beyond it
     return sections
