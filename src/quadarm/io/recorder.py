@@ -39,7 +39,10 @@ class Recorder:
     ) -> None:
         self.path = Path(path)
         self.chunk = int(chunk)
-        self._file = h5py.File(self.path, "w")
+        # no chunk cache: each chunk is written whole, once, and never read back here. With
+        # h5py's default (1 MB per dataset) the writer's memory grew ~24 MB per simulated
+        # minute of a walk without bound (benchmarks/soak.py); without it, it stays flat.
+        self._file = h5py.File(self.path, "w", rdcc_nbytes=0)
         for key, value in (attrs or {}).items():
             self._file.attrs[key] = value
         self._buffers = {k: np.zeros((self.chunk, *shape)) for k, shape in signals.items()}
