@@ -88,16 +88,33 @@ def brace_goal_checks(with_hand: dict[str, Any], without: dict[str, Any]) -> dic
     }
 
 
+#: Braced, the CoM already lies inside the support polygon of the three feet and the hand, so
+#: the plan moves it by (almost) nothing: the smaller shift is the plan's, by its construction.
+SHIFT_NOTE = (
+    "met by the plan's construction: braced, the CoM already lies inside the polygon of the "
+    "three feet and the hand, so the planned shift is {planned}; the row measures that the "
+    "trunk follows the plan"
+)
+
+
+def _shift_note(with_hand: dict[str, Any], without: dict[str, Any]) -> dict[str, str]:
+    """The note of the CoM shift row, where the plan alone meets its goal."""
+    planned = with_hand.get("com_shift_planned_m")
+    if planned is None or planned > (1.0 - GOAL_SHIFT_REDUCTION) * without["com_shift_m"]:
+        return {}
+    return {"note": SHIFT_NOTE.format(planned=f"{planned:.3f} m")}
+
+
 def brace_goals(results: Sequence[CaseResult]) -> list[dict[str, Any]]:
     """Goal rows (:mod:`quadarm.report.goals`' format, experiment ``brace``) for each leg whose
     runs with and without hand support both succeeded."""
     by = {(r.metrics.get("leg"), r.metrics.get("hand_support")): r.metrics for r in results if r.ok}
     rows: list[dict[str, Any]] = []
 
-    def row(quantity: str, ours: str, goal: str, met: bool | None) -> None:
+    def row(quantity: str, ours: str, goal: str, met: bool | None, **note: str) -> None:
         rows.append(
             {"experiment": "brace", "quantity": quantity, "ours": ours, "paper": "—",
-             "goal": goal, "met": met}
+             "goal": goal, "met": met, **note}
         )  # fmt: skip
 
     for leg in LEGS:
@@ -110,6 +127,7 @@ def brace_goals(results: Sequence[CaseResult]) -> list[dict[str, Any]]:
             f"{w['com_shift_m']:.3f} / {n['com_shift_m']:.3f}",
             "≥ 50 % smaller",
             ok["com_shift"],
+            **_shift_note(w, n),
         )
         row(
             f"{leg}: max leg torque ratio, hand / none",

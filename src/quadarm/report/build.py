@@ -145,6 +145,7 @@ def write_report(config, tasks, results, videos, wall_time_s: float) -> dict[str
                 continue  # quadarm's own goals, stated for this robot by the experiment
             for r in s.rows:
                 r["paper"], r["goal"], r["met"] = "—", f"({PAPER_ROBOT} only)", None
+                r.pop("note", None)
         sections = [s for s in sections if s.info.title != WORKSPACE.title]
         for s in sections:
             if s.table_md is not None:
@@ -208,13 +209,31 @@ def _met_text(met: bool | None, bold: str = "**") -> str:
     return "—" if met is None else ("met" if met else f"{bold}not met{bold}")
 
 
+#: Marks a goal that a baseline or the plan meets by its construction (its note under the table).
+NOTE_MARK = " †"
+
+
+def _goal_text(r: dict[str, Any]) -> str:
+    return str(r.get("goal", "")) + (NOTE_MARK if r.get("note") else "")
+
+
+def _notes(rows: list[dict[str, Any]]) -> list[str]:
+    """The notes of the rows that have one, as ``quantity: note``."""
+    return [f"{r['quantity']}: {r['note']}" for r in rows if r.get("note")]
+
+
 def _goal_table_md(rows: list[dict[str, Any]]) -> str:
     cols = _goal_columns(rows)
     lines = ["| " + " | ".join(h for h, _ in cols) + " |", "|" + "---|" * len(cols)]
     for r in rows:
-        cells = [_met_text(r["met"]) if k == "met" else str(r.get(k, "")) for _, k in cols]
+        cells = [
+            _met_text(r["met"]) if k == "met" else _goal_text(r) if k == "goal" else
+            str(r.get(k, ""))
+            for _, k in cols
+        ]  # fmt: skip
         lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    notes = "".join(f"\n† {n}\n" for n in _notes(rows))
+    return "\n".join(lines) + "\n" + notes
 
 
 def drop_paper_columns(md: str) -> str:
@@ -360,11 +379,12 @@ def _html(config, sections: list[Section], rows, videos, errors, wall) -> str:  
                 cells = [
                     f"<td class={cls}>{_met_text(r['met'], '')}</td>"
                     if k == "met"
-                    else f"<td>{_cell(r.get(k, ''))}</td>"
+                    else f"<td>{_cell(_goal_text(r) if k == 'goal' else r.get(k, ''))}</td>"
                     for _, k in cols
                 ]
                 body.append("<tr>" + "".join(cells) + "</tr>")
             body.append("</table>")
+            body += [f"<p class=note>† {html.escape(n)}</p>" for n in _notes(sec)]
         body.append('<div class="figs">' + "".join(_img(out / f) for f in info.figures) + "</div>")
     if videos:
         body.append("<h2>Videos</h2><ul>")

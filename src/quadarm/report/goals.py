@@ -1,7 +1,9 @@
 """Each experiment's numbers against the paper's and against the project's goals.
 
 A row is ``{experiment, quantity, ours, paper, goal, met}``; ``met`` is ``None`` where a row is
-information only. The goals are those of the project's issues (stated in the README).
+information only. A row whose goal a baseline or the plan meets by its construction carries a
+``note`` saying so (the report prints it under the table). The goals are those of the project's
+issues (stated in the README).
 """
 
 from __future__ import annotations
@@ -12,8 +14,20 @@ from typing import Any
 Row = dict[str, Any]
 
 
-def _row(exp: str, quantity: str, ours: Any, paper: Any, goal: str, met: bool | None) -> Row:
-    return {
+#: Experiment B's PD baseline is eq. (17) without the disturbance estimate Ĥ and, like the TDE,
+#: without gravity compensation: its error is mostly the arm's sag under gravity.
+PD_BASELINE_NOTE = (
+    "met by the baseline's construction: the PD baseline is the TDE without Ĥ and without "
+    "gravity compensation, so it sags under gravity; the ratio shows what Ĥ rejects, the TDE's "
+    "own error is judged by the row above"
+)
+
+
+def _row(
+    exp: str, quantity: str, ours: Any, paper: Any, goal: str, met: bool | None,
+    note: str | None = None,
+) -> Row:  # fmt: skip
+    row = {
         "experiment": exp,
         "quantity": quantity,
         "ours": ours,
@@ -21,6 +35,9 @@ def _row(exp: str, quantity: str, ours: Any, paper: Any, goal: str, met: bool | 
         "goal": goal,
         "met": met,
     }
+    if note is not None:
+        row["note"] = note
+    return row
 
 
 def _f(x: Any, nd: int = 4) -> str:
@@ -113,6 +130,7 @@ def tracking_goals(tde: dict[str, Any], pd: dict[str, Any]) -> list[Row]:
                 "—",
                 "≥ 5×",
                 p >= 5 * e,
+                PD_BASELINE_NOTE,
             )
         )
     out.append(_row("B", "fell", _f(tde["fell"]), "—", "no", not tde["fell"]))
