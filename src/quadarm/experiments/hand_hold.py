@@ -122,7 +122,14 @@ def _rms(x: np.ndarray) -> float:
 class HandReference:
     """The walk's reference with the arm's joints from the hand task (see the module doc)."""
 
-    def __init__(self, walk_reference: Any, ik: Any, plant: Any, heading: np.ndarray) -> None:
+    def __init__(
+        self,
+        walk_reference: Any,
+        ik: Any,
+        plant: Any,
+        heading: np.ndarray,
+        capacity: int = 60_001,
+    ) -> None:
         self.walk = walk_reference
         self.ik = ik
         self.dt = plant.dt
@@ -143,10 +150,24 @@ class HandReference:
         self.free_axis = ik.free_axis(
             T0_level_B.rotation, meas.R_base_to_world.T @ np.array([0.0, 0.0, 1.0])
         )
-        self.log_t: list[float] = []
-        self.log_err: list[tuple[float, ...]] = []
+        # per tick: t and the five errors, in a buffer allocated once (grown by doubling only if
+        # the run is longer than ``capacity`` ticks), not Python lists (14 MB per simulated
+        # minute, measured by the soak benchmark)
+        self._log = np.empty((max(int(capacity), 1), 6))
+        self._n = 0
         self._site = plant.ee_site_id
         self._trunk = plant.trunk_id
+
+    @property
+    def log_t(self) -> np.ndarray:
+        """Times of the logged ticks [s], shape (n,)."""
+        return self._log[: self._n, 0]
+
+    @property
+    def log_err(self) -> np.ndarray:
+        """Per logged tick: world position error [m], tilt [rad], whole rotation error [rad],
+        error about the estimated base [m], base estimate's error at the hand [m]; (n, 5)."""
+        return self._log[: self._n, 1:]
 
     def target_W(self, t: float = np.inf) -> Any:
         p = self.T0_W.translation + self.progress * self.heading
@@ -177,16 +198,16 @@ class HandReference:
         p_believed = meas.p_base_W + meas.R_base_to_world @ (
             R_base.T @ (p_true - d.xpos[self._trunk])
         )
-        self.log_t.append(t)
-        self.log_err.append(
-            (
-                float(np.linalg.norm(p_true - target_W.translation)),
-                tilt,
-                rot,
-                float(np.linalg.norm(p_believed - target_W.translation)),
-                float(np.linalg.norm(p_true - p_believed)),
-            )
-        )
+        if self._n == len(self._log):
+            self._log = np.concatenate((self._log, np.empty_like(self._log)))
+        row = self._log[self._n]
+        row[0] = t
+        row[1] = np.linalg.norm(p_true - target_W.translation)
+        row[2] = tilt
+        row[3] = rot
+        row[4] = np.linalg.norm(p_believed - target_W.translation)
+        row[5] = np.linalg.norm(p_true - p_believed)
+        self._n += 1
         return ref
 
 
@@ -222,7 +243,8 @@ class HandHold(Experiment):
         ik = HandIK(setup.plant.desc)
         yaw0 = setup.extras["yaw0"]
         heading = np.array([np.cos(yaw0), np.sin(yaw0)])
-        setup.reference = HandReference(setup.reference, ik, setup.plant, heading)
+        ticks = int(np.ceil(config.duration_s / setup.plant.dt)) + 2
+        setup.reference = HandReference(setup.reference, ik, setup.plant, heading, ticks)
         setup.label = f"hand-hold {config.speed_mps} m/s"
         setup.extras["walk_config"] = walk_cfg
         return setup
