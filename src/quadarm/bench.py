@@ -386,12 +386,8 @@ def grf_step(
 def _grf_step(
     platform: PlatformController, s: ModelState, ref: Reference, g_legs: np.ndarray
 ) -> tuple[Any, GrfSolution, np.ndarray]:
-    cfg = platform.config
     stance = ref.stance
-    xdd_d, wd_d = desired_accelerations(
-        cfg.gains, ref.com_W, s.com_W, ref.com_vel_W, s.com_vel_W, ref.R_base_W, s.R,
-        ref.w_base_W, s.w_W,
-    )  # fmt: skip
+    xdd_d, wd_d = _accelerations(platform, s, ref)
     ws = platform.grf
     buf = ws.build(stance, s.feet_W, s.com_W, s.mass, s.I_G, xdd_d, wd_d, s.Jc, g_legs)
     sol = ws.solve(buf)
@@ -408,10 +404,7 @@ def reference_grf_step(
     contacts, torque-limit block and problem objects made anew, as before the in-place path."""
     cfg = platform.config
     stance = ref.stance
-    xdd_d, wd_d = desired_accelerations(
-        cfg.gains, ref.com_W, s.com_W, ref.com_vel_W, s.com_vel_W, ref.R_base_W, s.R,
-        ref.w_base_W, s.w_W,
-    )  # fmt: skip
+    xdd_d, wd_d = _accelerations(platform, s, ref)
     legs = np.flatnonzero(stance)
     nf = platform.n_feet
     J_legs = None

@@ -26,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 
 from quadarm.errors import ConfigError, check_range
+from quadarm.model.robot_model import arm_model
 from quadarm.robots.description import RobotDescription
 
 
@@ -96,15 +97,7 @@ class HandIK:
         if desc.n_arm == 0:
             raise ConfigError(f"robot {desc.name!r} has no arm; hand targets need one")
         self.config = config if config is not None else HandIKConfig()
-        full = pin.buildModelFromXML(desc.urdf)  # fixed trunk: frames in B
-        q_full = pin.neutral(full)
-        lock = []
-        for leg in desc.legs:
-            for j in desc.leg_joints[leg]:
-                jid = full.getJointId(j)
-                lock.append(jid)
-                q_full[full.idx_qs[jid]] = desc.home[j]
-        self.model = pin.buildReducedModel(full, lock, q_full)
+        self.model = arm_model(desc)  # fixed trunk: frames in B
         self.data = self.model.createData()
         m = self.model
         self._q_idx = np.array([m.idx_qs[m.getJointId(j)] for j in desc.arm_joints])

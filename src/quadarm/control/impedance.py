@@ -72,6 +72,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from quadarm.control.tde import TdeConfig, TimeDelayController
 from quadarm.errors import ConfigError, check_positive, check_range
+from quadarm.model.robot_model import arm_model
 from quadarm.robots.description import RobotDescription
 
 FloatArray = NDArray[np.float64]
@@ -167,16 +168,7 @@ class ArmKinematics:
     @classmethod
     def from_description(cls, desc: RobotDescription) -> ArmKinematics:
         """The arm of ``desc`` with its leg joints locked at home (the root is the trunk)."""
-        full = pin.buildModelFromXML(desc.urdf)
-        q_full = pin.neutral(full)
-        lock = []
-        for leg in desc.legs:
-            for j in desc.leg_joints[leg]:
-                jid = full.getJointId(j)
-                lock.append(jid)
-                q_full[full.idx_qs[jid]] = desc.home[j]
-        model = pin.buildReducedModel(full, lock, q_full)
-        return cls(model, desc.ee_frame, tuple(desc.arm_joints))
+        return cls(arm_model(desc), desc.ee_frame, tuple(desc.arm_joints))
 
     def update(
         self, q: FloatArray, qd: FloatArray

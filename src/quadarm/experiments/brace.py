@@ -47,6 +47,7 @@ from quadarm.experiments.base import Experiment, Log, Setup
 from quadarm.experiments.common import RobotSetup, require_arm
 from quadarm.experiments.paper import CaseResult, PaperCase, PaperSection, PaperVideo
 from quadarm.planning.crawl import min_jerk
+from quadarm.robots.registry import PAPER_ROBOT
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -429,7 +430,7 @@ class Brace(Experiment):
         "optimisation as if it was a fifth leg (Section VII). Not shown in the paper.",
         figures=("brace-LF/fig_brace.png", "brace-LF-none/fig_brace.png"),
         beyond=True,
-        goal_robots=("hyq-hyarm",),
+        goal_robots=(PAPER_ROBOT,),
     )
 
     def build(self, config: BraceConfig) -> Setup:

@@ -33,6 +33,7 @@ from quadarm.experiments.base import Experiment, Log, Setup
 from quadarm.experiments.common import RobotSetup, require_arm
 from quadarm.experiments.paper import CaseResult, PaperCase, PaperSection, PaperVideo
 from quadarm.planning.crawl import min_jerk
+from quadarm.robots.registry import PAPER_ROBOT
 
 if TYPE_CHECKING:
     from quadarm.experiments.loop import LoopStats
@@ -51,7 +52,7 @@ CARRY_TIME_S = 1.5
 WALK_START_S = 3.0
 #: The goals (issue "the arm as a fifth limb"), in the oracle world at 0.10 m/s for 60 s: world
 #: hand position error RMS ≤ 1 cm on the paper's robot, ≤ 1.5 cm on the others; max ≤ 3 cm.
-GOAL_RMS_M = {"hyq-hyarm": 0.010}
+GOAL_RMS_M = {PAPER_ROBOT: 0.010}
 GOAL_RMS_OTHER_M = 0.015
 GOAL_MAX_M = 0.030
 
@@ -295,7 +296,7 @@ class HandHold(Experiment):
             if not r.ok:
                 continue
             m = r.metrics
-            robot = str(m.get("robot", "hyq-hyarm"))
+            robot = str(m.get("robot", PAPER_ROBOT))
             rms_goal = GOAL_RMS_M.get(robot, GOAL_RMS_OTHER_M)
             e = f"hand-hold ({r.case.label})"
             rows += [

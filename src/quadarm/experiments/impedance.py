@@ -40,6 +40,7 @@ from quadarm.errors import ConfigError, check_range
 from quadarm.experiments.base import Experiment, Log, Setup
 from quadarm.experiments.common import RobotSetup, require_arm
 from quadarm.experiments.paper import CaseResult, PaperCase, PaperSection, PaperVideo
+from quadarm.robots.registry import PAPER_ROBOT
 
 if TYPE_CHECKING:
     from quadarm.control.impedance import ImpedanceArmController
@@ -298,7 +299,7 @@ class Impedance(Experiment):
         ),
         folder="impedance",
         beyond=True,
-        goal_robots=("hyq-hyarm",),
+        goal_robots=(PAPER_ROBOT,),
     )
 
     def build(self, config: ImpedanceExperimentConfig) -> Setup:

@@ -26,6 +26,21 @@ MAX_MODEL_PAYLOAD_KG = 20.0
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
+def arm_model(desc: RobotDescription) -> pin.Model:
+    """The arm alone: the URDF with a fixed root at the trunk (frames in the trunk frame B) and
+    every leg joint locked at its home angle (``pinocchio.buildReducedModel``); built once, at
+    setup, by the hand's IK and the impedance controller."""
+    full = pin.buildModelFromXML(desc.urdf)
+    q_full = pin.neutral(full)
+    lock = []
+    for leg in desc.legs:
+        for j in desc.leg_joints[leg]:
+            jid = full.getJointId(j)
+            lock.append(jid)
+            q_full[full.idx_qs[jid]] = desc.home[j]
+    return pin.buildReducedModel(full, lock, q_full)
+
+
 @dataclass(frozen=True)
 class FloatingBaseDynamics:
     """Floating-base decomposition of eqs. (8)–(13), joints in actuated order.

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from quadarm.robots.registry import PAPER_ROBOT
 from quadarm.stress.bisect import Trial
 
 #: A walk passes when it covered at least this fraction of speed × walking time [-].
@@ -45,7 +46,7 @@ RECOVERY_BAND_PRE = 2.0
 class Conditions:
     """What every probe shares: the robot, the world and the seed."""
 
-    robot: str = "hyq-hyarm"
+    robot: str = PAPER_ROBOT
     world: str = "realistic"
     seed: int = 0
 
