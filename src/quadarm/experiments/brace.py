@@ -421,7 +421,8 @@ class Brace(Experiment):
     )
     Config = BraceConfig
     main_metric = "com_shift_m"
-    deprecated_flags: ClassVar[dict[str, str]] = {}
+    #: the names the fifth-limb issue wrote, kept working (a note names the flag to use)
+    deprecated_flags: ClassVar[dict[str, str]] = {"--duration": "duration_s"}
     paper = PaperSection(
         key="brace",
         title="Brace — the hand as a fifth leg, one front leg lifted",

@@ -222,7 +222,11 @@ class HandHold(Experiment):
     )
     Config = HandHoldConfig
     main_metric = "hand_pos_error_rms_m"
-    deprecated_flags: ClassVar[dict[str, str]] = {}
+    #: the names the fifth-limb issue wrote, kept working (a note names the flag to use)
+    deprecated_flags: ClassVar[dict[str, str]] = {
+        "--speed": "speed_mps",
+        "--duration": "duration_s",
+    }
     paper = PaperSection(
         key="H",
         title="Hand-hold — carrying a cup level while walking",

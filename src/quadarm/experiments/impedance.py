@@ -282,7 +282,10 @@ class Impedance(Experiment):
     description = "Beyond the paper: hand impedance (apparent stiffness) and a held contact force."
     Config = ImpedanceExperimentConfig
     main_metric = "stiffness_error_rel"
-    deprecated_flags: ClassVar[dict[str, str]] = {}
+    #: the names the fifth-limb issue wrote, kept working (a note names the flag to use)
+    deprecated_flags: ClassVar[dict[str, str]] = {
+        "--stiffness": "stiffness_n_per_m", "--damping": "damping_ns_per_m", "--force": "force_n",
+    }  # fmt: skip
     paper = PaperSection(
         key="impedance",
         title="Impedance — a compliant hand and a held contact force",
