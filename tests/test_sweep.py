@@ -179,7 +179,7 @@ def test_sweep_matches_single_runs(tmp_path: Path) -> None:
     for i, combo in enumerate(expand(PARAMS)):
         single = scalar_metrics(run_experiment("static-arm", combo, tmp_path / f"single{i}"))
         expected = comparable(single)
-        assert set(WALL_CLOCK_FIELDS) <= set(single)
+        assert set(WALL_CLOCK_FIELDS) - {"task_wall_s"} <= set(single)  # a worker adds it
         assert "com_y_rms_p2p_m" in expected and "seed" in expected
         row = table.rows[i]
         diff = {k: (row.get(k), v) for k, v in expected.items() if not _same(row.get(k), v)}
@@ -192,6 +192,13 @@ def test_sweep_matches_single_runs(tmp_path: Path) -> None:
     assert float(rows[2]["com_y_rms_p2p_m"]) == table.rows[2]["com_y_rms_p2p_m"]
     data = json.loads((table.out_dir / "sweep.json").read_text())
     assert data["n_runs"] == 4 and data["n_errors"] == 0
+    # throughput: 4 runs on 2 workers, their own times inside the study's wall time
+    tp = data["throughput"]
+    assert tp["runs"] == 4 and tp["workers"] == 2
+    assert 0.0 < tp["busy_s"] <= 2 * tp["wall_s"] + 1e-6
+    assert tp["runs_per_minute"] == pytest.approx(240.0 / tp["wall_s"])
+    assert 0.0 < tp["worker_utilisation"] <= 1.0 + 1e-6
+    assert all(r["task_wall_s"] >= r["wall_time_s"] > 0 for r in table.rows)
     assert data["scheduler_address"] == table.scheduler_address
     assert data["rows"][1]["com_y_rms_p2p_m"] == table.rows[1]["com_y_rms_p2p_m"]
     pq = pytest.importorskip("pyarrow.parquet")
@@ -231,6 +238,7 @@ def test_failed_run_does_not_stop_the_sweep(tmp_path: Path, capsys, monkeypatch)
         assert cmd.run() == 1  # some runs failed
     printed = capsys.readouterr().out
     assert "2 runs (1 failed)" in printed and "sweep.parquet" in printed
+    assert "throughput: 2 runs in" in printed and "runs/min" in printed
     rows = list(csv.DictReader((out / "sweep.csv").open()))
     assert rows[0]["run_id"] == first and "ConfigError" in rows[0]["error"]
     assert "seed=7" in rows[0]["error"] and rows[0]["com_y_rms_p2p_m"] == ""

@@ -80,6 +80,8 @@ class SweepCmd:
             f"{len(table.rows)} runs ({table.n_errors} failed) in {table.wall_time_s:.1f} s "
             f"on {len(table.worker_addresses)} workers at {where}"
         )
+        if table.throughput is not None:
+            print(f"throughput: {table.throughput.line()}")
         print(f"results in {table.out_dir}/ (one folder per run)")
         for label, path in table.files.items():
             print(f"  {label:8s} {path}")

@@ -17,6 +17,7 @@ from typing import Any
 from quadarm.errors import ConfigError
 from quadarm.sweep.parsing import expand, run_ids, validate
 from quadarm.sweep.tables import SweepTable, build_table, scalar_metrics, write_table
+from quadarm.throughput import Throughput, busy_time
 
 
 def run_one(experiment: str, config: Any, out_dir: str) -> dict[str, Any]:
@@ -28,15 +29,17 @@ def run_one(experiment: str, config: Any, out_dir: str) -> dict[str, Any]:
     """
     from quadarm.experiments.registry import get_experiment, run_experiment
     from quadarm.experiments.runner import run
+    from quadarm.throughput import TASK_WALL_KEY
 
+    t0 = time.perf_counter()
     try:
         if isinstance(config, dict):
             metrics = run_experiment(experiment, config, Path(out_dir), progress=False)
         else:
             metrics = run(get_experiment(experiment), config, Path(out_dir), progress=False)
     except Exception as exc:
-        return {"error": _error_text(exc)}
-    return scalar_metrics(metrics)
+        return {"error": _error_text(exc), TASK_WALL_KEY: time.perf_counter() - t0}
+    return {**scalar_metrics(metrics), TASK_WALL_KEY: time.perf_counter() - t0}
 
 
 def _error_text(exc: BaseException) -> str:
@@ -99,15 +102,24 @@ def run_sweep(
         address = str(info.get("address", client.scheduler.address))
         worker_addresses = sorted(info.get("workers", {}))
         token = uuid.uuid4().hex[:8]  # task keys unique even on a shared scheduler
+        t_submit = time.perf_counter()
         futures = [
             client.submit(run_one, experiment, c, str(out_dir / rid), key=f"{rid}-{token}")
             for c, rid in zip(configs, ids, strict=True)
         ]
         results = _gather(futures, ids, progress, experiment)
+        t_done = time.perf_counter()
     table = build_table(experiment, params, configs, results, out_dir)
     table.scheduler_address = address
     table.worker_addresses = worker_addresses
     table.wall_time_s = time.perf_counter() - t0
+    table.throughput = Throughput(
+        runs=len(results),
+        workers=max(len(worker_addresses), 1),
+        wall_s=t_done - t_submit,
+        busy_s=busy_time(results),
+        startup_s=t_submit - t0,
+    )
     table.files = write_table(table)
     return table
 

@@ -12,10 +12,11 @@ from typing import Any
 
 from quadarm.errors import UnknownNameError
 from quadarm.sweep.parsing import SCALAR_TYPES, run_ids
+from quadarm.throughput import Throughput
 
 #: Metrics that depend on the machine and the moment, not on the config: left out when a sweep
 #: is compared with single runs.
-WALL_CLOCK_FIELDS: tuple[str, ...] = ("wall_time_s", "realtime_factor", "out_dir")
+WALL_CLOCK_FIELDS: tuple[str, ...] = ("wall_time_s", "realtime_factor", "out_dir", "task_wall_s")
 
 #: Columns every sweep table starts with (then the parameters, then the metrics).
 LEAD_COLUMNS: tuple[str, ...] = ("run_id",)
@@ -60,6 +61,7 @@ class SweepTable:
     worker_addresses: list[str] = field(default_factory=list)
     wall_time_s: float = 0.0
     files: dict[str, Path] = field(default_factory=dict)
+    throughput: Throughput | None = None  # quadarm.throughput; set by run_sweep
 
     @property
     def param_names(self) -> list[str]:
@@ -153,6 +155,7 @@ def write_table(table: SweepTable) -> dict[str, Path]:
             "scheduler_address": table.scheduler_address,
             "workers": table.worker_addresses,
             "wall_time_s": table.wall_time_s,
+            "throughput": None if table.throughput is None else table.throughput.as_dict(),
             "columns": table.columns,
             "rows": table.rows,
         },
