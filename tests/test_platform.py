@@ -111,3 +111,37 @@ def test_stance_ik_targets_follow_the_arm_only_when_compensating(compensate: boo
         assert shift > 1e-3, shift
     else:
         assert shift < 1e-4, shift
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_torque_limit_rows_bound_the_whole_command(fast: bool) -> None:
+    """With ``torque_limits_include_pd`` the QP keeps feed-forward + joint PD of every stance
+    joint within ``torque_limit_ratio`` of its limit. A joint-rate error puts a PD torque of 5 %
+    of the limit on top of the most loaded joint's load; the ratio leaves 2 % headroom above
+    that load, so the feed-forward-only rows (the setting off) let the command exceed it."""
+    from quadarm.control.platform import PlatformConfig, PlatformController
+    from quadarm.control.state import model_state
+
+    plant, robot, _ = build_system(RobotSetup(world="oracle"))
+    meas = plant.measure()
+    s = model_state(robot, meas)
+    ref = StandingReference(robot, meas, ArmTrajectory(home_arm(robot))).ref
+    legs = robot.leg_slice
+    q, qd = meas.q[legs], meas.qd[legs].copy()
+    effort = robot.effort[legs]
+
+    def command(cfg: PlatformConfig, qd_legs: np.ndarray) -> np.ndarray:
+        ctrl = PlatformController(robot, cfg)
+        ctrl.fast_grf = fast
+        ctrl.reset(q)
+        return ctrl.compute(s, ref, q, qd_legs).tau_legs
+
+    free = command(PlatformConfig(torque_limit_ratio=None), qd)
+    j = int(np.argmax(np.abs(free) / effort))
+    ratio = float(abs(free[j]) / effort[j]) + 0.02
+    kd = PlatformConfig().kd_stance
+    qd[j] -= np.sign(free[j]) * 0.05 * effort[j] / kd  # τ_pd,j = −kd q̇_j: +5 % along the load
+    bounded = command(PlatformConfig(torque_limit_ratio=ratio), qd)
+    assert np.all(np.abs(bounded) <= ratio * effort + 1e-6), np.abs(bounded) / effort
+    old = command(PlatformConfig(torque_limit_ratio=ratio, torque_limits_include_pd=False), qd)
+    assert abs(old[j]) / effort[j] > ratio + 0.02, abs(old[j]) / effort[j]

@@ -49,6 +49,12 @@ class PlatformConfig:
             of their limits inside the GRF QP (leaving the rest to the joint PD); ``None``
             disables it (the paper's QP). Beyond the paper: walking with a 5 kg payload the
             unconstrained QP asked up to 2.8× HFE's 150 Nm (measured).
+        torque_limits_include_pd: the torque-limit rows bound the stance legs' whole command,
+            the feed-forward of eq. (7) *plus* this tick's joint-PD torque (computed before the
+            QP: it does not depend on the forces), not the feed-forward alone. Measured reason:
+            walking with 5 kg (realistic world, seed 0, 60 s) the feed-forward stayed within
+            0.9 of the limit but the PD on top took a knee to 1.002 of it (23 ticks).
+            ``False``: the feed-forward alone, as before.
         stance_ik_compensation: the joint PD references of the stance legs are the leg IK of
             the *compensated* trunk pose, the one that puts the CoM (arm and payload included,
             its current offset in the trunk frame) at the desired CoM. Beyond the paper, which
@@ -70,6 +76,7 @@ class PlatformConfig:
     kd_swing: float = 4.0
     leg_gravity: bool = True
     torque_limit_ratio: float | None = 0.9
+    torque_limits_include_pd: bool = True
     stance_ik_compensation: bool = True
     hand: HandContactConfig = field(default_factory=HandContactConfig)
     slip: SlipConfig = field(default_factory=SlipConfig)
@@ -158,21 +165,23 @@ class PlatformController:
             self._hand = hand
             self._legs = np.flatnonzero(stance)
             self._names = tuple(self._leg_names[i] for i in self._legs)
+        # the joint PD does not depend on the forces: computed first, so that the torque-limit
+        # rows can bound the whole command (torque_limits_include_pd)
+        tau_pd, q_des = self._joint_pd(s, ref, stance, feet_ref, q_legs, qd_legs)
+        bias = g_legs + tau_pd if cfg.torque_limits_include_pd else g_legs
         if hand or not self.fast_grf or self.slip is not None:
-            J_legs, blocks = self._leg_blocks(s, g_legs)
+            J_legs, blocks = self._leg_blocks(s, bias)
             if hand:
                 g_arm = g_full[self.arm_v]
                 return self._with_hand(
-                    s, ref, stance, xdd_d, wd_d, g_legs, g_arm, J_legs, q_legs, qd_legs
+                    s, ref, stance, xdd_d, wd_d, g_legs, bias, g_arm, J_legs, tau_pd, q_des
                 )
             grf = cfg.grf if self.slip is None else self.slip.grf  # μ lowered after a slip
             feet = flat_ground_contacts(self._names, s.feet_W[self._legs], grf, J_legs)
             problem = build_grf_qp(feet, s.com_W, s.mass, s.I_G, xdd_d, wd_d, grf, blocks=blocks)
             sol = solve_grf(problem, self._previous)  # fallbacks are counted by the loop
         else:  # the same QP and solution, built in place (grf_fast.py)
-            buf = self.grf.build(
-                stance, s.feet_W, s.com_W, s.mass, s.I_G, xdd_d, wd_d, s.Jc, g_legs
-            )
+            buf = self.grf.build(stance, s.feet_W, s.com_W, s.mass, s.I_G, xdd_d, wd_d, s.Jc, bias)
             sol = self.grf.solve(buf, self._previous)
         self._previous = sol
         forces = np.zeros((self.n_feet, 3))
@@ -180,15 +189,15 @@ class PlatformController:
         if self.slip is not None:  # a loaded stance foot that moves: lower μ (control/slip.py)
             self.slip.update(stance, self.slip.feet_velocities(s.Jc, s.v), forces[:, 2])
         tau_ff = -(s.Jc.T @ forces.ravel())[self.leg_v] + g_legs  # eq. (7) (+ leg weight)
-        tau_pd, q_des = self._joint_pd(s, ref, stance, feet_ref, q_legs, qd_legs)
         # swing legs carry no force: their feed-forward is zero by construction (forces = 0)
         return PlatformOutput(tau_ff + tau_pd, forces, sol, q_des.copy())
 
     def _leg_blocks(
-        self, s: ModelState, g_legs: np.ndarray
+        self, s: ModelState, bias: np.ndarray
     ) -> tuple[np.ndarray | None, tuple[ConstraintBlock, ...]]:
-        """The stance legs' own 3×3 Jacobian blocks and their torque-limit block (reference
-        path; none without ``torque_limit_ratio``)."""
+        """The stance legs' own 3×3 Jacobian blocks and their torque-limit block about the
+        torque ``bias`` the forces add to (reference path; none without
+        ``torque_limit_ratio``)."""
         cfg = self.config
         if cfg.torque_limit_ratio is None:
             return None, ()
@@ -197,7 +206,7 @@ class PlatformController:
         J = s.Jc.reshape(nf, 3, -1)[legs][:, :, self.leg_v].reshape(n, 3, nf, 3)
         J_legs = J[np.arange(n), :, legs, :]  # each leg's own 3×3 block
         tau_max = cfg.torque_limit_ratio * self.effort_legs[legs]
-        return J_legs, (LegTorqueLimits(g_legs.reshape(nf, 3)[legs], tau_max),)
+        return J_legs, (LegTorqueLimits(bias.reshape(nf, 3)[legs], tau_max),)
 
     def _with_hand(
         self,
@@ -207,10 +216,11 @@ class PlatformController:
         xdd_d: np.ndarray,
         wd_d: np.ndarray,
         g_legs: np.ndarray,
+        bias: np.ndarray,
         g_arm: np.ndarray,
         J_legs: np.ndarray | None,
-        q_legs: np.ndarray,
-        qd_legs: np.ndarray,
+        tau_pd: np.ndarray,
+        q_des: np.ndarray,
     ) -> PlatformOutput:
         """:meth:`compute` with the hand as a contact after the stance feet (see
         :mod:`quadarm.control.hand_contact`): eqs. (5)–(6) over feet and hand, eq. (7) for the
@@ -229,8 +239,8 @@ class PlatformController:
         blocks: list[ConstraintBlock] = []
         if cfg.torque_limit_ratio is not None and J_legs is not None:
             tau_max = cfg.torque_limit_ratio * self.effort_legs[legs]
-            g3 = g_legs.reshape(self.n_feet, 3)[legs]
-            blocks.append(LegTorqueLimits(g3, tau_max, J_legs, contacts=range(n)))
+            b3 = bias.reshape(self.n_feet, 3)[legs]
+            blocks.append(LegTorqueLimits(b3, tau_max, J_legs, contacts=range(n)))
         tau_arm_max = hc.torque_limit_ratio * self.effort_arm
         blocks.append(ArmTorqueLimits(g_arm[None], tau_arm_max[None], J_hand[None], (n,)))
         problem = build_grf_qp(frames, s.com_W, s.mass, s.I_G, xdd_d, wd_d, cfg.grf, blocks=blocks)
@@ -240,8 +250,6 @@ class PlatformController:
         forces[stance] = sol.forces[:n]
         f_hand = sol.forces[n].copy()
         tau_ff = -(s.Jc.T @ forces.ravel())[self.leg_v] + g_legs  # eq. (7) (+ leg weight)
-        feet_ref = s.feet_W if ref.feet_W is None else ref.feet_W
-        tau_pd, q_des = self._joint_pd(s, ref, stance, feet_ref, q_legs, qd_legs)
         tau_arm_ff = -(J_hand.T @ f_hand)  # eq. (7)'s analogue for the arm
         return PlatformOutput(tau_ff + tau_pd, forces, sol, q_des.copy(), f_hand, tau_arm_ff)
 

@@ -14,6 +14,15 @@ from typing import Any
 Row = dict[str, Any]
 
 
+#: The walk's torque goal: the QP's torque-limit rows bound the stance legs' whole command.
+TORQUE_ROWS_NOTE = (
+    "met by the controller's construction while its QP is feasible: the GRF QP's torque-limit "
+    "rows bound each stance joint's feed-forward plus joint-PD torque to 0.9 of its limit "
+    "(PlatformConfig.torque_limits_include_pd); a swing leg's PD and a QP fallback are not "
+    "bounded, which is what this row can still catch"
+)
+
+
 #: Experiment B's PD baseline is eq. (17) without the disturbance estimate Ĥ and, like the TDE,
 #: without gravity compensation: its error is mostly the arm's sag under gravity.
 PD_BASELINE_NOTE = (
@@ -202,6 +211,7 @@ def walk_goals(m: dict[str, Any], label: str) -> list[Row]:
             "hips close to limits",
             "≤ 1.0",
             m["max_leg_torque_ratio"] <= 1.0,
+            note=TORQUE_ROWS_NOTE,
         ),
         _row(
             e,
