@@ -37,8 +37,6 @@ def run_campaign(
 ) -> dict[str, Any]:
     """Run the campaign into ``out`` (existing, empty); returns ``stress.json``'s content.
     ``only``: these figures alone (default: all)."""
-    from quadarm.stress.report import write_outputs
-
     c = conditions if conditions is not None else Conditions()
     show = sys.stderr.isatty() if show is None else show
     figures = [f for f in FIGURES if not only or f.name in only]
@@ -68,9 +66,26 @@ def run_campaign(
             progress.update(bar, advance=1, description=f"stress (done: {key})")
             if not show:
                 print(f"  done: {key}", file=sys.stderr, flush=True)
+    return write_campaign(out, results, errors, quick, c, time.perf_counter() - t0, workers)
+
+
+def write_campaign(
+    out: Path,
+    results: dict[str, list[dict[str, Any]]],
+    errors: dict[str, str],
+    quick: bool,
+    c: Conditions,
+    wall_time_s: float,
+    workers: int,
+) -> dict[str, Any]:
+    """The campaign's files from its parts' results: ``stress.json`` (:func:`summarise`, the
+    failed parts under ``errors``, the wall time and the workers), the figures and
+    ``stress.md``; returns ``stress.json``'s content."""
+    from quadarm.stress.report import write_outputs
+
     summary = summarise(results, quick, c)
     summary["errors"] = errors
-    summary["wall_time_s"] = round(time.perf_counter() - t0, 1)
+    summary["wall_time_s"] = round(wall_time_s, 1)
     summary["workers"] = workers
     write_outputs(out, summary)
     (out / "stress.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
@@ -127,4 +142,4 @@ def _part_order(part: str) -> tuple[int, str]:
     return (int(part), "") if part.isdigit() else (0, part)
 
 
-__all__ = ["run_campaign", "summarise"]
+__all__ = ["run_campaign", "summarise", "write_campaign"]
