@@ -42,6 +42,13 @@ class _Refusal(ConfigError):
 
 def read_config(path: Path | str, cls: type[T]) -> T:
     """The ``cls`` instance a TOML file describes (see the module docstring)."""
+    data, where = read_toml(path)
+    return config_from_data(cls, data, where)
+
+
+def read_toml(path: Path | str) -> tuple[dict[str, Any], str]:
+    """A TOML file's tables and the words that start its refusals (``config file 'c.toml'``);
+    a file that is missing, not a file or not TOML is refused in one line."""
     path = Path(path)
     where = f"config file {str(path)!r}"
     if not path.exists():
@@ -52,7 +59,7 @@ def read_config(path: Path | str, cls: type[T]) -> T:
         data = tomllib.loads(path.read_text())
     except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise ConfigError(f"{where} does not parse as TOML: {_short(exc)}") from exc
-    return config_from_data(cls, data, where)
+    return data, where
 
 
 def config_from_data(cls: type[T], data: Mapping[str, Any], where: str = "config") -> T:
@@ -208,4 +215,4 @@ def _tuple(kind: Any, value: Any, key: str, where: str) -> tuple[Any, ...]:
     )
 
 
-__all__ = ["config_from_data", "read_config"]
+__all__ = ["config_from_data", "read_config", "read_toml"]
