@@ -28,9 +28,12 @@ def green_pixels(rgb: np.ndarray) -> int:
 @pytest.fixture(scope="module")
 def small_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A report of one real, shortened case (experiment C, 3 s in the oracle world: ~3 s),
-    assembled by the reproduction's own report writer."""
+    assembled by the reproduction's own report writer, with a stress campaign's section (its
+    files written by the campaign's writer: tests/stress_fixture.py)."""
     from quadarm.report.build import write_report
+    from quadarm.report.stress_section import load_stress
     from quadarm.reproduce import ReproduceConfig, plan, run_task
+    from stress_fixture import write_fake_campaign
 
     out = tmp_path_factory.mktemp("report")
     config = ReproduceConfig(out=out, quick=True, video=False, oracle=False, meshes=False)
@@ -39,7 +42,8 @@ def small_report(tmp_path_factory: pytest.TempPathFactory) -> Path:
     task = replace(task, overrides=(*overrides.items(), ("world", "oracle")))
     results = {task.key: run_task(task)}
     assert "error" not in results[task.key], results
-    write_report(config, [task], results, {}, 1.0)
+    write_fake_campaign(out / "stress")
+    write_report(config, [task], results, {}, 1.0, load_stress(out / "stress", ran_here=False))
     return out
 
 
@@ -67,7 +71,9 @@ def check_report_page(folder: Path) -> None:
 
 
 def test_report_in_chromium(small_report: Path) -> None:
-    check_report_page(small_report)
+    html = (small_report / "report.html").read_text()
+    assert "<h2>Stress campaign</h2>" in html and 'alt="fig_push_standing_max_N.png"' in html
+    check_report_page(small_report)  # the stress section's plots among the figures
 
 
 def test_a_missing_figure_fails_the_check(small_report: Path, tmp_path: Path) -> None:

@@ -6,6 +6,7 @@ end with one line on stderr and exit code 2, never a traceback.
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import os
 import re
@@ -144,12 +145,17 @@ def _parse(args: list[str]) -> Any:
             args=args[1:],
             prog=f"quadarm {args[0]}",
         )
-    return tyro.extras.subcommand_cli_from_dict(
+    cmd: Any = tyro.extras.subcommand_cli_from_dict(
         COMMANDS,  # type: ignore[arg-type]
         args=args,
         prog="quadarm",
         description=DESCRIPTION,
     )
+    if dataclasses.is_dataclass(cmd) and hasattr(cmd, "given"):  # reproduce: flags over --config
+        from quadarm.commands.experiment import given_flags
+
+        cmd = dataclasses.replace(cmd, given=given_flags(args[1:]))  # type: ignore[type-var]
+    return cmd
 
 
 def _line(exc: BaseException) -> str:

@@ -8,6 +8,11 @@ the report is assembled: ``report.html`` (self-contained, figures embedded), ``r
 ``metrics.json`` for the whole run, ``figures/`` (PNG and SVG) and each experiment's own
 folder; with ``video``, MP4s of experiment A (with and without optimization side by side), D
 and the experiments beyond the paper in ``videos/``.
+
+With ``stress`` the robustness campaign of ``quadarm stress`` runs too, into ``stress/``, and the
+report gets its section (:mod:`quadarm.report.stress_section`); a campaign already in
+``stress/`` (``quadarm stress --out DIR/stress`` before) is included without rerunning it. With
+a ``setup`` (``--config FILE``, :mod:`quadarm.reproduce_config`) every case runs on it.
 """
 
 from __future__ import annotations
@@ -18,12 +23,16 @@ import time
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from quadarm.errors import check_range
+from quadarm.errors import ConfigError, check_range
 from quadarm.experiments.paper import PaperCase
 from quadarm.experiments.registry import get_experiment
 from quadarm.robots.registry import PAPER_ROBOT
+
+if TYPE_CHECKING:
+    from quadarm.experiments.common import RobotSetup
+    from quadarm.report.stress_section import StressRun
 
 #: The paper's experiments, in the report's order (sections A–D) …
 PAPER_EXPERIMENTS = ("static-arm", "arm-tracking", "payload", "walk")
@@ -33,6 +42,8 @@ BEYOND_EXPERIMENTS = ("hand-hold", "brace", "impedance")
 REPORT_EXPERIMENTS = PAPER_EXPERIMENTS + BEYOND_EXPERIMENTS
 #: … and in the order their cases start: longest first (they share the workers better).
 RUN_ORDER = ("walk", "hand-hold", "brace", "impedance", "static-arm", "arm-tracking", "payload")
+#: The stress campaign's folder in a reproduction.
+STRESS_DIR = "stress"
 
 
 @dataclass(frozen=True)
@@ -58,6 +69,12 @@ class ReproduceConfig:
             5 for the full run, 1 with ``quick``. Figures and videos show seed 0.
         oracle: also run every case once (seed 0) in the oracle world, shown as the report's
             second column (only where ``world`` is realistic).
+        stress: also run the stress campaign (``quadarm stress``, quick with ``quick``) into
+            ``stress/`` and give the report its section; on the paper's robot only (the
+            campaign's). A campaign already in ``stress/`` is included with or without it.
+        setup: the robot setup every case runs with (``--config FILE``; its robot and world
+            are ``robot`` and ``world``); ``None``: the defaults.
+        config_file: the file ``setup`` was read from (for the report).
     """
 
     out: Path
@@ -69,6 +86,9 @@ class ReproduceConfig:
     world: str = "realistic"
     seeds: int | None = None
     oracle: bool = True
+    stress: bool = False
+    setup: RobotSetup | None = None
+    config_file: Path | None = None
 
     def __post_init__(self) -> None:
         if self.seeds is not None:
@@ -80,6 +100,19 @@ class ReproduceConfig:
         from quadarm.experiments.common import default_mount
 
         default_mount(self.robot)  # an unknown robot is refused before anything runs
+        if self.stress and self.robot != PAPER_ROBOT:
+            raise ConfigError(
+                f"--stress with --robot {self.robot}: the stress campaign runs on {PAPER_ROBOT} "
+                f"only (quadarm stress); valid: --robot {PAPER_ROBOT}, or leave --stress out"
+            )
+        if self.setup is not None and (self.setup.robot, self.setup.world) != (
+            self.robot,
+            self.world,
+        ):
+            raise ConfigError(
+                f"setup on {self.setup.robot} in the {self.setup.world} world: the "
+                f"reproduction runs {self.robot} in the {self.world} world"
+            )
 
     @property
     def n_seeds(self) -> int:
@@ -112,6 +145,8 @@ class Task:
         variant: ``""`` for the main world's seed 0 (figures, videos, the cross-robot table),
             ``seedN`` for its other seeds, ``oracle`` for the oracle column; the key then ends
             in ``@variant``.
+        setup: the robot setup the case runs on, its overrides set over it (``--config``);
+            ``None``: the experiment's defaults.
     """
 
     key: str
@@ -122,6 +157,7 @@ class Task:
     case: PaperCase | None = None
     meshes: bool = True
     variant: str = ""
+    setup: RobotSetup | None = None
 
 
 def variant_dir(out: Path, variant: str) -> Path:
@@ -142,7 +178,8 @@ def plan(config: ReproduceConfig) -> list[Task]:
     variants += [(f"seed{s}", config.world, s) for s in range(1, config.n_seeds)]
     if config.with_oracle:
         variants.append(("oracle", "oracle", 0))
-    has_arm = describe(RobotSetup(robot=config.robot)).n_arm > 0
+    setup = config.setup if config.setup is not None else RobotSetup(robot=config.robot)
+    has_arm = describe(setup).n_arm > 0
     names = [n for n in RUN_ORDER if has_arm or not get_experiment(n).needs_arm]
     tasks = []
     for variant, world, seed in variants:
@@ -157,7 +194,7 @@ def plan(config: ReproduceConfig) -> list[Task]:
                              *((("seed", seed),) if seed else ()))  # fmt: skip
                 key = case.key + (f"@{variant}" if variant else "")
                 tasks.append(Task(key, "experiment", name, overrides, base / case.folder, case,
-                                  config.meshes, variant))  # fmt: skip
+                                  config.meshes, variant, config.setup))  # fmt: skip
     if not config.paper_robot:
         return tasks
     samples = 2**16 if config.quick else 2**21
@@ -207,10 +244,10 @@ def run_task(task: Task) -> dict[str, Any]:
     """Run one task (in a worker process); returns its metrics."""
     overrides = dict(task.overrides)
     if task.kind == "experiment":
-        from quadarm.experiments.registry import get_experiment, make_config, with_meshes
+        from quadarm.experiments.registry import get_experiment, with_meshes
         from quadarm.experiments.runner import run
 
-        config = with_meshes(make_config(task.name, overrides), task.meshes)
+        config = with_meshes(case_config(task), task.meshes)
         return run(get_experiment(task.name), config, task.out, progress=False)
     if task.kind == "workspace":
         from quadarm.analysis.workspace import WorkspaceConfig, run_workspace
@@ -230,6 +267,40 @@ def run_task(task: Task) -> dict[str, Any]:
     else:
         frames = log_frames(logs[0], meshes=task.meshes)
     return {"frames": write_video(frames, task.out), "path": str(task.out)}
+
+
+def case_config(task: Task) -> Any:
+    """An experiment task's config: its overrides over the experiment's defaults, on the
+    task's setup where it has one (:func:`quadarm.reproduce_config.with_setup`)."""
+    from quadarm.experiments.registry import make_config
+
+    overrides = dict(task.overrides)
+    config = make_config(task.name, overrides)
+    if task.setup is None:
+        return config
+    from quadarm.reproduce_config import with_setup
+
+    return with_setup(config, task.setup, overrides)
+
+
+def existing_campaign(out: Path) -> bool:
+    """Whether ``out`` holds a finished stress campaign (``stress/stress.json``)."""
+    return (out / STRESS_DIR / "stress.json").is_file()
+
+
+def run_stress(config: ReproduceConfig, show: bool) -> StressRun:
+    """Run the stress campaign into ``stress/`` (quick with ``quick``, ``workers`` processes);
+    a campaign that raises is returned with its error (its goals then count as not met)."""
+    from quadarm.report.stress_section import load_stress
+    from quadarm.stress import campaign
+
+    folder = config.out / STRESS_DIR
+    folder.mkdir(exist_ok=True)
+    try:
+        campaign.run_campaign(folder, quick=config.quick, workers=config.workers, show=show)
+    except Exception as exc:  # reported in the report and the exit code, as a failed case is
+        return load_stress(folder, ran_here=True, error=f"{type(exc).__name__}: {exc}")
+    return load_stress(folder, ran_here=True)
 
 
 def _pool(workers: int) -> ProcessPoolExecutor:
@@ -261,17 +332,24 @@ def _run_all(tasks: list[Task], workers: int, label: str, show: bool) -> dict[st
 def reproduce(config: ReproduceConfig, show_progress: bool | None = None) -> dict[str, Any]:
     """Run everything and write the report; returns the whole run's metrics."""
     from quadarm.report.build import write_report
+    from quadarm.report.stress_section import load_stress
 
     show = sys.stderr.isatty() if show_progress is None else show_progress
     out = config.out
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    existing = existing_campaign(out)  # before anything is written: a campaign run earlier
     tasks = plan(config)
     results = _run_all(tasks, config.workers, "experiments", show)
     videos: dict[str, Any] = {}
     if config.video:
         (out / "videos").mkdir(exist_ok=True)
         videos = _run_all(video_plan(config, tasks), config.workers, "videos", show)
+    stress = None
+    if existing:
+        stress = load_stress(out / STRESS_DIR, ran_here=False)
+    elif config.stress:
+        stress = run_stress(config, show)
     wall = time.perf_counter() - t0
-    summary = write_report(config, tasks, results, videos, wall)
+    summary = write_report(config, tasks, results, videos, wall, stress)
     return summary

@@ -15,7 +15,7 @@ from typing import Any
 from quadarm.experiments.paper import CaseResult, PaperSection
 from quadarm.experiments.registry import get_experiment
 from quadarm.io.results import write_metrics
-from quadarm.report import goals
+from quadarm.report import goals, stress_section
 from quadarm.report.variants import annotate, mean_results, split_results
 from quadarm.robots.registry import PAPER_ROBOT
 
@@ -125,7 +125,9 @@ def _failed_row(section: str, key: str, result: dict[str, Any]) -> dict[str, Any
     )  # fmt: skip
 
 
-def write_report(config, tasks, results, videos, wall_time_s: float) -> dict[str, Any]:  # type: ignore[no-untyped-def]
+def write_report(config, tasks, results, videos, wall_time_s: float, stress=None) -> dict[str, Any]:  # type: ignore[no-untyped-def]
+    """report.html, report.md and metrics.json of a reproduction; ``stress``: a stress campaign
+    (:class:`~quadarm.report.stress_section.StressRun`) for the report's section."""
     out: Path = config.out
     errors = {k: v["error"] for k, v in results.items() if not _ok(v)}
     tables: dict[str, Any] = {}
@@ -151,10 +153,18 @@ def write_report(config, tasks, results, videos, wall_time_s: float) -> dict[str
             if s.table_md is not None:
                 s.table_md = drop_paper_columns(s.table_md)
     rows_goal = [r for s in sections for r in s.rows]
+    if stress is not None:  # the campaign's goals count with the experiments'
+        rows_goal += stress_section.goal_rows(stress)
+        if stress.error is not None:
+            errors["stress"] = stress.error
+        for name, failed in stress.part_errors().items():
+            errors[f"stress: {name}"] = "; ".join(failed)
 
     tops = sorted({out / t.out.relative_to(out).parts[0] for t in tasks})
     nested = sorted({t.out for t in tasks} - set(tops))
     figures = copy_figures([*tops, *nested], out / "figures")
+    if stress is not None:  # its plots beside the experiments' (stress_fig_<figure>.png)
+        figures += copy_figures([stress.folder], out / "figures")
 
     summary = {
         "robot": robot,
@@ -172,12 +182,23 @@ def write_report(config, tasks, results, videos, wall_time_s: float) -> dict[str
         "errors": errors,
         "figures": [str(p.relative_to(out)) for p in figures],
     }
+    if getattr(config, "config_file", None) is not None:
+        summary["config_file"] = str(config.config_file)
+        summary["setup_differences"] = _setup_differences(config)
+    if stress is not None:
+        summary["stress"] = {
+            "folder": str(stress.folder.relative_to(out)),
+            "ran_here": stress.ran_here,
+            "written_utc": stress.written_utc,
+            "error": stress.error,
+            "figures": stress_section.figure_rows(stress),
+        }
     write_metrics(out / "metrics.json", summary)
     (out / "report.md").write_text(
-        _markdown(config, sections, rows_goal, videos, errors, wall_time_s)
+        _markdown(config, sections, rows_goal, videos, errors, wall_time_s, stress)
     )
     (out / "report.html").write_text(
-        _html(config, sections, rows_goal, videos, errors, wall_time_s)
+        _html(config, sections, rows_goal, videos, errors, wall_time_s, stress)
     )
     return summary
 
@@ -278,6 +299,25 @@ def _world_line(config: Any) -> str:
     return text + "."
 
 
+def _setup_differences(config: Any) -> list[str]:
+    from quadarm.reproduce_config import differences
+
+    return differences(config.setup) if config.setup is not None else []
+
+
+def _setup_line(config: Any) -> str | None:
+    """Where the cases' setup comes from (``--config``), or ``None`` (the defaults)."""
+    path = getattr(config, "config_file", None)
+    if path is None:
+        return None
+    diffs = _setup_differences(config)
+    changed = "; ".join(diffs) if diffs else "none"
+    return (
+        f"every case on the [setup] of {path} (robot {config.setup.robot}, mount "
+        f"{config.setup.mount}); away from the defaults: {changed}"
+    )
+
+
 def _robot_line(config: Any) -> str:
     robot = getattr(config, "robot", PAPER_ROBOT)
     if robot == PAPER_ROBOT:
@@ -288,7 +328,7 @@ def _robot_line(config: Any) -> str:
     )
 
 
-def _markdown(config, sections: list[Section], rows, videos, errors, wall) -> str:  # type: ignore[no-untyped-def]
+def _markdown(config, sections: list[Section], rows, videos, errors, wall, stress=None) -> str:  # type: ignore[no-untyped-def]
     mode = "quick (shortened durations)" if config.quick else "full"
     met = sum(1 for r in rows if r["met"] is True)
     not_met = sum(1 for r in rows if r["met"] is False)
@@ -296,6 +336,7 @@ def _markdown(config, sections: list[Section], rows, videos, errors, wall) -> st
         "# quadarm: reproduction of *Towards a Multi-legged Mobile Manipulator*\n\n",
         f"Robot: {_robot_line(config)}\n\n",
         f"World: {_world_line(config)}\n\n",
+        *([f"Setup: {line}.\n\n"] if (line := _setup_line(config)) else []),
         f"Run: {mode}, wall time {wall:.0f} s. Goals: {met} met, {not_met} not met.\n",
     ]
     if errors:
@@ -315,6 +356,8 @@ def _markdown(config, sections: list[Section], rows, videos, errors, wall) -> st
             parts.append("\n" + _goal_table_md(sec.rows))
         for f in sec.info.figures:
             parts.append(f"\n![{f}]({f})\n")
+    if stress is not None:
+        parts.append(stress_section.markdown(stress))
     if videos:
         parts.append("\n## Videos\n")
         for k, v in videos.items():
@@ -337,7 +380,7 @@ def _cell(x: Any) -> str:
     return html.escape(str(x))
 
 
-def _html(config, sections: list[Section], rows, videos, errors, wall) -> str:  # type: ignore[no-untyped-def]
+def _html(config, sections: list[Section], rows, videos, errors, wall, stress=None) -> str:  # type: ignore[no-untyped-def]
     out: Path = config.out
     mode = "quick (shortened durations)" if config.quick else "full"
     met = sum(1 for r in rows if r["met"] is True)
@@ -346,6 +389,7 @@ def _html(config, sections: list[Section], rows, videos, errors, wall) -> str:  
         "<h1>quadarm: reproduction of <em>Towards a Multi-legged Mobile Manipulator</em></h1>",
         f"<p>Robot: {html.escape(_robot_line(config))}</p>",
         f"<p>World: {html.escape(_world_line(config))}</p>",
+        *([f"<p>Setup: {html.escape(line)}.</p>"] if (line := _setup_line(config)) else []),
         f"<p>Run: {mode}; wall time {wall:.0f} s. Goals: <b>{met} met</b>, "
         f"<b>{not_met} not met</b>.</p>",
     ]
@@ -386,6 +430,8 @@ def _html(config, sections: list[Section], rows, videos, errors, wall) -> str:  
             body.append("</table>")
             body += [f"<p class=note>† {html.escape(n)}</p>" for n in _notes(sec)]
         body.append('<div class="figs">' + "".join(_img(out / f) for f in info.figures) + "</div>")
+    if stress is not None:
+        body.append(stress_section.html_section(stress, _img, out))
     if videos:
         body.append("<h2>Videos</h2><ul>")
         for k, v in videos.items():
