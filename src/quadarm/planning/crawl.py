@@ -16,6 +16,20 @@ foot touching the ground early (measured foot height within ``touchdown_threshol
 ground after mid-swing while the plan still has it in the air) becomes a stance foot at once;
 one still in the air at the end of its swing keeps descending (up to ``max_late_s``) while the
 schedule waits.
+
+Terrain (``follow_terrain``, on by default): the ground is estimated as the plane
+``z = h + g_x x + g_y y`` fitted (least squares) to the four measured feet each time the CoM
+shift of a pair begins and after every touchdown — the feet are the only terrain sensor the
+robot has. Footholds are planned on that plane, a swing foot touches down where the plane puts
+the ground under it (ground higher than predicted — the first step onto a slope — holds the foot
+above its reference until the late-touchdown rule ends the swing), stance feet keep the height
+they landed at, the CoM keeps its initial height above the plane under it and the trunk turns to
+the plane's pitch and roll. Height and attitude follow the plane's changes through a critically
+damped second-order filter of ``terrain_filter_s``, so a new fit moves the references and their
+rates continuously; the height's ramp while the CoM walks up a plane is fed forward (no lag). On
+flat ground the plane is the floor, to the millimetre the feet are measured to; with
+``follow_terrain`` off the planner assumes the flat floor at the initial feet's height, as the
+first release did.
 """
 
 from __future__ import annotations
@@ -47,6 +61,11 @@ class CrawlConfig:
         max_late_s: longest wait for a late touchdown [s].
         start_s: standing time before the first shift [s].
         sequence: swing order (left pair, then right pair).
+        follow_terrain: estimate the ground plane from the feet and walk on it (module
+            docstring); off: the flat floor of the initial feet.
+        terrain_filter_s: time constant of the CoM height and trunk attitude following a new
+            plane (both poles of a critically damped filter) [s].
+        max_terrain_deg: steepest plane the fit accepts (a steeper fit is clipped) [deg].
     """
 
     speed_mps: float = 0.12
@@ -59,6 +78,9 @@ class CrawlConfig:
     max_late_s: float = 0.3
     start_s: float = 1.0
     sequence: tuple[str, str, str, str] = ("LH", "LF", "RH", "RF")
+    follow_terrain: bool = True
+    terrain_filter_s: float = 0.2
+    max_terrain_deg: float = 30.0
 
     def __post_init__(self) -> None:
         check_range("speed_mps (--speed-mps)", self.speed_mps, 0.01, 0.5, "m/s")
@@ -68,6 +90,8 @@ class CrawlConfig:
         check_range("clearance_m", self.clearance_m, 0.01, 0.2, "m")
         check_range("margin_m", self.margin_m, 0.0, 0.15, "m")
         check_range("start_s", self.start_s, 0.0, 60.0, "s")
+        check_range("terrain_filter_s", self.terrain_filter_s, 0.01, 5.0, "s")
+        check_range("max_terrain_deg", self.max_terrain_deg, 0.0, 45.0, "deg")
         if sorted(self.sequence) != sorted(LEG_INDEX) or {
             self.sequence[0][0],
             self.sequence[1][0],
@@ -124,6 +148,55 @@ def _rz(yaw: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
+def attitude(yaw: float, pitch: float, roll: float) -> np.ndarray:
+    """Rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` (trunk to world)."""
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    cr, sr = np.cos(roll), np.sin(roll)
+    return np.array([
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ])  # fmt: skip
+
+
+class GroundPlane:
+    """The ground as the plane ``z = h + g · (x, y)`` (world frame, foot-centre heights).
+
+    Args:
+        height: the initial plane's height ``h`` (level: ``g = 0``) [m].
+        max_deg: steepest plane accepted; a steeper fit keeps its direction, clipped [deg].
+    """
+
+    def __init__(self, height: float, max_deg: float = 30.0) -> None:
+        self.h = float(height)
+        self.g = np.zeros(2)
+        self.max_gradient = float(np.tan(np.radians(max_deg)))
+        self.fits = 0
+
+    def fit(self, points_W: np.ndarray) -> None:
+        """Least-squares plane through ``points_W`` (n ≥ 3, 3): it passes through their
+        centroid; its gradient is clipped to :attr:`max_gradient`."""
+        pts = np.asarray(points_W, dtype=float)
+        centre = pts.mean(axis=0)
+        d = pts - centre
+        g, *_ = np.linalg.lstsq(d[:, :2], d[:, 2], rcond=None)
+        norm = float(np.hypot(g[0], g[1]))
+        if norm > self.max_gradient:
+            g = g * (self.max_gradient / norm)
+        self.g = g
+        self.h = float(centre[2] - g @ centre[:2])
+        self.fits += 1
+
+    def height(self, xy: np.ndarray) -> float:
+        """The plane's height at the horizontal point ``xy`` [m]."""
+        return self.h + float(self.g[0] * xy[0] + self.g[1] * xy[1])
+
+    def slope_deg(self) -> float:
+        """The plane's inclination [deg]."""
+        return float(np.degrees(np.arctan(np.hypot(self.g[0], self.g[1]))))
+
+
 @dataclass
 class _Phase:
     kind: str  # "stand" | "shift" | "swing"
@@ -138,7 +211,7 @@ class CrawlPlanner:
 
     Args:
         config: gait parameters.
-        com_W: initial whole-body CoM [m]; its height is held.
+        com_W: initial whole-body CoM [m]; its height above the ground (plane) is held.
         feet_W: initial foot positions (4, 3), legs LF RF LH RH [m].
         yaw: initial trunk yaw [rad].
         foot_radius: foot sphere radius [m] (foot centres touch the ground at this height).
@@ -177,6 +250,14 @@ class CrawlPlanner:
         self._phases = self._schedule()
         self._phase = _Phase("stand", config.start_s)
         self._walk_t = 0.0  # time since walking started [s] (drives the heading)
+        # terrain (follow_terrain): the plane, the CoM's height above it, the filtered attitude
+        self.ground = GroundPlane(foot_radius, config.max_terrain_deg)
+        self._com_height = float(self.com[2] - foot_radius)
+        # filtered CoM height, pitch, roll (rows) and their rates
+        self._filt = np.array([[self.com[2], 0.0], [0.0, 0.0], [0.0, 0.0]])
+        self._meas = self.feet.copy()  # the latest measured feet
+        self._pending: list[int] = []  # legs of the current pair not yet landed
+        self.terrain_log: list[tuple[float, float, float]] = []  # (t, h, slope°) per fit
 
     # ---------------------------------------------------------------- schedule
     def _schedule(self) -> Iterator[_Phase]:
@@ -208,9 +289,15 @@ class CrawlPlanner:
         self._pairs_planned += 1
         centre = self._planned.mean(axis=0)
         R = _rz(dyaw / 2)
+        follow = c.follow_terrain
+        if follow:
+            self._fit_ground()
         for leg in legs:
             self._planned[leg] = centre + R @ (self._planned[leg] - centre) + length * h
-            self._planned[leg, 2] = self.ground_z
+            self._planned[leg, 2] = (
+                self.ground.height(self._planned[leg, :2]) if follow else self.ground_z
+            )
+        self._pending = list(legs)
         planned = self.feet.copy()
         planned[list(legs)] = self._planned[list(legs)]
         self._footholds = planned
@@ -240,10 +327,39 @@ class CrawlPlanner:
     def _touchdown(self, t: float, leg: int, p_meas: np.ndarray) -> None:
         self.stance[leg] = True
         self.feet[leg] = p_meas
-        self.feet[leg, 2] = self.ground_z
         self.swing_vel[leg] = 0.0
         self.steps += 1
+        if leg in self._pending:
+            self._pending.remove(leg)
+        if self.config.follow_terrain:  # the landed foot tells the plane; re-plan the next
+            self._fit_ground(t)
+            for other in self._pending:
+                z = self.ground.height(self._planned[other, :2])
+                self._planned[other, 2] = self._footholds[other, 2] = z
+        else:
+            self.feet[leg, 2] = self.ground_z
         self.touchdowns.append((t, leg, self.feet[leg].copy()))
+
+    def _follow(
+        self, i: int, target: float, dt: float, target_rate: float = 0.0
+    ) -> tuple[float, float]:
+        """One tick of the critically damped second-order filter (both poles at
+        ``−1/terrain_filter_s``) taking row ``i`` of the filtered height/pitch/roll to
+        ``target`` moving at ``target_rate``: value and rate stay continuous when a new plane
+        moves the target, and a target moving steadily (the CoM walking up a plane) is
+        followed without lag."""
+        w = 1.0 / self.config.terrain_filter_s
+        x, v = self._filt[i]
+        v += (w * w * (target - x) + 2.0 * w * (target_rate - v)) * dt
+        x += v * dt
+        self._filt[i] = x, v
+        return float(x), float(v)
+
+    def _fit_ground(self, t: float | None = None) -> None:
+        """Fit :attr:`ground` to the latest measured feet."""
+        self.ground.fit(self._meas)
+        when = self._phase.t0 if t is None else t
+        self.terrain_log.append((when, self.ground.h, self.ground.slope_deg()))
 
     # ---------------------------------------------------------------- per tick
     def reference(self, t: float, feet_meas_W: np.ndarray, dt: float) -> Reference:
@@ -251,6 +367,9 @@ class CrawlPlanner:
         c = self.config
         ph = self._phase
         elapsed = t - ph.t0
+        follow = c.follow_terrain
+        if follow:
+            self._meas = feet_meas_W
         if ph.kind != "stand":
             self._walk_t += dt
         if ph.kind == "shift":
@@ -259,6 +378,10 @@ class CrawlPlanner:
             self.com_vel = (self._shift_to - self._shift_from) * ds / ph.duration
         else:
             self.com_vel = np.zeros(3)
+        if follow:  # height above the plane under the CoM, through the filter
+            target = self.ground.height(self.com[:2]) + self._com_height
+            rate = float(self.ground.g @ self.com_vel[:2])  # the target moves with the CoM
+            self.com[2], self.com_vel[2] = self._follow(0, target, dt, rate)
         if ph.kind == "swing":
             leg = ph.leg
             tau = elapsed / ph.duration
@@ -272,8 +395,13 @@ class CrawlPlanner:
                 v = np.array([0.0, 0.0, -0.1])
             self.swing_feet[leg] = p
             self.swing_vel[leg] = v
-            contact = feet_meas_W[leg, 2] - self.ground_z <= c.touchdown_threshold_m
-            planned_air = p[2] - self.ground_z > 2 * c.touchdown_threshold_m
+            foot = feet_meas_W[leg]
+            if follow:
+                ground, ground_ref = self.ground.height(foot[:2]), self.ground.height(p[:2])
+            else:
+                ground = ground_ref = self.ground_z
+            contact = foot[2] - ground <= c.touchdown_threshold_m
+            planned_air = p[2] - ground_ref > 2 * c.touchdown_threshold_m
             early = tau > 0.5 and contact and planned_air  # touched while the plan is in the air
             on_time = tau >= 1.0 and (contact or ph.late >= c.max_late_s)
             if early or on_time:
@@ -284,12 +412,24 @@ class CrawlPlanner:
         feet_ref = np.where(self.stance[:, None], self.feet, self.swing_feet)
         vel_ref = np.where(self.stance[:, None], 0.0, self.swing_vel)
         yaw = self._heading()
+        yaw_rate = c.yaw_rate_rps if ph.kind != "stand" else 0.0
         arm_q, arm_qd, arm_qdd = self.arm(t)
+        if follow:  # the trunk turned to the plane's pitch and roll along the heading
+            cy, sy = np.cos(yaw), np.sin(yaw)
+            g = self.ground.g
+            pitch, pitch_rate = self._follow(1, -np.arctan(g[0] * cy + g[1] * sy), dt)
+            roll, roll_rate = self._follow(2, np.arctan(-g[0] * sy + g[1] * cy), dt)
+            R_ref = attitude(yaw, pitch, roll)
+            w_ref = np.array([cy * roll_rate - sy * pitch_rate,
+                              sy * roll_rate + cy * pitch_rate, yaw_rate])  # fmt: skip
+        else:
+            R_ref = _rz(yaw)
+            w_ref = np.array([0.0, 0.0, yaw_rate])
         return Reference(
             com_W=self.com.copy(),
             com_vel_W=self.com_vel.copy(),
-            R_base_W=_rz(yaw),
-            w_base_W=np.array([0.0, 0.0, c.yaw_rate_rps if ph.kind != "stand" else 0.0]),
+            R_base_W=R_ref,
+            w_base_W=w_ref,
             arm_q=arm_q,
             arm_qd=arm_qd,
             arm_qdd=arm_qdd,

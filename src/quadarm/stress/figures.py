@@ -158,10 +158,10 @@ FIGURES: tuple[Figure, ...] = (
            Search(0.9, 0.1, 0.025, 30.0, known=False), Search(0.9, 0.1, 0.2, 8.0), ("<=", 0.45)),
     Figure("slope_walk_max_deg", "deg",
            "steepest slope walked up (it starts 0.6 m ahead of the trunk)", "bisect",
-           Search(0.0, 30.0, 1.0, 30.0), Search(0.0, 20.0, 10.0, 15.0), (">=", 10.0)),
+           Search(0.0, 30.0, 1.0, 30.0), Search(0.0, 20.0, 10.0, 20.0), (">=", 10.0)),
     Figure("step_height_max_m", "m",
            "highest single step walked up (0.6 m ahead of the trunk)", "bisect",
-           Search(0.0, 0.3, 0.01, 30.0), Search(0.0, 0.2, 0.1, 15.0)),
+           Search(0.0, 0.3, 0.01, 30.0), Search(0.0, 0.2, 0.1, 20.0)),
     Figure("payload_drop_recovery_s", "s",
            "time from dropping experiment C's 5 kg payload (3 s after it was attached) until "
            "the horizontal CoM error stays within max(1 cm, 2 × its value before the drop)",
