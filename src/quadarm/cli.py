@@ -70,9 +70,16 @@ class UsageError(QuadarmError):
     """The argument parser refused the command line (an unknown flag, a value of the wrong type)."""
 
 
+def _rule(row: str) -> bool:
+    """A row of the box that only separates (``───``, or ``---`` where the output is ASCII)."""
+    return set(row) <= {"─", "-", " "}
+
+
 def one_line(parser_text: str) -> str:
     """The argument parser's error box reduced to one line: what was wrong and, for a value of
-    the wrong type, the flag's valid form (``--seed INT``)."""
+    the wrong type, the flag's valid form (``--seed INT``), for an unknown command the valid
+    ones. The box is drawn with ``─`` and ``│``, or, where stdout's encoding is not ``utf-8``
+    (an ASCII terminal), as a title over rules of ``-``."""
     rows = []
     for raw in _ANSI.sub("", parser_text).splitlines():
         row = raw.strip().strip(_BOX).strip()
@@ -81,12 +88,22 @@ def one_line(parser_text: str) -> str:
     title = ""
     if rows and rows[0].startswith("─"):
         title = rows.pop(0).strip("─ ")
+    elif len(rows) > 1 and _rule(rows[1]):  # the ASCII box: its title, then a rule
+        title = rows.pop(0)
+        rows.pop(0)
     message: list[str] = []
     valid = ""
     for i, row in enumerate(rows):
-        if set(row) <= {"─", " "}:
+        if _rule(row):
             if i + 2 < len(rows) and rows[i + 1] == "Argument helptext:":
                 valid = rows[i + 2]
+            elif i + 1 < len(rows) and rows[i + 1].startswith("Available subcommands:"):
+                block = []
+                for more in rows[i + 1 :]:
+                    if _rule(more):
+                        break
+                    block.append(more)
+                valid = " ".join(block).removeprefix("Available subcommands:").strip()
             break
         message.append(row)
     text = " ".join(message) or title or "the command line does not parse"
