@@ -84,6 +84,8 @@ class SensitivityConfig:
         check_range("duration_s (--duration-s)", self.duration_s, 4.0, 600.0, "s")
         check_range("joint_samples (--joint-samples)", self.joint_samples, 2, 1000)
         check_range("pose_samples (--pose-samples)", self.pose_samples, 0, 1_000_000)
+        if describe(RobotSetup(robot=self.robot)).n_arm == 0:  # an unknown robot refused too
+            raise ConfigError(f"robot {self.robot!r} has no arm; the analysis swings SAA")
 
 
 def experiment_pose(desc: RobotDescription, amplitude_rad: float) -> np.ndarray:
@@ -274,8 +276,6 @@ def analyze(config: SensitivityConfig) -> dict[str, Any]:
     held joint at each end of its range) and against each held joint (at the pose's centre),
     plus closed-loop values at ``config.closed_loop`` centres."""
     desc = describe(RobotSetup(robot=config.robot))
-    if desc.n_arm == 0:
-        raise ConfigError(f"robot {config.robot!r} has no arm; the analysis swings SAA")
     a = config.amplitude_rad
     rigid = RigidTrunk(desc)
     pose = experiment_pose(desc, a)

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
+
+if TYPE_CHECKING:
+    from quadarm.reproduce import ReproduceConfig
 
 
 @dataclass(frozen=True)
@@ -44,20 +47,15 @@ class ReproduceCmd:
     def run(self) -> int:
         import time
 
-        from quadarm.experiments.common import default_mount
         from quadarm.io.results import run_dir
-        from quadarm.reproduce import ReproduceConfig, reproduce
+        from quadarm.reproduce import reproduce
 
         if self.robots:
             return self._run_robots()
-        default_mount(self.robot)  # refuse an unknown robot before a folder is made
+        self._config(Path("."), self.robot)  # every value is checked before a folder is made
         out = run_dir("reproduce", self.out, self.overwrite)
         t0 = time.perf_counter()
-        cfg = ReproduceConfig(out=out.resolve(), quick=self.quick, video=self.video,
-                              workers=self.workers, robot=self.robot,
-                              meshes=self.meshes, world=self.world, seeds=self.seeds,
-                              oracle=self.oracle)  # fmt: skip
-        summary = reproduce(cfg)
+        summary = reproduce(self._config(out.resolve(), self.robot))
         print(
             f"goals: {summary['goals_met']} met, {summary['goals_not_met']} not met; "
             f"wall time {time.perf_counter() - t0:.0f} s"
@@ -67,25 +65,29 @@ class ReproduceCmd:
         print(f"report: {out / 'report.html'}")
         return 0 if not summary["errors"] else 1
 
+    def _config(self, out: Path, robot: str) -> ReproduceConfig:
+        """The run's :class:`~quadarm.reproduce.ReproduceConfig` (its values checked) on
+        ``robot`` into ``out``."""
+        from quadarm.reproduce import ReproduceConfig
+
+        return ReproduceConfig(out=out, quick=self.quick, video=self.video, workers=self.workers,
+                               robot=robot, meshes=self.meshes, world=self.world,
+                               seeds=self.seeds, oracle=self.oracle)  # fmt: skip
+
     def _run_robots(self) -> int:
-        from quadarm.experiments.common import default_mount
         from quadarm.io.results import run_dir
-        from quadarm.reproduce import ReproduceConfig, reproduce
+        from quadarm.reproduce import reproduce
         from quadarm.robots.registry import registry_robots
         from quadarm.robots_table import robot_row, write_table
 
         names = registry_robots() if self.robots == "all" else self.robots.split(",")
         for name in names:
-            default_mount(name)  # every name is checked before anything runs
+            self._config(Path("."), name)  # every name and value is checked before anything runs
         out = run_dir("reproduce-robots", self.out, self.overwrite)
         rows = []
         for name in names:
             print(f"robot {name}")
-            cfg = ReproduceConfig(out=(out / name).resolve(), quick=self.quick,
-                                  video=self.video, workers=self.workers, robot=name,
-                                  meshes=self.meshes, world=self.world,
-                                  seeds=self.seeds, oracle=self.oracle)  # fmt: skip
-            rows.append(robot_row(name, reproduce(cfg)))
+            rows.append(robot_row(name, reproduce(self._config((out / name).resolve(), name))))
         table = write_table(rows, out, self.quick)
         print(table.read_text())
         print(f"table: {table}")

@@ -63,6 +63,11 @@ class ViewCmd:
         if self.replay is not None and not self.replay.is_file():
             raise ConfigError(f"--replay {self.replay} does not exist or is not a file")
         overrides = None if self.replay is not None else self._overrides()
+        out = self.out
+        if overrides is not None and out is not None and out.exists():
+            if not out.is_dir() or any(out.iterdir()):  # the run would refuse it: refused now
+                raise ConfigError(f"--out {out} is a file or a folder that is not empty; "
+                                  "give a new folder")  # fmt: skip
 
         from quadarm.viz import viewer
 

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from quadarm.errors import ConfigError
 from quadarm.experiments.paper import CaseResult, PaperCase
 from quadarm.experiments.static_arm import (
     EXPERIMENT as STATIC_ARM,
@@ -33,6 +34,23 @@ class Table2Config:
     freqs_hz: tuple[float, ...] = PAPER_FREQS_HZ
     base: StaticArmConfig = field(default_factory=StaticArmConfig)
 
+    def __post_init__(self) -> None:
+        if not self.freqs_hz:
+            raise ConfigError("freqs_hz (--freqs-hz) is empty; valid: one or more of 0.05 … 2.0 Hz")
+        folders: dict[str, float] = {}
+        for f in self.freqs_hz:
+            folder = case_folder(f, True)
+            if folder in folders:
+                raise ConfigError(
+                    f"freqs_hz (--freqs-hz) {folders[folder]!r} and {f!r} Hz share the case folder "
+                    f"{folder!r}; valid: frequencies distinct to one decimal"
+                )
+            folders[folder] = f
+            try:  # every case's config is checked before a folder is made
+                replace(self.base, freq_hz=f)
+            except ConfigError as exc:
+                raise ConfigError(f"--freqs-hz {f!r}: {exc}") from exc
+
     def cases(self) -> list[tuple[PaperCase, StaticArmConfig]]:
         """Each case and its config, frequency by frequency, with optimization first."""
         return [
@@ -57,9 +75,13 @@ def run(
     from quadarm.experiments.runner import run as run_experiment
     from quadarm.io.results import run_dir, write_metrics
 
+    cases = config.cases()
+    # what only a build checks (body and joint names …) before a folder is made; the cases
+    # differ in their frequency and optimization only
+    STATIC_ARM.build(cases[0][1])
     out_dir = run_dir("table2", out, overwrite)
     results = []
-    for case, cfg in config.cases():
+    for case, cfg in cases:
         metrics = run_experiment(STATIC_ARM, cfg, out_dir / case.folder, progress=progress)
         results.append(CaseResult(case, metrics, out_dir / case.folder))
     table = STATIC_ARM.paper_table(results, out_dir)
