@@ -57,6 +57,8 @@ class TdeStabilityConfig:
 
     def __post_init__(self) -> None:
         check_range("samples (--samples)", self.samples, 1, 10_000_000)
+        if self.seed < 0:  # NumPy's generators take seeds ≥ 0
+            raise ConfigError(f"seed (--seed)={self.seed!r} must be ≥ 0")
         if self.max_payload_kg is not None:
             check_range("max_payload_kg", self.max_payload_kg, 0.0, float("inf"), "kg")
         if not isinstance(self.robot, str) or not self.robot.strip():

@@ -6,7 +6,7 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from quadarm.commands.paths import writable_file
+from quadarm.commands.paths import writing
 
 
 @dataclass(frozen=True)
@@ -36,11 +36,13 @@ class ModelCmd:
         check_range("--payload-kg", self.payload_kg, 0.0, desc.rated_payload_kg, "kg")
         summary = robot_summary(desc, self.payload_kg)
         if self.export_urdf is not None:
-            desc.write_urdf(writable_file(self.export_urdf))
+            with writing("--export-urdf", self.export_urdf) as urdf:
+                desc.write_urdf(urdf)
         if self.export_mjcf is not None:
             from quadarm.sim.export import export_mjcf
 
-            export_mjcf(desc, writable_file(self.export_mjcf), payload_kg=self.payload_kg)
+            with writing("--export-mjcf", self.export_mjcf) as mjcf:
+                export_mjcf(desc, mjcf, payload_kg=self.payload_kg)
         if self.json:
             print(json.dumps(summary, indent=2))
         else:

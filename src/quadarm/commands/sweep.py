@@ -27,7 +27,7 @@ class SweepCmd:
     """a parameter and its values (the experiment's flags without the dashes, e.g.
     freq_hz=0.5,0.6 or robot=hyq-hyarm,b1-z1); every combination of all runs"""
     workers: int = 2
-    """worker processes of the local cluster (one thread each)"""
+    """worker processes of the local cluster (one thread each; 1 … 64)"""
     scheduler: str | None = None
     """address of an existing Dask scheduler (e.g. tcp://HOST:8786) instead of a local
     cluster; its workers need quadarm and a file system shared with --out. A scheduler runs

@@ -57,6 +57,8 @@ class ArmTrackingConfig:
             raise UnknownNameError(
                 f"unknown controller {self.controller!r} (--controller); valid: tde, pd"
             )
+        check_range("motion_start_s (--motion-start-s)", self.motion_start_s, 0.0, 60.0, "s")
+        check_range("settle_s (--settle-s)", self.settle_s, 0.0, 60.0, "s")
         check_range(
             "duration_s (--duration-s)", self.duration_s, self.motion_start_s + self.settle_s + 1,
             3600.0, "s",

@@ -153,10 +153,13 @@ def get_mount(name: str) -> Mount:
 
 
 _MOUNT_KEYS = ("name", "xyz", "rpy", "description")
+#: Largest mount angle [rad], as a robot file's ``[mount]`` takes: a turn and a little more.
+MAX_MOUNT_RPY_RAD = 7.0
 
 
 def _vector(path: Path, key: str, value: object) -> tuple[float, float, float]:
-    """Three finite numbers (a boolean or a string is not a number), or a one-line refusal."""
+    """Three finite numbers (a boolean or a string is not a number; angles within
+    ±:data:`MAX_MOUNT_RPY_RAD`), or a one-line refusal."""
     where = f"mount file {str(path)!r}"
     if not isinstance(value, list) or len(value) != 3:
         unit = "m" if key == "xyz" else "rad"
@@ -166,6 +169,11 @@ def _vector(path: Path, key: str, value: object) -> tuple[float, float, float]:
             raise ConfigError(f"{where}: {key}[{i}]={v!r} is a boolean; valid: a number")
         if not isinstance(v, int | float) or not np.isfinite(v):
             raise ConfigError(f"{where}: {key}[{i}]={v!r} is not a finite number")
+        if key == "rpy" and abs(v) > MAX_MOUNT_RPY_RAD:
+            raise ConfigError(
+                f"{where}: rpy[{i}]={v!r} rad is out of range; valid: "
+                f"-{MAX_MOUNT_RPY_RAD:g} … {MAX_MOUNT_RPY_RAD:g} rad"
+            )
     x, y, z = (float(v) for v in value)
     return (x, y, z)
 

@@ -18,6 +18,9 @@ from quadarm.errors import ConfigError
 from quadarm.sweep.parsing import expand, run_ids, validate
 from quadarm.sweep.tables import SweepTable, build_table, scalar_metrics, write_table
 
+#: Most worker processes of a local cluster (``reproduce`` and ``stress`` take as many).
+MAX_WORKERS = 64
+
 
 def run_one(experiment: str, config: Any, out_dir: str) -> dict[str, Any]:
     """One sweep task (runs on a worker): the experiment's scalar metrics, or ``{"error": …}``.
@@ -62,8 +65,8 @@ def run_sweep(
         params: parameter name → values (strings are converted to the config field's type).
         out: the sweep's folder (default ``runs/sweep-<experiment>-<UTC time>``); run ``i``
             writes into ``out/<run_id(i, combo)>``.
-        workers: worker processes of the local cluster (one thread each); ignored with
-            ``scheduler``.
+        workers: worker processes of the local cluster (one thread each, 1 … 64); ignored
+            with ``scheduler``.
         scheduler: address of an existing Dask scheduler (``tcp://host:8786``) to use instead
             of a local cluster. Its workers need quadarm installed and ``out`` on a file system
             they share with this machine.
@@ -84,8 +87,8 @@ def run_sweep(
 
     combos = expand(params)
     configs = validate(experiment, combos, base)
-    if scheduler is None and workers < 1:
-        raise ConfigError(f"--workers {workers} must be at least 1")
+    if scheduler is None and not 1 <= workers <= MAX_WORKERS:
+        raise ConfigError(f"--workers {workers!r} is out of range; valid: 1 … {MAX_WORKERS}")
     if scheduler is not None:
         from quadarm.sweep.scheduler import check_scheduler
 

@@ -19,14 +19,22 @@ from quadarm.errors import ConfigError
 CONNECT_TIMEOUT_S = 5.0
 #: A Dask handshake is a few dozen bytes; a first frame larger than this is not one.
 _MAX_HANDSHAKE_BYTES = 65536
+#: The protocols Dask's communication layer knows (``distributed.comm.registry.backends``).
+PROTOCOLS = ("tcp", "tls", "ws", "wss", "ucx", "inproc")
 
 
 def host_port(address: str) -> tuple[str, int] | None:
-    """``tcp://host:port`` or ``host:port`` → ``(host, port)``; ``None`` for another protocol
-    (``tls://``, ``ws://`` …: not probed). :class:`ConfigError` for an address without a port."""
+    """``tcp://host:port`` or ``host:port`` → ``(host, port)``; ``None`` for another of Dask's
+    protocols (``tls://``, ``ws://`` …: not probed). :class:`ConfigError` for an address without
+    a port or with a protocol Dask does not know (``http://``: a dashboard's address)."""
     scheme, sep, rest = address.partition("://")
     if not sep:
         scheme, rest = "tcp", address
+    if scheme not in PROTOCOLS:
+        raise ConfigError(
+            f"--scheduler {address!r}: {scheme}:// is not a Dask protocol; valid: "
+            f"tcp://HOST:PORT (or {', '.join(p + '://' for p in PROTOCOLS[1:])})"
+        )
     if scheme != "tcp":
         return None
     host, colon, port = rest.rpartition(":")
