@@ -142,19 +142,23 @@ class ReproduceCmd:
                 "(quadarm stress); valid: --stress without --robots"
             )
         names = registry_robots() if self.robots == "all" else self.robots.split(",")
-        for name in names:
-            default_mount(name)  # every name is checked before anything runs
         _, world, meshes = self._robot_world_meshes(setup)
+
+        def config(name: str, out: Path) -> ReproduceConfig:
+            return ReproduceConfig(out=out, quick=self.quick,
+                                   video=self.video, workers=self.workers, robot=name,
+                                   meshes=meshes, world=world, seeds=self.seeds,
+                                   oracle=self.oracle, setup=self._case_setup(setup, name, world),
+                                   config_file=self.config)  # fmt: skip
+
+        for name in names:  # every name and value is checked before anything runs
+            default_mount(name)
+            config(name, Path("."))
         out = run_dir("reproduce-robots", self.out, self.overwrite)
         rows = []
         for name in names:
             print(f"robot {name}")
-            cfg = ReproduceConfig(out=(out / name).resolve(), quick=self.quick,
-                                  video=self.video, workers=self.workers, robot=name,
-                                  meshes=meshes, world=world, seeds=self.seeds,
-                                  oracle=self.oracle, setup=self._case_setup(setup, name, world),
-                                  config_file=self.config)  # fmt: skip
-            rows.append(robot_row(name, reproduce(cfg)))
+            rows.append(robot_row(name, reproduce(config(name, (out / name).resolve()))))
         table = write_table(rows, out, self.quick)
         print(table.read_text())
         print(f"table: {table}")
