@@ -172,7 +172,6 @@ class GroundPlane:
         self.h = float(height)
         self.g = np.zeros(2)
         self.max_gradient = float(np.tan(np.radians(max_deg)))
-        self.fits = 0
 
     def fit(self, points_W: np.ndarray) -> None:
         """Least-squares plane through ``points_W`` (n ≥ 3, 3): it passes through their
@@ -186,7 +185,6 @@ class GroundPlane:
             g = g * (self.max_gradient / norm)
         self.g = g
         self.h = float(centre[2] - g @ centre[:2])
-        self.fits += 1
 
     def height(self, xy: np.ndarray) -> float:
         """The plane's height at the horizontal point ``xy`` [m]."""
