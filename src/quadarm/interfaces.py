@@ -78,6 +78,8 @@ class Reference:
         stance: which legs (LF RF LH RH) are in stance.
         feet_W: desired foot positions (n_legs, 3) [m]: the stance foot holds, swing targets.
         feet_vel_W: desired foot velocities (n_legs, 3) [m/s].
+        feet_acc_W: desired foot accelerations (n_legs, 3) [m/s²] (swing feet; ``None``: not
+            given, and the platform controller adds no swing inertia feed-forward).
         hand_contact: the hand is a contact of the GRF QP this tick (a fifth limb, see
             :mod:`quadarm.control.hand_contact`); default False (the paper's four feet).
         hand_f_max_N: upper bound of the hand's normal force this tick [N] (a planner ramps it
@@ -94,6 +96,7 @@ class Reference:
     stance: np.ndarray = field(default_factory=lambda: np.ones(4, dtype=bool))
     feet_W: np.ndarray | None = None
     feet_vel_W: np.ndarray | None = None
+    feet_acc_W: np.ndarray | None = None
     hand_contact: bool = False
     hand_f_max_N: float | None = None
 

@@ -62,6 +62,19 @@ class PlatformConfig:
             trunk pose with the CoM offset frozen at the first tick after a reset, so the PD
             targets do not follow the arm's CoM and the PD pulls against the GRF feed-forward
             when the arm moves (see docs/experiment-a.md, the ablation table).
+        swing_feedforward: add the swing legs' inertia times their reference joint
+            accelerations to the swing PD (``M_leg q̈_des``: each leg's 3×3 joint-space mass
+            block at home with the actuators' reflected rotor inertia, computed once; ``q̈_des``
+            from the swing foot's reference acceleration through the IK's leg Jacobian, the
+            ``J̇ q̇`` term left out). Beyond the paper. Measured reason: with the PD alone (HyQ's
+            swing HFE has a damping ratio ≈ 0.2) a swing foot lagged its 0.2 s min-jerk path by
+            4 cm and then overshot it by 5–14 cm (HyQ, ANYmal), landing late by up to 50 ms
+            per step, which slowed the crawl below its command. ``False``: PD only, as before.
+        swing_in_measured_trunk: a swing foot's joint reference is the IK of its world target
+            seen from the measured trunk pose (stance feet: from the desired pose, which is
+            what makes their PD push the trunk to its reference). Beyond the paper. Measured
+            reason: from the desired pose, the trunk's tracking error moved the swing foot's
+            landing point by up to 3 cm (ANYmal). ``False``: every leg from the desired pose.
         hand: limits of the hand as a fifth contact, used on the ticks whose reference sets
             ``hand_contact`` (:mod:`quadarm.control.hand_contact`; beyond the paper).
         slip: slip detection from the stance feet's velocities, lowering the QP's μ online
@@ -78,6 +91,8 @@ class PlatformConfig:
     torque_limit_ratio: float | None = 0.9
     torque_limits_include_pd: bool = True
     stance_ik_compensation: bool = True
+    swing_feedforward: bool = True
+    swing_in_measured_trunk: bool = True
     hand: HandContactConfig = field(default_factory=HandContactConfig)
     slip: SlipConfig = field(default_factory=SlipConfig)
 
@@ -119,6 +134,9 @@ class PlatformController:
         self._stance: np.ndarray | None = None
         self._hand = False  # whether the hand was a contact at the last tick
         self._com_B0: np.ndarray | None = None  # CoM offset at the first tick (uncompensated)
+        #: each leg's joint-space inertia at home (n_legs, 3, 3), reflected rotor inertia
+        #: included: the swing feed-forward's constant mass matrix
+        self.swing_inertia = swing_leg_inertia(robot)
         self.arm_v = robot.v_idx[robot.arm_slice]
         self.effort_arm = robot.effort[robot.arm_slice]
         ratio = self.config.torque_limit_ratio
@@ -273,6 +291,11 @@ class PlatformController:
             com_B = self._com_B0
         p_base_des = ref.com_W - ref.R_base_W @ com_B
         feet_B_des = (feet_ref - p_base_des) @ ref.R_base_W  # rows: R_desᵀ (p − p_base)
+        swing = ~stance
+        if cfg.swing_in_measured_trunk and swing.any():
+            # a swing foot's target is a point in the world: seen from the trunk as it is, so
+            # the trunk's own tracking error does not move the foothold
+            feet_B_des[swing] = (feet_ref[swing] - s.q[:3]) @ s.R
         self._q_des, _ = self.ik.solve(feet_B_des, self._q_des)
         q_des = self._q_des.ravel()
         if ref.feet_vel_W is None or stance.all():
@@ -283,7 +306,31 @@ class PlatformController:
         kp = np.where(np.repeat(stance, 3), cfg.kp_stance, cfg.kp_swing)
         kd = np.where(np.repeat(stance, 3), cfg.kd_stance, cfg.kd_swing)
         tau_pd = kp * (q_des - q_legs) + kd * (qd_des - qd_legs)
+        if cfg.swing_feedforward and ref.feet_acc_W is not None and not stance.all():
+            qdd_des = self.ik.joint_rates(ref.feet_acc_W @ ref.R_base_W)  # J⁻¹ a (no J̇ q̇)
+            qdd_des[stance] = 0.0
+            tau_pd += np.einsum("kij,kj->ki", self.swing_inertia, qdd_des).ravel()
         return tau_pd, q_des
+
+
+def swing_leg_inertia(robot: RobotModel) -> np.ndarray:
+    """Each leg's 3×3 joint-space mass block at the home pose plus the actuators' reflected
+    rotor inertia on its diagonal (n_legs, 3, 3) [kg·m²]: the electric drives' N²·J_rotor and
+    the hydraulic plant's armature (what the plant is built with, docs/actuators.md)."""
+    import pinocchio as pin
+
+    from quadarm.sim.actuators import joint_armature
+    from quadarm.sim.config import PlantConfig
+    from quadarm.sim.scene import joint_drives
+
+    desc = robot.desc
+    data = robot.model.createData()  # not the tick's data: built once, at construction
+    M = pin.crba(robot.model, data, robot.home_q())
+    M = np.triu(M) + np.triu(M, 1).T  # crba fills the upper triangle
+    v = robot.v_idx[robot.leg_slice].reshape(desc.n_legs, 3)
+    arm = joint_armature(joint_drives(desc)[: desc.n_leg_joints], PlantConfig().armature)
+    blocks = np.array([M[np.ix_(row, row)] for row in v])
+    return blocks + np.array([np.diag(a) for a in arm.reshape(desc.n_legs, 3)])
 
 
 @dataclass(frozen=True)

@@ -131,16 +131,19 @@ def min_jerk(tau: float) -> tuple[float, float, float]:
 
 def swing_point(
     p0: np.ndarray, p1: np.ndarray, clearance: float, tau: float, duration: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Swing-foot position and velocity at normalised time τ ∈ [0, 1] of a swing of
-    ``duration`` [s]: min-jerk from p0 to p1 plus the bump ``64 h τ³ (1 − τ)³`` in z."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Swing-foot position, velocity and acceleration at normalised time τ ∈ [0, 1] of a swing
+    of ``duration`` [s]: min-jerk from p0 to p1 plus the bump ``64 h τ³ (1 − τ)³`` in z."""
     t = min(max(tau, 0.0), 1.0)
-    s, ds, _ = min_jerk(t)
+    s, ds, dds = min_jerk(t)
     pos = p0 + (p1 - p0) * s
     vel = (p1 - p0) * ds / duration
-    pos[2] += clearance * 64 * t**3 * (1 - t) ** 3
-    vel[2] += clearance * 64 * (3 * t**2 * (1 - t) ** 3 - 3 * t**3 * (1 - t) ** 2) / duration
-    return pos, vel
+    acc = (p1 - p0) * dds / duration**2
+    u = 1 - t
+    pos[2] += clearance * 64 * t**3 * u**3
+    vel[2] += clearance * 64 * (3 * t**2 * u**3 - 3 * t**3 * u**2) / duration
+    acc[2] += clearance * 64 * (6 * t * u**3 - 18 * t**2 * u**2 + 6 * t**3 * u) / duration**2
+    return pos, vel, acc
 
 
 def _rz(yaw: float) -> np.ndarray:
@@ -242,6 +245,7 @@ class CrawlPlanner:
         self._swing_from = self.feet.copy()
         self.swing_feet = self.feet.copy()
         self.swing_vel = np.zeros((4, 3))
+        self.swing_acc = np.zeros((4, 3))
         self.steps = 0
         self.touchdowns: list[tuple[float, int, np.ndarray]] = []
         self.liftoffs: list[tuple[float, int, np.ndarray, np.ndarray]] = []
@@ -317,7 +321,9 @@ class CrawlPlanner:
             self._plan_pair((ph.leg // 10, ph.leg % 10))
         elif ph.kind == "swing":
             self.stance[ph.leg] = False
-            self._swing_from[ph.leg] = self.feet[ph.leg]
+            self._swing_from[ph.leg] = self._meas[ph.leg]  # where the foot is (it rolls)
+            self.swing_feet[ph.leg] = self._swing_from[ph.leg]  # this tick's target: no stale
+            self.swing_vel[ph.leg] = self.swing_acc[ph.leg] = 0.0  # one from the last swing
             self.liftoffs.append(
                 (t, ph.leg, self.feet[self.stance].copy(), self._footholds[ph.leg].copy())
             )
@@ -326,6 +332,7 @@ class CrawlPlanner:
         self.stance[leg] = True
         self.feet[leg] = p_meas
         self.swing_vel[leg] = 0.0
+        self.swing_acc[leg] = 0.0
         self.steps += 1
         if leg in self._pending:
             self._pending.remove(leg)
@@ -366,8 +373,7 @@ class CrawlPlanner:
         ph = self._phase
         elapsed = t - ph.t0
         follow = c.follow_terrain
-        if follow:
-            self._meas = feet_meas_W
+        self._meas = feet_meas_W
         if ph.kind != "stand":
             self._walk_t += dt
         if ph.kind == "shift":
@@ -383,7 +389,7 @@ class CrawlPlanner:
         if ph.kind == "swing":
             leg = ph.leg
             tau = elapsed / ph.duration
-            p, v = swing_point(
+            p, v, a = swing_point(
                 self._swing_from[leg], self._footholds[leg], c.clearance_m, tau, ph.duration
             )
             if tau >= 1.0:  # late: keep descending slowly while the schedule waits
@@ -391,8 +397,10 @@ class CrawlPlanner:
                 p = self._footholds[leg].copy()
                 p[2] -= 0.1 * ph.late
                 v = np.array([0.0, 0.0, -0.1])
+                a = np.zeros(3)
             self.swing_feet[leg] = p
             self.swing_vel[leg] = v
+            self.swing_acc[leg] = a
             foot = feet_meas_W[leg]
             if follow:
                 ground, ground_ref = self.ground.height(foot[:2]), self.ground.height(p[:2])
@@ -409,6 +417,7 @@ class CrawlPlanner:
             self._next_phase(t)
         feet_ref = np.where(self.stance[:, None], self.feet, self.swing_feet)
         vel_ref = np.where(self.stance[:, None], 0.0, self.swing_vel)
+        acc_ref = np.where(self.stance[:, None], 0.0, self.swing_acc)
         yaw = self._heading()
         yaw_rate = c.yaw_rate_rps if ph.kind != "stand" else 0.0
         arm_q, arm_qd, arm_qdd = self.arm(t)
@@ -434,4 +443,5 @@ class CrawlPlanner:
             stance=self.stance.copy(),
             feet_W=feet_ref,
             feet_vel_W=vel_ref,
+            feet_acc_W=acc_ref,
         )
