@@ -59,6 +59,12 @@ def test_quick_reproduction_report(quick_report: tuple[Path, str]) -> None:
         assert float(np.std(img[..., :3])) > 0.02, png.name
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["quick"] is True and not metrics["errors"]
+    # the experiments' throughput: every run counted, timed by its worker
+    rate = metrics["throughput"]
+    assert rate["runs"] == len(metrics["experiments"]) and rate["workers"] == 2
+    assert 0 < rate["busy_s"] <= rate["workers"] * rate["wall_s"] * 1.05
+    assert rate["runs_per_minute"] == pytest.approx(60 * rate["runs"] / rate["wall_s"])
+    assert f"{rate['runs_per_minute']:.2f} runs/min" in (out / "report.md").read_text()
     # every goal is judged, and only the known ones are not met in the quick run (realistic
     # world, seed 0): the shortened walks average < 0.10 m/s (the first half step weighs more;
     # the full 60 s meets it); the walk with 5 kg in the realistic world (untared estimate while

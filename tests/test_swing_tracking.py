@@ -102,8 +102,8 @@ def test_swing_feedforward_tracks_the_swing() -> None:
     """HyQ: with the swing legs' inertia fed forward and their targets seen from the measured
     trunk, no swing foot leaves its path by more than 2.5 cm and no touchdown waits more than
     10 ms; with the PD alone (the first release) the feet left it by more than 5 cm and landed
-    up to 40 ms late (measured: 1.6 cm and 1 ms against 8.3 cm and 47 ms; the feed-forward alone 2.0 cm and
-    29 ms, the measured trunk alone 8.5 cm and 45 ms)."""
+    up to 40 ms late (measured: 1.6 cm and 1 ms against 8.3 cm and 47 ms; the feed-forward
+    alone 2.0 cm and 29 ms, the measured trunk alone 8.5 cm and 45 ms)."""
     err, late = _walk("hyq-hyarm")
     assert err <= 0.025, f"swing error {err * 1e3:.1f} mm"
     assert late <= 0.010, f"late touchdown {late * 1e3:.0f} ms"

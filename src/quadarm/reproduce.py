@@ -33,6 +33,7 @@ from quadarm.robots.registry import PAPER_ROBOT
 if TYPE_CHECKING:
     from quadarm.experiments.common import RobotSetup
     from quadarm.report.stress_section import StressRun
+    from quadarm.throughput import Throughput
 
 #: The paper's experiments, in the report's order (sections A–D) …
 PAPER_EXPERIMENTS = ("static-arm", "arm-tracking", "payload", "walk")
@@ -241,7 +242,17 @@ def video_plan(config: ReproduceConfig, tasks: list[Task]) -> list[Task]:
 
 
 def run_task(task: Task) -> dict[str, Any]:
-    """Run one task (in a worker process); returns its metrics."""
+    """Run one task (in a worker process); returns its metrics with its own wall time
+    (:data:`~quadarm.throughput.TASK_WALL_KEY`, for the reproduction's throughput)."""
+    from quadarm.throughput import TASK_WALL_KEY
+
+    t0 = time.perf_counter()
+    result = _run_task(task)
+    result[TASK_WALL_KEY] = time.perf_counter() - t0
+    return result
+
+
+def _run_task(task: Task) -> dict[str, Any]:
     overrides = dict(task.overrides)
     if task.kind == "experiment":
         from quadarm.experiments.registry import get_experiment, with_meshes
@@ -307,15 +318,21 @@ def _pool(workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
 
 
-def _run_all(tasks: list[Task], workers: int, label: str, show: bool) -> dict[str, Any]:
+def _run_all(
+    tasks: list[Task], workers: int, label: str, show: bool, clock: dict[str, float] | None = None
+) -> dict[str, Any]:
+    """Run ``tasks`` on ``workers`` processes; ``clock`` gets ``startup_s`` (starting the pool
+    and its first worker) and ``wall_s`` (first submission to last result)."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     results: dict[str, Any] = {}
+    t_start = time.perf_counter()
     with Progress(
         TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
         TimeElapsedColumn(), disable=not show,
     ) as progress, _pool(workers) as pool:  # fmt: skip
         bar = progress.add_task(label, total=len(tasks))
+        t_submit = time.perf_counter()
         futures: dict[Future[dict[str, Any]], Task] = {pool.submit(run_task, t): t for t in tasks}
         for fut in as_completed(futures):
             t = futures[fut]
@@ -326,7 +343,25 @@ def _run_all(tasks: list[Task], workers: int, label: str, show: bool) -> dict[st
             progress.update(bar, advance=1, description=f"{label} (done: {t.key})")
             if not show:
                 print(f"  done: {t.key}", file=sys.stderr, flush=True)
+        t_end = time.perf_counter()
+    if clock is not None:
+        clock["startup_s"] = t_submit - t_start
+        clock["wall_s"] = t_end - t_submit
     return results
+
+
+def throughput(results: dict[str, Any], workers: int, clock: dict[str, float]) -> Throughput:
+    """The experiments' throughput (videos, stress campaign apart): runs per minute and how busy
+    the workers were, from the runs' own wall times (:mod:`quadarm.throughput`)."""
+    from quadarm.throughput import Throughput, busy_time
+
+    return Throughput(
+        runs=len(results),
+        workers=min(workers, max(len(results), 1)),
+        wall_s=clock.get("wall_s", float("nan")),
+        busy_s=busy_time(results.values()),
+        startup_s=clock.get("startup_s", 0.0),
+    )
 
 
 def reproduce(config: ReproduceConfig, show_progress: bool | None = None) -> dict[str, Any]:
@@ -340,7 +375,10 @@ def reproduce(config: ReproduceConfig, show_progress: bool | None = None) -> dic
     t0 = time.perf_counter()
     existing = existing_campaign(out)  # before anything is written: a campaign run earlier
     tasks = plan(config)
-    results = _run_all(tasks, config.workers, "experiments", show)
+    clock: dict[str, float] = {}
+    results = _run_all(tasks, config.workers, "experiments", show, clock)
+    rate = throughput(results, config.workers, clock)
+    print(f"experiments: {rate.line()}", file=sys.stderr, flush=True)
     videos: dict[str, Any] = {}
     if config.video:
         (out / "videos").mkdir(exist_ok=True)
@@ -351,5 +389,5 @@ def reproduce(config: ReproduceConfig, show_progress: bool | None = None) -> dic
     elif config.stress:
         stress = run_stress(config, show)
     wall = time.perf_counter() - t0
-    summary = write_report(config, tasks, results, videos, wall, stress)
+    summary = write_report(config, tasks, results, videos, wall, stress, rate)
     return summary

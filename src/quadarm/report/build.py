@@ -125,9 +125,12 @@ def _failed_row(section: str, key: str, result: dict[str, Any]) -> dict[str, Any
     )  # fmt: skip
 
 
-def write_report(config, tasks, results, videos, wall_time_s: float, stress=None) -> dict[str, Any]:  # type: ignore[no-untyped-def]
+def write_report(  # type: ignore[no-untyped-def]
+    config, tasks, results, videos, wall_time_s: float, stress=None, throughput=None
+) -> dict[str, Any]:
     """report.html, report.md and metrics.json of a reproduction; ``stress``: a stress campaign
-    (:class:`~quadarm.report.stress_section.StressRun`) for the report's section."""
+    (:class:`~quadarm.report.stress_section.StressRun`) for the report's section;
+    ``throughput``: the experiments' :class:`~quadarm.throughput.Throughput`."""
     out: Path = config.out
     errors = {k: v["error"] for k, v in results.items() if not _ok(v)}
     tables: dict[str, Any] = {}
@@ -173,6 +176,7 @@ def write_report(config, tasks, results, videos, wall_time_s: float, stress=None
         "oracle": "oracle" in variants,
         "quick": config.quick,
         "wall_time_s": wall_time_s,
+        **({} if throughput is None else {"throughput": throughput.as_dict()}),
         "experiments": results,
         **tables,
         "goals": rows_goal,
@@ -195,10 +199,10 @@ def write_report(config, tasks, results, videos, wall_time_s: float, stress=None
         }
     write_metrics(out / "metrics.json", summary)
     (out / "report.md").write_text(
-        _markdown(config, sections, rows_goal, videos, errors, wall_time_s, stress)
+        _markdown(config, sections, rows_goal, videos, errors, wall_time_s, stress, throughput)
     )
     (out / "report.html").write_text(
-        _html(config, sections, rows_goal, videos, errors, wall_time_s, stress)
+        _html(config, sections, rows_goal, videos, errors, wall_time_s, stress, throughput)
     )
     return summary
 
@@ -328,7 +332,20 @@ def _robot_line(config: Any) -> str:
     )
 
 
-def _markdown(config, sections: list[Section], rows, videos, errors, wall, stress=None) -> str:  # type: ignore[no-untyped-def]
+def _rate_line(throughput) -> str:  # type: ignore[no-untyped-def]
+    """The experiments' throughput, one sentence (empty without one)."""
+    if throughput is None:
+        return ""
+    return (
+        f" Experiments: {throughput.runs} runs on {throughput.workers} workers in "
+        f"{throughput.wall_s:.0f} s, {throughput.runs_per_minute:.2f} runs/min, workers busy "
+        f"{100 * throughput.worker_utilisation:.0f} % of the time."
+    )
+
+
+def _markdown(  # type: ignore[no-untyped-def]
+    config, sections: list[Section], rows, videos, errors, wall, stress=None, throughput=None
+) -> str:
     mode = "quick (shortened durations)" if config.quick else "full"
     met = sum(1 for r in rows if r["met"] is True)
     not_met = sum(1 for r in rows if r["met"] is False)
@@ -337,7 +354,8 @@ def _markdown(config, sections: list[Section], rows, videos, errors, wall, stres
         f"Robot: {_robot_line(config)}\n\n",
         f"World: {_world_line(config)}\n\n",
         *([f"Setup: {line}.\n\n"] if (line := _setup_line(config)) else []),
-        f"Run: {mode}, wall time {wall:.0f} s. Goals: {met} met, {not_met} not met.\n",
+        f"Run: {mode}, wall time {wall:.0f} s. Goals: {met} met, {not_met} not met."
+        f"{_rate_line(throughput)}\n",
     ]
     if errors:
         parts.append("**Failed:** " + "; ".join(f"{k}: {v}" for k, v in errors.items()) + "\n")
@@ -380,7 +398,9 @@ def _cell(x: Any) -> str:
     return html.escape(str(x))
 
 
-def _html(config, sections: list[Section], rows, videos, errors, wall, stress=None) -> str:  # type: ignore[no-untyped-def]
+def _html(  # type: ignore[no-untyped-def]
+    config, sections: list[Section], rows, videos, errors, wall, stress=None, throughput=None
+) -> str:
     out: Path = config.out
     mode = "quick (shortened durations)" if config.quick else "full"
     met = sum(1 for r in rows if r["met"] is True)
@@ -391,7 +411,7 @@ def _html(config, sections: list[Section], rows, videos, errors, wall, stress=No
         f"<p>World: {html.escape(_world_line(config))}</p>",
         *([f"<p>Setup: {html.escape(line)}.</p>"] if (line := _setup_line(config)) else []),
         f"<p>Run: {mode}; wall time {wall:.0f} s. Goals: <b>{met} met</b>, "
-        f"<b>{not_met} not met</b>.</p>",
+        f"<b>{not_met} not met</b>.{html.escape(_rate_line(throughput))}</p>",
     ]
     if errors:
         body.append("<p class=bad>Failed: " + html.escape(json.dumps(errors)) + "</p>")

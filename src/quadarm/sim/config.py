@@ -186,6 +186,12 @@ class PlantConfig:
             (:class:`SceneBox`; names unique); none by default.
         faults: pushes, per-foot friction, sensor noise, delays and dropouts, a joint's torque
             loss, a payload drop (:mod:`quadarm.sim.faults`; none by default).
+        noslip_iterations: iterations of MuJoCo's noslip solver after the main one (its
+            ``opt.noslip_iterations``), which removes the creep of its soft contacts in the
+            friction directions; 0: off (MuJoCo's default, the first release's plant).
+            Measured: walking with 5 kg (realistic world, seed 0, 30 s) the loaded feet crept
+            2–3 mm/s inside the friction cone, and the base-state estimator, which takes a
+            stance foot as fixed, drifted 3.1 % of the distance; with 10 iterations 0.2 %.
     """
 
     dt: float = 1e-3
@@ -203,9 +209,15 @@ class PlantConfig:
     payload_size_m: float = 0.0
     objects: tuple[SceneBox, ...] = ()
     faults: FaultConfig = field(default_factory=FaultConfig)
+    noslip_iterations: int = 0
 
     def __post_init__(self) -> None:
         check_range("dt", self.dt, 1e-4, 1e-2, "s")
+        n = self.noslip_iterations
+        if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 100:
+            raise ConfigError(
+                f"noslip_iterations={self.noslip_iterations!r}; valid: an integer 0 … 100"
+            )
         check_range("model_error", self.model_error, 0.0, 0.5)
         check_range("payload_size_m", self.payload_size_m, 0.0, 0.5, "m")
         off = np.asarray(self.payload_offset_m, dtype=float)

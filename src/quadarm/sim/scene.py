@@ -50,6 +50,7 @@ def build_spec(desc: RobotDescription, config: PlantConfig) -> mujoco.MjSpec:
     spec.compiler.discardvisual = False  # keep the payload marker (a visual-only geom)
     spec.option.timestep = config.dt
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.noslip_iterations = config.noslip_iterations
 
     trunk = spec.body(desc.trunk_link)
     trunk.add_freejoint(name="root")
