@@ -87,7 +87,7 @@ def test_swing_trajectory_continuity_and_clearance() -> None:
 
 
 def test_early_and_late_touchdown() -> None:
-    cfg = CrawlConfig()
+    cfg = CrawlConfig(blocked_touchdown_m=0.0)  # the height test and the wait alone
     planner = CrawlPlanner(cfg, np.array([0.14, 0.01, 0.55]), FEET, 0.0, R_FOOT, _arm)
     dt = 1e-3
     feet = FEET.copy()
@@ -117,6 +117,42 @@ def test_early_and_late_touchdown() -> None:
         t += dt
         assert t - t_lift < cfg.swing_s + cfg.max_late_s + 0.01
     assert t - t_lift >= cfg.swing_s + cfg.max_late_s - 0.01
+
+
+def test_blocked_foot_touches_down() -> None:
+    """A descending swing foot held above its reference (ground the plane does not predict)
+    lands once it is ``blocked_touchdown_m`` above it, not before (the late rule's wait not
+    needed); its measured position becomes the stance foot."""
+    cfg = CrawlConfig()
+    planner = CrawlPlanner(cfg, np.array([0.14, 0.01, 0.55]), FEET, 0.0, R_FOOT, _arm)
+    dt = 1e-3
+    feet = FEET.copy()
+    feet[:, 2] = R_FOOT
+    t = 0.0
+    while planner.stance.all():
+        planner.reference(t, feet, dt)
+        t += dt
+    leg = int(np.flatnonzero(~planner.stance)[0])
+    t_lift = t
+    held = None
+    swing_z = np.nan  # the last swing reference height
+    while not planner.stance[leg]:
+        ref = planner.reference(t, feet, dt)
+        if not ref.stance[leg]:
+            swing_z = ref.feet_W[leg, 2]
+        tau = (t - t_lift) / cfg.swing_s
+        if held is None and tau > 0.62 and ref.feet_vel_W[leg, 2] < 0:
+            held = ref.feet_W[leg, 2] + 0.01  # the foot stops 1 cm above its path (a step)
+        feet[leg] = ref.feet_W[leg]
+        if held is not None:
+            feet[leg, 2] = max(held, ref.feet_W[leg, 2])
+        t += dt
+        assert t - t_lift < cfg.swing_s, "landed by the late rule, not as blocked"
+    tau = (t - t_lift) / cfg.swing_s
+    assert 0.6 < tau < 1.0
+    foot = planner.feet[leg]
+    assert foot[2] == pytest.approx(held)
+    assert foot[2] - swing_z == pytest.approx(cfg.blocked_touchdown_m, abs=2e-3)
 
 
 def test_bad_gait_parameters() -> None:

@@ -19,7 +19,8 @@ are the config defaults.
   armature — the HyArm's own rule — with each entry then raised to
   at least 0.3 × its joint's smallest inertia where the condition still holds
   (:func:`derived_m_bar`).
-* **Crawl**: the default speed, step length, swing clearance and the support margin scale
+* **Crawl**: the default speed, step length, swing clearance, the blocked-foot touchdown
+  height and the support margin scale
   with ``l / l_HyQ`` (same cycle time and swing duration).
 """
 
@@ -160,6 +161,7 @@ def tuning(desc: RobotDescription, armature: float = 0.01) -> RobotTuning:
             speed_mps=crawl.speed_mps * r,
             step_length_m=crawl.step_length_m * r,
             clearance_m=crawl.clearance_m * r,
+            blocked_touchdown_m=crawl.blocked_touchdown_m * r,
             margin_m=crawl.margin_m * r,
         )
     out = RobotTuning(mass, length, s, r, platform, jpd, TdeConfig(m_bar=m_bar), crawl, height)

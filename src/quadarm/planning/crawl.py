@@ -22,7 +22,8 @@ Terrain (``follow_terrain``, on by default): the ground is estimated as the plan
 shift of a pair begins and after every touchdown — the feet are the only terrain sensor the
 robot has. Footholds are planned on that plane, a swing foot touches down where the plane puts
 the ground under it (ground higher than predicted — the first step onto a slope — holds the foot
-above its reference until the late-touchdown rule ends the swing), stance feet keep the height
+above its reference: when it is held ``blocked_touchdown_m`` above it, or the late-touchdown
+rule ends the swing, it lands), stance feet keep the height
 they landed at, the CoM keeps its initial height above the plane under it and the trunk turns to
 the plane's pitch and roll. Height and attitude follow the plane's changes through a critically
 damped second-order filter of ``terrain_filter_s``, so a new fit moves the references and their
@@ -59,6 +60,13 @@ class CrawlConfig:
         margin_m: distance the CoM target keeps from each support-triangle edge [m].
         touchdown_threshold_m: foot height above ground counted as contact [m].
         max_late_s: longest wait for a late touchdown [s].
+        blocked_touchdown_m: a descending swing foot (after 60 % of its swing) held this far
+            above its reference also touches down [m]: it stands on ground higher than the
+            plane predicts. Measured reason: once the swing legs tracked their path (inertia
+            feed-forward, docs/architecture.md), a foot meeting a 10° slope earlier than
+            planned pushed on into it until the late-touchdown rule, the trunk was pushed back
+            and the robot fell (realistic world, 20 s); with the rule it walked 1.78 m. On flat
+            ground it never fires (HyQ, ANYmal: the same metrics with and without). 0: off.
         start_s: standing time before the first shift [s].
         sequence: swing order (left pair, then right pair).
         follow_terrain: estimate the ground plane from the feet and walk on it (module
@@ -76,6 +84,7 @@ class CrawlConfig:
     margin_m: float = 0.07
     touchdown_threshold_m: float = 0.006
     max_late_s: float = 0.3
+    blocked_touchdown_m: float = 0.02
     start_s: float = 1.0
     sequence: tuple[str, str, str, str] = ("LH", "LF", "RH", "RF")
     follow_terrain: bool = True
@@ -89,6 +98,7 @@ class CrawlConfig:
         check_range("swing_s", self.swing_s, 0.1, 2.0, "s")
         check_range("clearance_m", self.clearance_m, 0.01, 0.2, "m")
         check_range("margin_m", self.margin_m, 0.0, 0.15, "m")
+        check_range("blocked_touchdown_m", self.blocked_touchdown_m, 0.0, 0.2, "m")
         check_range("start_s", self.start_s, 0.0, 60.0, "s")
         check_range("terrain_filter_s", self.terrain_filter_s, 0.01, 5.0, "s")
         check_range("max_terrain_deg", self.max_terrain_deg, 0.0, 45.0, "deg")
@@ -407,6 +417,10 @@ class CrawlPlanner:
             else:
                 ground = ground_ref = self.ground_z
             contact = foot[2] - ground <= c.touchdown_threshold_m
+            if c.blocked_touchdown_m > 0 and tau > 0.6 and v[2] < 0.0:
+                # blocked: held above its descending reference, the foot stands on something
+                # the plane does not predict (the first step onto a slope)
+                contact = contact or foot[2] - p[2] > c.blocked_touchdown_m
             planned_air = p[2] - ground_ref > 2 * c.touchdown_threshold_m
             early = tau > 0.5 and contact and planned_air  # touched while the plan is in the air
             on_time = tau >= 1.0 and (contact or ph.late >= c.max_late_s)
