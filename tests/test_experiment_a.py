@@ -64,12 +64,12 @@ def test_bad_frequency_is_one_line() -> None:
 
 
 def test_bad_frequency_with_the_old_flag() -> None:
-    """The old spelling still works: one deprecation note, then the same one-line error."""
+    """The old spelling still works; refused, its value gives the same one-line error and no
+    deprecation note (the note comes only with a valid config)."""
     res = _static_arm("--freq", "9")
     assert res.returncode == 2
-    note, error = res.stderr.strip().splitlines()
-    assert note == "quadarm: deprecated: --freq, use --freq-hz"
-    assert "--freq-hz" in error and "2.0 Hz" in error
+    assert res.stderr.count("\n") == 1 and "deprecated" not in res.stderr
+    assert "--freq-hz" in res.stderr and "2.0 Hz" in res.stderr
 
 
 def test_the_paper_pose_swings_within_table_i() -> None:

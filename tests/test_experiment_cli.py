@@ -67,19 +67,31 @@ SPELLINGS = [
 
 @pytest.mark.parametrize(("old", "new", "expected"), SPELLINGS, ids=[s[0][0] for s in SPELLINGS])
 def test_old_and_new_flags_give_the_same_config(old, new, expected, capsys) -> None:  # type: ignore[no-untyped-def]
-    from_old, from_new = parse(old).config(), parse(new).config()
+    cmd_old = parse(old)
+    from_old, from_new = cmd_old.config(), parse(new).config()
     assert from_old == from_new == expected
-    err = capsys.readouterr().err
+    assert capsys.readouterr().err == ""  # the notes wait until the config is valid
+    err = "\n".join(cmd_old.notes)
     olds = [a.partition("=")[0] for a in old if a.startswith("--") and a not in new]
     assert err.count("deprecated") == len(olds) > 0
     for flag in olds:
         assert f"deprecated: {flag}, use --" in err
 
 
+def test_an_old_flag_with_a_bad_value_ends_in_one_line(capsys, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """The old flag's note is not printed when its value is refused: one error line, exit 2,
+    nothing written."""
+    out = tmp_path / "run"
+    assert main(["experiment", "walk", "--duration", "-5", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "duration" in err and "valid:" in err and "deprecated" not in err
+    assert not out.exists()
+
+
 def test_a_deprecation_note_once_per_flag(capsys) -> None:  # type: ignore[no-untyped-def]
-    cfg = parse(["static-arm", "--freq", "0.5", "--freq", "0.6"]).config()
-    assert cfg.freq_hz == 0.6
-    assert capsys.readouterr().err.count("deprecated") == 1
+    cmd = parse(["static-arm", "--freq", "0.5", "--freq", "0.6"])
+    assert cmd.config().freq_hz == 0.6
+    assert len(cmd.notes) == 1 and "deprecated" in cmd.notes[0]
 
 
 def _scalar_fields(config_cls: type) -> set[str]:
@@ -101,7 +113,7 @@ def test_every_config_field_has_a_flag(name: str, capsys) -> None:  # type: igno
     expected = _scalar_fields(config_cls) | setup | _scalar_fields(FaultConfig)
     assert set(parameters(config_cls)) == expected
     command = experiment_commands()[name]
-    flags = {"video", "meshes", "out", "overwrite", "config_file", "given"}
+    flags = {"video", "meshes", "out", "overwrite", "config_file", "given", "notes"}
     assert {f.name for f in dataclasses.fields(command)} == expected | flags
     with pytest.raises(SystemExit) as exc:
         main(["experiment", name, "--help"])

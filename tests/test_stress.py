@@ -137,6 +137,29 @@ def test_stress_command_refuses_in_one_line(capsys: pytest.CaptureFixture[str]) 
     assert main(["stress", "--workers", "0"]) == 2
 
 
+def test_a_failed_part_leaves_the_figure_without_a_value() -> None:
+    """Phase 3's search raised: the seven phases that ran (all ≥ 400 N) do not make the goal
+    of ≥ 300 N met — the missing phase may be the weakest."""
+    results = {
+        "push_walking_min_survived_N": [
+            {"part": str(k), "bisection": _bis(400.0)} for k in range(8) if k != 3
+        ],
+        "friction_walk_min": [{"part": "", "bisection": _bis(0.3)}],
+    }
+    errors = {"push_walking_min_survived_N[3]": "RuntimeError: boom"}
+    s = summarise(results, quick=False, c=Conditions(), errors=errors)
+    d = s["details"]["push_walking_min_survived_N"]
+    assert s["push_walking_min_survived_N"] is None and d["goal"]["met"] is False
+    assert d["failed_parts"] == ["3"]
+    assert s["friction_walk_min"] == 0.3 and s["details"]["friction_walk_min"]["goal"]["met"]
+    assert s["details"]["friction_walk_min"]["failed_parts"] == []
+    md = markdown({**s, "errors": errors})
+    assert "| `push_walking_min_survived_N` | not measured: part 3 failed (below) |" in md
+    assert "RuntimeError: boom" in md
+    s_ok = summarise(results, quick=False, c=Conditions())  # without the error: the parts' min
+    assert s_ok["push_walking_min_survived_N"] == 400.0
+
+
 def test_weakest_part_decides_whether_the_figure_is_bounded() -> None:
     results = {
         "push_walking_min_survived_N": [

@@ -97,6 +97,7 @@ class ExperimentCommand:
     meshes: bool
     config_file: Path | None
     given: tuple[str, ...]
+    notes: tuple[str, ...]
 
     def overrides(self) -> dict[str, Any]:
         """The parameters as given: every one (defaults included), or with ``--config`` only
@@ -119,7 +120,9 @@ class ExperimentCommand:
         from quadarm.experiments.runner import run
 
         experiment = get_experiment(self.experiment_name)
-        metrics = run(experiment, self.config(), self.out, overwrite=self.overwrite)
+        config = self.config()
+        print_notes(self.notes)
+        metrics = run(experiment, config, self.out, overwrite=self.overwrite)
         _print_metrics(metrics, self.video, self.meshes)
         return 0
 
@@ -133,6 +136,7 @@ class Table2Command:
     meshes: bool
     config_file: Path | None
     given: tuple[str, ...]
+    notes: tuple[str, ...]
 
     def config(self) -> Any:
         from quadarm.experiments.table2 import Table2Config
@@ -151,7 +155,9 @@ class Table2Command:
     def run(self) -> int:
         from quadarm.experiments.table2 import run
 
-        res = run(self.config(), self.out, overwrite=self.overwrite)
+        config = self.config()
+        print_notes(self.notes)
+        res = run(config, self.out, overwrite=self.overwrite)
         print((Path(res["out_dir"]) / "table2.md").read_text())
         print(f"results in {res['out_dir']}")
         return 0
@@ -197,7 +203,19 @@ def _config_fields(help_text: str = _CONFIG_HELP) -> list[tuple[str, Any, Any]]:
             Annotated[tuple[str, ...], tyro.conf.Suppress],
             dataclasses.field(default=()),
         ),
+        (
+            "notes",
+            Annotated[tuple[str, ...], tyro.conf.Suppress],
+            dataclasses.field(default=()),
+        ),
     ]
+
+
+def print_notes(notes: Sequence[str]) -> None:
+    """The deprecated flags' notes, on stderr: printed once the config is valid, so that a bad
+    value ends with its one error line and nothing else."""
+    for note in notes:
+        print(note, file=sys.stderr)
 
 
 def _out_field(name: str) -> tuple[str, Any, Any]:
@@ -271,16 +289,22 @@ def deprecated_flags(name: str) -> dict[str, str]:
     return {flag: "--" + field.replace("_", "-") for flag, field in old.items()}
 
 
-def rewrite_deprecated(args: Sequence[str], aliases: Mapping[str, str]) -> list[str]:
+def rewrite_deprecated(
+    args: Sequence[str], aliases: Mapping[str, str], notes: list[str] | None = None
+) -> list[str]:
     """``args`` with every old flag (``--freq 0.5`` or ``--freq=0.5``) renamed; one note per
-    old flag on stderr."""
+    old flag, appended to ``notes`` (default: printed on stderr at once)."""
     out = []
     noted: set[str] = set()
     for arg in args:
         flag, eq, value = arg.partition("=")
         if flag in aliases:
             if flag not in noted:
-                print(f"quadarm: deprecated: {flag}, use {aliases[flag]}", file=sys.stderr)
+                note = f"quadarm: deprecated: {flag}, use {aliases[flag]}"
+                if notes is None:
+                    print(note, file=sys.stderr)
+                else:
+                    notes.append(note)
                 noted.add(flag)
             arg = aliases[flag] + eq + value
         out.append(arg)
@@ -290,13 +314,18 @@ def rewrite_deprecated(args: Sequence[str], aliases: Mapping[str, str]) -> list[
 def parse(args: Sequence[str]) -> Any:
     """Parse ``quadarm experiment …`` (the arguments after ``experiment``): the command."""
     args = list(args)
+    notes: list[str] = []
     if args:
-        args = [args[0], *rewrite_deprecated(args[1:], deprecated_flags(args[0]))]
+        args = [args[0], *rewrite_deprecated(args[1:], deprecated_flags(args[0]), notes)]
     cmd = tyro.extras.subcommand_cli_from_dict(
         experiment_commands(),  # type: ignore[arg-type]
         args=args,
         prog="quadarm experiment",
     )
     if dataclasses.is_dataclass(cmd) and hasattr(cmd, "given"):
-        cmd = dataclasses.replace(cmd, given=given_flags(args[1:]))  # type: ignore[type-var]
+        cmd = dataclasses.replace(  # type: ignore[type-var]
+            cmd, given=given_flags(args[1:]), notes=tuple(notes)
+        )
+    else:
+        print_notes(notes)  # not an experiment run (help, an error): as before
     return cmd

@@ -83,7 +83,7 @@ def write_campaign(
     ``stress.md``; returns ``stress.json``'s content."""
     from quadarm.stress.report import write_outputs
 
-    summary = summarise(results, quick, c)
+    summary = summarise(results, quick, c, errors)
     summary["errors"] = errors
     summary["wall_time_s"] = round(wall_time_s, 1)
     summary["workers"] = workers
@@ -93,12 +93,21 @@ def write_campaign(
 
 
 def summarise(
-    results: dict[str, list[dict[str, Any]]], quick: bool, c: Conditions
+    results: dict[str, list[dict[str, Any]]],
+    quick: bool,
+    c: Conditions,
+    errors: dict[str, str] | None = None,
 ) -> dict[str, Any]:
     """The figures' values (the names of the issue at the top level) and each one's searches,
-    trials, resolution, conditions and goal."""
+    trials, resolution, conditions and goal. A figure one of whose parts failed (``errors``,
+    keyed ``name[part]`` or ``name``) has no value and its goal is not met: the remaining parts
+    alone would overstate it (the weakest part may be the one that did not run)."""
     out: dict[str, Any] = {"quick": quick, "conditions": asdict(c)}
     details: dict[str, Any] = {}
+    failed: dict[str, list[str]] = {}
+    for key in errors or {}:
+        name, _, part = key.partition("[")
+        failed.setdefault(name, []).append(part.rstrip("]"))
     for name, found in results.items():
         figure = BY_NAME[name]
         s = figure.quick if quick else figure.full
@@ -117,6 +126,8 @@ def summarise(
             trial = found[0]["trial"] if found else None
             value = None if trial is None or not trial["passed"] else trial["value"]
             bounded = True
+        if name in failed:
+            value = None
         out[name] = value
         goal = None
         if figure.goal is not None:
@@ -133,6 +144,7 @@ def summarise(
             "bounded": bounded,
             "goal": goal,
             "parts": found,
+            "failed_parts": failed.get(name, []),
         }
     out["details"] = details
     return out

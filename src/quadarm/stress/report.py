@@ -70,7 +70,10 @@ def markdown(summary: dict[str, Any]) -> str:
     ]
     for name, d in summary["details"].items():
         value = _value(summary[name], d["unit"] if d["unit"] != "-" else "")
-        if not d["bounded"]:
+        if d.get("failed_parts"):  # an incomplete search has no value
+            value = "not measured: part " + ", ".join(p or name for p in d["failed_parts"])
+            value += " failed (below)"
+        elif not d["bounded"]:
             value = f"≥ {value} (range end)"
         res = "" if d["resolution"] is None else f"{d['resolution']:g} {d['unit']}"
         goal = d["goal"]
