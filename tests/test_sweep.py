@@ -109,6 +109,29 @@ def test_bad_value_fails_before_any_run(tmp_path: Path, monkeypatch) -> None:
     assert not (tmp_path / "s").exists()  # refused before a folder or a worker
 
 
+def test_bad_names_fail_before_any_run(tmp_path: Path, monkeypatch) -> None:
+    """A body or joint name only the robot's model knows is refused in one line before a folder
+    or a worker, naming the combination; one setup is built per distinct set of text values."""
+    from quadarm.experiments.walk import Walk
+
+    monkeypatch.setattr("quadarm.sweep.dask_runner._client", _no_cluster)
+    out = tmp_path / "s"
+    push = "2:0,100,0:0.1"
+    for params, pattern in (
+        ({"push_body": ["trunk", "no_body"], "push": [push]}, "push_body='no_body' is not a body"),
+        ({"joint_failure": ["lf_kfe_joint", "knee"]}, "joint_failure='knee' is not an actuated"),
+    ):
+        with pytest.raises(ConfigError, match=pattern) as err:
+            run_sweep("walk", params, out, progress=False)
+        assert "sweep combination" in str(err.value) and "\n" not in str(err.value)
+    assert not out.exists()
+    builds: list[int] = []
+    build = Walk.build
+    monkeypatch.setattr(Walk, "build", lambda self, c: builds.append(c.seed) or build(self, c))
+    validate("walk", expand({"seed": ["0", "1", "2"], "push_body": ["trunk", "lf_foot"]}))
+    assert len(builds) == 2  # one per body, not per seed
+
+
 def test_robot_and_mount_are_parameters(monkeypatch) -> None:
     """The names are the registry's (``quadarm experiment`` flags without the dashes)."""
     from quadarm.experiments.registry import get_experiment, parameters
@@ -210,9 +233,10 @@ def test_sweep_matches_single_runs(tmp_path: Path) -> None:
 
 def test_failed_run_does_not_stop_the_sweep(tmp_path: Path, capsys, monkeypatch) -> None:
     """Through the CLI command, on an existing (1-worker, in-process, loopback) cluster via
-    --scheduler: run 0 fails on its worker (its build raises, as a plant that cannot be made
-    would) and run 1 completes. Values the configs can check (a negative seed) are refused
-    before the cluster is used (test_bad_value_fails_before_any_run)."""
+    --scheduler: run 1 fails on its worker (its build raises, as a plant that cannot be made
+    would) and run 0 completes. Values the configs can check (a negative seed) and names only
+    the model can (a body, a joint; run 0's setup is built once before the cluster is used) are
+    refused before (test_bad_value_fails_before_any_run, test_bad_names_fail_before_any_run)."""
     from dask.distributed import LocalCluster
 
     from quadarm.errors import ConfigError as _ConfigError
@@ -227,9 +251,9 @@ def test_failed_run_does_not_stop_the_sweep(tmp_path: Path, capsys, monkeypatch)
 
     monkeypatch.setattr(StaticArm, "build", failing_build)
     out = tmp_path / "sweep"
-    params = ["seed=7,0", "freq_hz=2.0", "duration_s=0.6", "motion_start_s=0", "settle_s=0",
+    params = ["seed=0,7", "freq_hz=2.0", "duration_s=0.6", "motion_start_s=0", "settle_s=0",
               "arm_pose=home"]  # fmt: skip
-    first = run_ids(parse_params(params))[0]
+    second = run_ids(parse_params(params))[1]
     with LocalCluster(
         n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
         dashboard_address=None,
@@ -240,7 +264,7 @@ def test_failed_run_does_not_stop_the_sweep(tmp_path: Path, capsys, monkeypatch)
     assert "2 runs (1 failed)" in printed and "sweep.parquet" in printed
     assert "throughput: 2 runs in" in printed and "runs/min" in printed
     rows = list(csv.DictReader((out / "sweep.csv").open()))
-    assert rows[0]["run_id"] == first and "ConfigError" in rows[0]["error"]
-    assert "seed=7" in rows[0]["error"] and rows[0]["com_y_rms_p2p_m"] == ""
-    assert rows[1]["error"] == "" and float(rows[1]["sim_time_s"]) == pytest.approx(0.6)
+    assert rows[1]["run_id"] == second and "ConfigError" in rows[1]["error"]
+    assert "seed=7" in rows[1]["error"] and rows[1]["com_y_rms_p2p_m"] == ""
+    assert rows[0]["error"] == "" and float(rows[0]["sim_time_s"]) == pytest.approx(0.6)
     assert (out / "sweep_com_y_rms_p2p_m_vs_seed.png").stat().st_size > 5_000

@@ -104,9 +104,38 @@ def validate(experiment: str, combos: Sequence[Mapping[str, Any]], base: Any = N
         except UnknownNameError:
             raise
         except ConfigError as exc:
-            where = ", ".join(f"{k}={v}" for k, v in combo.items())
-            raise ConfigError(f"{exc} (sweep combination {where})") from exc
+            raise ConfigError(f"{exc} (sweep combination {_where(combo)})") from exc
+    _check_names(experiment, combos, configs)
     return configs
+
+
+def _where(combo: Mapping[str, Any]) -> str:
+    return ", ".join(f"{k}={v}" for k, v in combo.items())
+
+
+def _check_names(experiment: str, combos: Sequence[Mapping[str, Any]], configs: list[Any]) -> None:
+    """Build the setup (robot, plant, controller; no file written) of one combination per
+    distinct set of swept text values (robot, mount, push_body, joint_failure, …): the names
+    only the robot's model can check are refused before anything runs, not in every run."""
+    import typing
+
+    from quadarm.experiments.registry import get_experiment, parameters, with_meshes
+
+    exp = get_experiment(experiment)
+    params = parameters(exp.Config)
+    text = {n for n, p in params.items() if p.type is str or str in typing.get_args(p.type)}
+    seen: set[tuple[tuple[str, str], ...]] = set()
+    for combo, config in zip(combos, configs, strict=True):
+        key = tuple(sorted((k, str(v)) for k, v in combo.items() if k in text))
+        if key in seen:
+            continue
+        seen.add(key)
+        try:
+            exp.build(with_meshes(config, False))
+        except UnknownNameError:
+            raise
+        except ConfigError as exc:
+            raise ConfigError(f"{exc} (sweep combination {_where(combo)})") from exc
 
 
 def run_id(index: int, combo: Mapping[str, Any]) -> str:
