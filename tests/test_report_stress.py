@@ -134,16 +134,19 @@ def test_an_unreadable_campaign_counts_its_goals_not_met(tmp_path: Path) -> None
 
 
 def test_a_failed_part_fails_its_figures_goal(tmp_path: Path) -> None:
-    """The campaign judged the walking push on phase 0 alone (phase 4 failed): the report does
-    not take that as met."""
+    """Phase 4 of the walking push failed: neither the campaign (stress.json) nor the report
+    takes phase 0 alone as the figure, and the goal is not met."""
     errors = {"push_walking_min_survived_N[4]": "SolverError: no CoM target"}
     summary = write_fake_campaign(tmp_path / "stress", errors=errors)
-    assert summary["details"]["push_walking_min_survived_N"]["goal"]["met"] is True
+    push = summary["details"]["push_walking_min_survived_N"]
+    assert push["goal"]["met"] is False and push["failed_parts"] == ["4"]
+    assert summary["push_walking_min_survived_N"] is None
     run = load_stress(tmp_path / "stress", ran_here=True)
     row = next(r for r in goal_rows(run) if r["quantity"].startswith("push_walking"))
     assert row["met"] is False and row["ours"] == "failed: 4: SolverError: no CoM target"
     table = {r["figure"]: r for r in figure_rows(run)}
     assert table["push_walking_min_survived_N"]["met"] == "not met"
+    assert table["push_walking_min_survived_N"]["limit"] == "—"
     assert table["friction_walk_min"]["met"] == "met"  # the others as judged
     report = write_report(ReproduceConfig(out=tmp_path, quick=True), [], {}, {}, 1.0, run)
     assert report["errors"] == {"stress: push_walking_min_survived_N": row["ours"][8:]}

@@ -113,14 +113,16 @@ def figure_rows(run: StressRun) -> list[dict[str, str]]:
         goal = d.get("goal")
         met = "—" if goal is None else ("met" if goal["met"] else "not met")
         shown = _value(name, d, value)
+        limit = _limit(d, value)
         if name in failed:
             shown, met = "failed: " + "; ".join(failed[name]), "—" if goal is None else "not met"
+            limit = "—"  # not searched to the end
         rows.append({
             "figure": name,
             "value": shown,
             "unit": d["unit"],
             "resolution": "—" if d["resolution"] is None else f"{d['resolution']:g}",
-            "limit": _limit(d, value),
+            "limit": limit,
             "goal": "—" if goal is None else _goal_text(goal, d["unit"]),
             "met": met,
         })  # fmt: skip
