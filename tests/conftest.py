@@ -39,3 +39,14 @@ def random_joints(robot: RobotModel, rng: np.random.Generator, margin: float = 0
 def random_quat_xyzw(rng: np.random.Generator) -> np.ndarray:
     q = rng.normal(size=4)
     return q / np.linalg.norm(q)
+
+
+def assert_one_line_refusal(code: int, err: str) -> str:
+    """A refusal as the CLI promises it: exit 2 and one stderr line starting
+    ``quadarm: error:``, no traceback. Returns that line."""
+    lines = err.strip().splitlines()
+    assert code == 2, (code, err)
+    assert len(lines) == 1, err
+    assert lines[0].startswith("quadarm: error: "), err
+    assert "Traceback" not in err
+    return lines[0]

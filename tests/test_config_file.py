@@ -11,6 +11,7 @@ from typing import Any
 
 import pytest
 
+from conftest import assert_one_line_refusal
 from quadarm.cli import main
 from quadarm.commands.experiment import parse
 from quadarm.errors import ConfigError
@@ -151,9 +152,7 @@ def test_bad_config_file_is_one_line_and_writes_nothing(
     path.write_text(text)
     out = tmp_path / "run"
     code = main(["experiment", "walk", "--config", str(path), "--no-meshes", "--out", str(out)])
-    err = capsys.readouterr().err.strip()
-    assert code == 2, err
-    assert len(err.splitlines()) == 1 and err.startswith("quadarm: error: "), err
+    err = assert_one_line_refusal(code, capsys.readouterr().err)
     assert expected in err, err
     assert not out.exists()
 
@@ -345,9 +344,8 @@ def test_reproduce_refuses_a_bad_file_in_one_line(
     path = tmp_path / "bad.toml"
     path.write_text(text)
     out = tmp_path / "rep"
-    assert main(["reproduce", "--quick", "--config", str(path), "--out", str(out)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and err.startswith("quadarm: error: "), err
+    code = main(["reproduce", "--quick", "--config", str(path), "--out", str(out)])
+    err = assert_one_line_refusal(code, capsys.readouterr().err)
     assert expected in err, err
     if case in ("a seed", "a duration", "a walk gait", "a plant seed", "a sensor seed"):
         assert "cannot be honoured by reproduce" in err, err

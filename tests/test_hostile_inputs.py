@@ -24,6 +24,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import assert_one_line_refusal
 from quadarm.cli import main, one_line
 from quadarm.commands import experiment
 
@@ -564,15 +565,9 @@ def test_hostile_input_refused_in_one_line(
     args = [_resolve(a, tmp_path) for a in argv]
     if argv[:1] == ["experiment"] and len(argv) > 2 and "--out" not in argv:
         args += ["--out", str(tmp_path / "out")]
-    code = main(args)
-    err = capsys.readouterr().err
-    lines = err.strip().splitlines()
-    assert code == 2, (code, err)
-    assert len(lines) == 1, err
-    assert lines[0].startswith("quadarm: error: "), err
-    assert "Traceback" not in err
-    assert names in lines[0], (names, lines[0])
-    assert "-----" not in lines[0] and "───" not in lines[0], "the parser's box, not a line"
+    line = assert_one_line_refusal(main(args), capsys.readouterr().err)
+    assert names in line, (names, line)
+    assert "-----" not in line and "───" not in line, "the parser's box, not a line"
     assert not (tmp_path / "out").exists(), "a refused run made its --out folder"
     assert list(work.iterdir()) == [], "a refused run wrote into the working folder"
     assert _tree(full) == {"keep.txt": b"an earlier run\n"}, "a refused run changed --out"

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import assert_one_line_refusal
 from quadarm.cli import main
 from quadarm.errors import ConfigError
 from quadarm.robots.mounts import MAX_MOUNT_DISTANCE_M, MOUNTS, Mount, check_placement, load_mount
@@ -93,9 +94,8 @@ def test_bad_mount_files_are_one_line(
     text, expected = BAD_MOUNT_FILES[case]
     path = tmp_path / "mount.toml"
     path.write_text(text)
-    assert main(["model", "--robot", robot, "--mount", str(path)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and err.startswith("quadarm: error: "), err
+    code = main(["model", "--robot", robot, "--mount", str(path)])
+    err = assert_one_line_refusal(code, capsys.readouterr().err)
     assert expected in err, err
 
 

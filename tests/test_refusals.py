@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from conftest import assert_one_line_refusal
 from quadarm.cli import main, one_line
 
 FILE = "tests/conftest.py"  # an existing file: a path under it cannot be a folder
@@ -95,13 +96,7 @@ BAD: list[list[str]] = [
 
 @pytest.mark.parametrize("argv", BAD, ids=[" ".join(a) for a in BAD])
 def test_bad_input_is_one_line_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str]) -> None:
-    code = main(argv)
-    err = capsys.readouterr().err
-    lines = err.strip().splitlines()
-    assert code == 2, (code, err)
-    assert len(lines) == 1, err
-    assert lines[0].startswith("quadarm: error: "), err
-    assert "Traceback" not in err
+    assert_one_line_refusal(main(argv), capsys.readouterr().err)
 
 
 def test_enough_bad_inputs() -> None:
