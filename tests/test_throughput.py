@@ -24,3 +24,13 @@ def test_busy_time_skips_runs_without_a_time() -> None:
     rows = [{TASK_WALL_KEY: 2.5}, {TASK_WALL_KEY: float("nan")}, {"error": "x"}, {TASK_WALL_KEY: 1}]
     assert busy_time(rows) == pytest.approx(3.5)
     assert math.isnan(Throughput(0, 2, 0.0, 0.0).runs_per_minute)
+
+
+def test_from_runs_counts_only_workers_that_could_have_had_a_run() -> None:
+    rows = [{TASK_WALL_KEY: 10.0}, {TASK_WALL_KEY: 6.0}, {"error": "x"}]
+    t = Throughput.from_runs(rows, workers=2, wall_s=10.0, startup_s=1.5)
+    assert (t.runs, t.workers, t.busy_s, t.startup_s) == (3, 2, 16.0, 1.5)
+    assert t.worker_utilisation == pytest.approx(0.8)
+    one = Throughput.from_runs([{TASK_WALL_KEY: 4.0}], workers=2, wall_s=5.0, startup_s=0.0)
+    assert one.workers == 1 and one.worker_utilisation == pytest.approx(0.8)
+    assert Throughput.from_runs([], workers=2, wall_s=0.0, startup_s=0.0).workers == 1

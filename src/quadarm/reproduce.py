@@ -353,14 +353,10 @@ def _run_all(
 def throughput(results: dict[str, Any], workers: int, clock: dict[str, float]) -> Throughput:
     """The experiments' throughput (videos, stress campaign apart): runs per minute and how busy
     the workers were, from the runs' own wall times (:mod:`quadarm.throughput`)."""
-    from quadarm.throughput import Throughput, busy_time
+    from quadarm.throughput import Throughput
 
-    return Throughput(
-        runs=len(results),
-        workers=min(workers, max(len(results), 1)),
-        wall_s=clock.get("wall_s", float("nan")),
-        busy_s=busy_time(results.values()),
-        startup_s=clock.get("startup_s", 0.0),
+    return Throughput.from_runs(
+        results.values(), workers, clock.get("wall_s", float("nan")), clock.get("startup_s", 0.0)
     )
 
 

@@ -59,6 +59,22 @@ class Throughput:
             "worker_utilisation": self.worker_utilisation,
         }
 
+    @classmethod
+    def from_runs(
+        cls, results: Iterable[dict[str, Any]], workers: int, wall_s: float, startup_s: float
+    ) -> Throughput:
+        """A study's throughput from its runs' results (each carrying its
+        :data:`TASK_WALL_KEY`) and its own clocks; ``workers`` is capped at the number of runs
+        (a worker that got none was never busy, and is not counted idle)."""
+        runs = list(results)
+        return cls(
+            runs=len(runs),
+            workers=max(min(workers, len(runs)), 1),
+            wall_s=wall_s,
+            busy_s=busy_time(runs),
+            startup_s=startup_s,
+        )
+
     def line(self) -> str:
         """One line for the terminal."""
         return (

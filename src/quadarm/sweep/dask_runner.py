@@ -17,7 +17,7 @@ from typing import Any
 from quadarm.errors import ConfigError
 from quadarm.sweep.parsing import expand, run_ids, validate
 from quadarm.sweep.tables import SweepTable, build_table, scalar_metrics, write_table
-from quadarm.throughput import Throughput, busy_time
+from quadarm.throughput import Throughput
 
 #: Most worker processes of a local cluster (``reproduce`` and ``stress`` take as many).
 MAX_WORKERS = 64
@@ -116,12 +116,8 @@ def run_sweep(
     table.scheduler_address = address
     table.worker_addresses = worker_addresses
     table.wall_time_s = time.perf_counter() - t0
-    table.throughput = Throughput(
-        runs=len(results),
-        workers=max(len(worker_addresses), 1),
-        wall_s=t_done - t_submit,
-        busy_s=busy_time(results),
-        startup_s=t_submit - t0,
+    table.throughput = Throughput.from_runs(
+        results, len(worker_addresses), wall_s=t_done - t_submit, startup_s=t_submit - t0
     )
     table.files = write_table(table)
     return table
