@@ -319,16 +319,15 @@ def swing_leg_inertia(robot: RobotModel) -> np.ndarray:
     the hydraulic plant's armature (what the plant is built with, docs/actuators.md)."""
     import pinocchio as pin
 
-    from quadarm.sim.actuators import joint_armature
+    from quadarm.control.tuning import joint_armatures
     from quadarm.sim.config import PlantConfig
-    from quadarm.sim.scene import joint_drives
 
     desc = robot.desc
     data = robot.model.createData()  # not the tick's data: built once, at construction
     M = pin.crba(robot.model, data, robot.home_q())
     M = np.triu(M) + np.triu(M, 1).T  # crba fills the upper triangle
     v = robot.v_idx[robot.leg_slice].reshape(desc.n_legs, 3)
-    arm = joint_armature(joint_drives(desc)[: desc.n_leg_joints], PlantConfig().armature)
+    arm = joint_armatures(desc, PlantConfig().armature)[: desc.n_leg_joints]
     blocks = np.array([M[np.ix_(row, row)] for row in v])
     return blocks + np.array([np.diag(a) for a in arm.reshape(desc.n_legs, 3)])
 

@@ -169,13 +169,19 @@ def tuning(desc: RobotDescription, armature: float = 0.01) -> RobotTuning:
     return out
 
 
-def arm_armature(desc: RobotDescription, hydraulic: float = 0.01) -> np.ndarray:
-    """The plant's armature on each arm joint [kg·m²]: N²·J_rotor for electric joints, the
-    hydraulic plant's ``armature`` for hydraulic ones."""
+def joint_armatures(desc: RobotDescription, hydraulic: float = 0.01) -> np.ndarray:
+    """The plant's armature on every actuated joint, legs then arm [kg·m²]: N²·J_rotor for
+    electric joints, the hydraulic plant's ``armature`` (``PlantConfig.armature``, 0.01 by
+    default) for hydraulic ones — what the plant is built with (docs/actuators.md)."""
     from quadarm.sim.actuators import joint_armature
     from quadarm.sim.scene import joint_drives
 
-    return joint_armature(joint_drives(desc)[desc.n_leg_joints :], hydraulic)
+    return joint_armature(joint_drives(desc), hydraulic)
+
+
+def arm_armature(desc: RobotDescription, hydraulic: float = 0.01) -> np.ndarray:
+    """The plant's armature on each arm joint [kg·m²] (:func:`joint_armatures`)."""
+    return joint_armatures(desc, hydraulic)[desc.n_leg_joints :]
 
 
 #: Margin around the experiments' arm motions where the stability condition is imposed [rad].
