@@ -9,17 +9,15 @@ beside it, and why it is not shared (each would change results or is another con
 * ``computeGeneralizedGravity`` (the legs' gravity torques of eq. 7): Pinocchio's Python API
   has no variant that takes the placements already computed; the same torques from the
   subtree CoMs would be summed in another order;
-* the leg IK's ``computeJointJacobians`` on its fixed-trunk model at the *desired* joint
-  angles (its Newton step), not the measured ones;
-* walking: the walk reference's ``framesForwardKinematics`` of the measured feet on the
-  fixed-trunk model (trunk-frame feet for the planner, computed before the controller runs;
-  the floating-base model's feet rotated back into the trunk frame differ in the last bits);
 * walking: the payload estimator's ``rnea`` and ``computeJointJacobians`` on its own
   payload-free model (eq. 20's ``τ_ID`` is the arm without payload; its end-effector
   Jacobian is needed before the controller's pass, which must follow the estimate).
 
-The realistic world's base-state estimator adds no pass (its leg kinematics are compiled,
-estimation/ekf_kernel.py).
+The realistic world's base-state estimator, the leg IK (its Newton step at the *desired*
+joint angles) and the walk reference's trunk-frame feet add no Pinocchio pass: their leg
+kinematics are compiled (estimation/ekf_kernel.py, control/leg_ik_kernel.py). Where a robot's
+legs are not four 3-joint revolute chains the leg IK falls back to Pinocchio
+(``computeJointJacobians`` per step, ``framesForwardKinematics`` for the feet).
 """
 
 from __future__ import annotations
@@ -106,7 +104,6 @@ def test_standing_tick_has_one_controller_pass(world: str) -> None:
     assert passes == Counter({
         ("ccrba", "controller"): 1,  # the one pass of the controller's model
         ("computeGeneralizedGravity", "controller"): 1,  # no variant without q (docstring)
-        ("computeJointJacobians", "leg IK"): 1,  # desired angles, another model
     })  # fmt: skip
 
 
@@ -115,8 +112,6 @@ def test_walking_tick_passes() -> None:
     assert passes == Counter({
         ("ccrba", "controller"): 1,
         ("computeGeneralizedGravity", "controller"): 1,
-        ("computeJointJacobians", "leg IK"): 1,
-        ("framesForwardKinematics", "walk reference"): 1,  # trunk-frame feet, before control
         ("rnea", "payload estimator"): 1,  # its own payload-free model (eq. 20)
         ("computeJointJacobians", "payload estimator"): 1,  # its Jacobian before the pass
     })  # fmt: skip

@@ -4,6 +4,10 @@ Used for the joint-PD references of the stance legs (feet held where they are wh
 follows its reference) and of swing legs (their foot trajectory). Each HyQ leg has 3 joints for a
 3-D foot position, so a few damped Newton steps on the 3×3 leg Jacobian converge; the solver is
 warm-started with the previous solution, which makes one or two steps per tick enough.
+
+Where the legs are four 3-joint revolute chains from the trunk (every built-in robot) the steps
+run compiled (:mod:`quadarm.control.leg_ik_kernel`); elsewhere, or with ``compiled=False``,
+through Pinocchio — the reference the compiled path is tested against.
 """
 
 from __future__ import annotations
@@ -24,9 +28,17 @@ class LegIK:
         iterations: Newton steps per call (1 at 1 kHz with warm start: the targets move little
             between ticks, so the error stays far below a millimetre).
         damping: Levenberg–Marquardt damping of the 3×3 solve [m²].
+        compiled: use the compiled steps where the legs allow them (default); False: always
+            Pinocchio's (the reference).
     """
 
-    def __init__(self, desc: RobotDescription, iterations: int = 1, damping: float = 1e-6):
+    def __init__(
+        self,
+        desc: RobotDescription,
+        iterations: int = 1,
+        damping: float = 1e-6,
+        compiled: bool = True,
+    ):
         self.model = pin.buildModelFromXML(desc.urdf)  # fixed trunk: frames are in B
         self.data = self.model.createData()
         m = self.model
@@ -49,9 +61,29 @@ class LegIK:
         self._J = np.zeros((n, 3, 3))
         self._e = np.zeros((n, 3))
         self._eye = damping * np.eye(3)
+        #: The legs' chains for the compiled steps (``None``: the Pinocchio path runs).
+        self.chain: np.ndarray | None = None
+        if compiled:  # Numba is imported only here: a model-only user does not pay for it
+            from quadarm.control import leg_ik_kernel
+            from quadarm.estimation.ekf_kernel import leg_chains
+            from quadarm.estimation.legs import LegKinematics
+
+            self.chain = leg_chains(LegKinematics(desc))
+            self._kernel = leg_ik_kernel
+        self._kq = np.zeros(3 * n)
+        self._kfeet = np.zeros((n, 3))
+        self._kJw = np.zeros((n, 3, 3))
+        self._kg = np.zeros(3 * n)
+        self._kg0 = np.zeros(3)
+        self._kJ2 = np.zeros((n, 3, 3))  # foot_positions_B's, so that joint_rates keeps _J
 
     def foot_positions_B(self, leg_q: np.ndarray) -> np.ndarray:
         """Foot positions (4, 3) in the trunk frame for leg angles (4, 3)."""
+        if self.chain is not None:
+            out = np.empty((len(self.legs), 3))
+            k = self._kernel
+            k.feet(self.chain, leg_q, self._kq, out, self._kJ2, self._kJw, self._kg, self._kg0)
+            return out
         self._q[self.q_idx.ravel()] = leg_q.ravel()
         pin.framesForwardKinematics(self.model, self.data, self._q)
         return np.array([self.data.oMf[f].translation for f in self.frame_ids])
@@ -69,6 +101,13 @@ class LegIK:
         err = np.inf
         n_iter = self.iterations if iterations is None else iterations
         J = self._J
+        if self.chain is not None:
+            err = self._kernel.solve(
+                self.chain, np.ascontiguousarray(p_feet_B, dtype=float), sol, self.lower,
+                self.upper, self.damping, n_iter, self._kq, self._kfeet, J, self._kJw, self._kg,
+                self._kg0,
+            )  # fmt: skip
+            return sol, float(err)
         e = self._e
         for _ in range(n_iter):
             q[self._flat_q] = sol.ravel()

@@ -1,0 +1,90 @@
+"""The leg IK's damped Newton steps as one compiled (Numba) call.
+
+:meth:`quadarm.control.leg_ik.LegIK.solve` does, per Newton step, with Pinocchio and NumPy:
+``computeJointJacobians`` and ``updateFramePlacements`` on the fixed-trunk model (the arm's
+joints included), four ``getFrameJacobian`` calls and one batched ``numpy.linalg.solve`` of the
+four 3×3 damped normal equations — ≈ 70 µs a step where the arithmetic is a few hundred
+multiply-adds. :func:`solve` does the same arithmetic on the legs' chains: the composition of
+the joint placements and revolute axes is the base-state estimator's
+(:func:`quadarm.estimation.ekf_kernel.leg_chains`, the same order of products as Pinocchio's
+``oMi = oMi[parent] · jointPlacement · Rot(axis, q)``), each leg's ``(JᵀJ + λ I) δ = Jᵀ e``
+solved by cofactors. Tested against the Pinocchio path to 1e-9 (tests/test_leg_ik.py).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from quadarm.estimation.ekf_kernel import _legs
+
+
+@nb.njit(cache=True)
+def _solve3_sym(A: np.ndarray, r: np.ndarray, out: np.ndarray) -> None:
+    """``out = A⁻¹ r`` for a symmetric positive-definite 3×3 ``A`` (cofactors)."""
+    a00, a01, a02 = A[0, 0], A[0, 1], A[0, 2]
+    a11, a12, a22 = A[1, 1], A[1, 2], A[2, 2]
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    inv = 1.0 / (a00 * c00 + a01 * c01 + a02 * c02)
+    out[0] = (c00 * r[0] + c01 * r[1] + c02 * r[2]) * inv
+    out[1] = (c01 * r[0] + c11 * r[1] + c12 * r[2]) * inv
+    out[2] = (c02 * r[0] + c12 * r[1] + c22 * r[2]) * inv
+
+
+@nb.njit(cache=True)
+def solve(chain, target, sol, lower, upper, damping, iterations, q, feet, J, Jw, g_leg, g0):
+    """``iterations`` damped Newton steps of the four legs' IK, in place on ``sol`` (4, 3).
+
+    ``target``: the feet in the trunk frame (4, 3) [m]; ``lower``/``upper`` (4, 3): joint
+    limits the angles are clipped to after each step; ``q`` (12,), ``feet`` (4, 3), ``J``,
+    ``Jw`` (4, 3, 3), ``g_leg`` (12,): work arrays (``J`` ends holding the Jacobians the last
+    step used, as the reference's); ``g0``: zeros (3,) (gravity, unused). Returns the largest
+    foot position error [m] before the last step (``inf`` for no step).
+    """
+    A = np.empty((3, 3))
+    rhs = np.empty(3)
+    step = np.empty(3)
+    e = np.empty(3)
+    err = np.inf
+    for _ in range(iterations):
+        for leg in range(4):
+            for k in range(3):
+                q[3 * leg + k] = sol[leg, k]
+        _legs(chain, q, g0, feet, J, Jw, g_leg)
+        err = 0.0
+        for leg in range(4):
+            for i in range(3):
+                e[i] = target[leg, i] - feet[leg, i]
+                if abs(e[i]) > err:
+                    err = abs(e[i])
+            for i in range(3):
+                rhs[i] = J[leg, 0, i] * e[0] + J[leg, 1, i] * e[1] + J[leg, 2, i] * e[2]
+                for j in range(3):
+                    A[i, j] = (
+                        J[leg, 0, i] * J[leg, 0, j]
+                        + J[leg, 1, i] * J[leg, 1, j]
+                        + J[leg, 2, i] * J[leg, 2, j]
+                    )
+                A[i, i] += damping
+            _solve3_sym(A, rhs, step)
+            for k in range(3):
+                s = sol[leg, k] + step[k]
+                sol[leg, k] = min(max(s, lower[leg, k]), upper[leg, k])
+    return err
+
+
+@nb.njit(cache=True)
+def feet(chain, leg_q, q, feet_out, J, Jw, g_leg, g0):
+    """The feet (4, 3) in the trunk frame for leg angles ``leg_q`` (4, 3), into ``feet_out``."""
+    for leg in range(4):
+        for k in range(3):
+            q[3 * leg + k] = leg_q[leg, k]
+    _legs(chain, q, g0, feet_out, J, Jw, g_leg)
+
+
+__all__ = ["feet", "solve"]
