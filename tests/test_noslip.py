@@ -29,14 +29,15 @@ def test_noslip_iterations_reach_the_model_and_bad_values_are_refused() -> None:
             PlantConfig(noslip_iterations=bad)  # type: ignore[arg-type]
 
 
-def _creep(noslip: int) -> float:
+def _creep(noslip: int, impratio: float = 1.0) -> float:
     """Standing HyQ pushed sideways by 150 N from 0.5 s (the QP's tangential forces ≈ 0.15 of
     the normal ones, well inside μ = 1): the largest horizontal drift of a foot [m] over the
     push's last 2 s (the trunk's sideways step and the feet's settling done)."""
     desc = load_robot("hyq-hyarm")
     tu = tuning(desc)
     push = Push(t_start=0.5, duration=3.0, force_W=(0.0, 150.0, 0.0))
-    plant = Plant(desc, PlantConfig(pushes=(push,), noslip_iterations=noslip, meshes=False))
+    config = PlantConfig(pushes=(push,), noslip_iterations=noslip, impratio=impratio, meshes=False)
+    plant = Plant(desc, config)
     robot = RobotModel(desc)
     ctrl = WholeBodyController(
         robot, PlatformController(robot, tu.platform), make_arm_controller("tde", tu.tde), None
@@ -60,3 +61,16 @@ def test_noslip_stops_the_feet_creeping() -> None:
     creep, held = _creep(0), _creep(10)
     assert creep > 10e-3, f"creep without noslip {creep * 1e3:.2f} mm"
     assert held < 1e-3, f"creep with noslip {held * 1e3:.2f} mm"
+
+
+def test_impratio_reaches_the_model_and_stiffens_the_contacts_friction() -> None:
+    """A contacts-only remedy: impratio 100 holds the pushed feet within 1 mm in 2 s (measured
+    0.5 mm; 33 mm at MuJoCo's default of 1), without the noslip pass."""
+    desc = load_robot("hyq-hyarm")
+    assert Plant(desc, PlantConfig(impratio=100.0)).model.opt.impratio == 100.0
+    assert Plant(desc).model.opt.impratio == 1.0
+    for bad in (0.5, 2000.0, float("nan")):
+        with pytest.raises(ConfigError, match="impratio"):
+            PlantConfig(impratio=bad)
+    held = _creep(0, impratio=100.0)
+    assert held < 1e-3, f"creep with impratio 100 {held * 1e3:.2f} mm"

@@ -192,6 +192,16 @@ class PlantConfig:
             Measured: walking with 5 kg (realistic world, seed 0, 30 s) the loaded feet crept
             2–3 mm/s inside the friction cone, and the base-state estimator, which takes a
             stance foot as fixed, drifted 3.1 % of the distance; with 10 iterations 0.2 %.
+            Off by default because the noslip pass also acts on the joints' dry friction
+            (``frictionloss``, this plant's Coulomb friction), which then sticks: the whole
+            reproduction with 10 iterations met the 5 kg walk's goals but lost experiment C's
+            (error 0.140 ± 0.11 kg against ≤ 0.1) and the impedance's 20 N at 1000 N/m
+            (2.21 N RMS against ≤ 2) (docs/architecture.md).
+        impratio: MuJoCo's ratio of the contacts' frictional to normal constraint impedance
+            (``opt.impratio``, 1 … 1000; 1: MuJoCo's default and this plant's). Larger values
+            make the contacts' friction stiffer, so a foot loaded inside its cone creeps less,
+            and touch no joint: measured (tests/test_noslip.py, HyQ standing, 150 N sideways):
+            the feet crept 33 mm in 2 s at 1, 4.6 mm at 10, 0.5 mm at 100.
     """
 
     dt: float = 1e-3
@@ -210,6 +220,7 @@ class PlantConfig:
     objects: tuple[SceneBox, ...] = ()
     faults: FaultConfig = field(default_factory=FaultConfig)
     noslip_iterations: int = 0
+    impratio: float = 1.0
 
     def __post_init__(self) -> None:
         check_range("dt", self.dt, 1e-4, 1e-2, "s")
@@ -218,6 +229,7 @@ class PlantConfig:
             raise ConfigError(
                 f"noslip_iterations={self.noslip_iterations!r}; valid: an integer 0 … 100"
             )
+        check_range("impratio", self.impratio, 1.0, 1000.0)
         check_range("model_error", self.model_error, 0.0, 0.5)
         check_range("payload_size_m", self.payload_size_m, 0.0, 0.5, "m")
         off = np.asarray(self.payload_offset_m, dtype=float)

@@ -51,6 +51,7 @@ def build_spec(desc: RobotDescription, config: PlantConfig) -> mujoco.MjSpec:
     spec.option.timestep = config.dt
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.noslip_iterations = config.noslip_iterations
+    spec.option.impratio = config.impratio
 
     trunk = spec.body(desc.trunk_link)
     trunk.add_freejoint(name="root")
