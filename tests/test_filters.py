@@ -84,6 +84,21 @@ def test_reset_is_steady_state(cls: type) -> None:
     np.testing.assert_allclose(f.output, v, rtol=1e-13, atol=1e-12)
 
 
+@pytest.mark.parametrize("cls", [ButterworthLowPass1, ButterworthLowPass2])
+def test_update_scalar_gives_the_same_bits(cls: type) -> None:
+    """The float path and the array path: identical outputs and state, to the last bit."""
+    x = np.random.default_rng(5).standard_normal(3000) * 4.0
+    a, b = cls(LowPassConfig(cutoff_hz=1.0)), cls(LowPassConfig(cutoff_hz=1.0))
+    a.reset(0.3)
+    b.reset(0.3)
+    ya = np.array([a.update(xi)[0] for xi in x])
+    yb = np.array([b.update_scalar(float(xi)) for xi in x])
+    assert np.array_equal(ya, yb) and np.array_equal(a._z, b._z)
+    assert b.output[0] == yb[-1]
+    with pytest.raises(ConfigError, match="one-channel"):
+        cls(n=2).update_scalar(1.0)
+
+
 def test_update_returns_a_copy() -> None:
     f = ButterworthLowPass1(n=2)
     y = f.update([1.0, 2.0])

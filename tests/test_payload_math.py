@@ -232,3 +232,21 @@ def test_bad_shapes_are_refused() -> None:
         est.update(np.eye(5), np.zeros(6), np.zeros(6), np.eye(3))
     with pytest.raises(ConfigError, match="R_base_to_world"):
         est.update(np.eye(6), np.zeros(6), np.zeros(6), np.eye(4))
+
+
+@pytest.mark.parametrize("pose", [*POSES_REGULAR, *POSES_SINGULAR])
+def test_compiled_wrench_matches_numpy(base_model: pin.Model, pose: str) -> None:
+    """The compiled 6×6 branch against the NumPy one (``compiled=False``), regular and
+    singular poses (damped there), over noisy torques: the same wrench, σ_min and flag."""
+    q = {**POSES_REGULAR, **POSES_SINGULAR}[pose]
+    arm = StaticArm(base_model, 5.0, ROTATIONS["upside_down"])
+    J, tau_id, tau_meas = arm.signals(q)
+    fast, ref = PayloadEstimator(), PayloadEstimator(compiled=False)
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        tm = tau_meas + 0.5 * rng.standard_normal(6)
+        a, b = fast.update(J, tau_id, tm, arm.R), ref.update(J, tau_id, tm, arm.R)
+        np.testing.assert_allclose(a.wrench_W, b.wrench_W, rtol=1e-9, atol=1e-9)
+        assert a.sigma_min == pytest.approx(b.sigma_min, rel=1e-9, abs=1e-12)
+        assert a.near_singular == b.near_singular
+        assert a.mass_kg == pytest.approx(b.mass_kg, rel=1e-9, abs=1e-12)

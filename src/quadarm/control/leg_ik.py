@@ -126,5 +126,11 @@ class LegIK:
     def joint_rates(self, v_feet_B: np.ndarray) -> np.ndarray:
         """Leg joint rates (4, 3) giving foot velocities ``v_feet_B`` (4, 3) in the trunk frame,
         with the Jacobians of the last :meth:`solve`."""
+        if self.chain is not None:
+            out = np.empty((len(self.legs), 3))
+            self._kernel.rates(
+                self._J, np.ascontiguousarray(v_feet_B, dtype=float), self.damping, out
+            )
+            return out
         Jt = np.transpose(self._J, (0, 2, 1))
         return np.linalg.solve(Jt @ self._J + self._eye, (Jt @ v_feet_B[:, :, None]))[:, :, 0]

@@ -37,6 +37,33 @@ def _solve3_sym(A: np.ndarray, r: np.ndarray, out: np.ndarray) -> None:
 
 
 @nb.njit(cache=True)
+def _damped_step(J: np.ndarray, leg: int, e: np.ndarray, damping: float, A, rhs, out) -> None:
+    """``out = (JᵀJ + λ I)⁻¹ Jᵀ e`` for leg ``leg``'s 3×3 Jacobian ``J[leg]``."""
+    for i in range(3):
+        rhs[i] = J[leg, 0, i] * e[0] + J[leg, 1, i] * e[1] + J[leg, 2, i] * e[2]
+        for j in range(3):
+            A[i, j] = (
+                J[leg, 0, i] * J[leg, 0, j]
+                + J[leg, 1, i] * J[leg, 1, j]
+                + J[leg, 2, i] * J[leg, 2, j]
+            )
+        A[i, i] += damping
+    _solve3_sym(A, rhs, out)
+
+
+@nb.njit(cache=True)
+def rates(J, v, damping, out):
+    """Damped joint rates ``(JᵀJ + λ I)⁻¹ Jᵀ v`` of each leg (4, 3) into ``out`` (4, 3)."""
+    A = np.empty((3, 3))
+    rhs = np.empty(3)
+    step = np.empty(3)
+    for leg in range(4):
+        _damped_step(J, leg, v[leg], damping, A, rhs, step)
+        for k in range(3):
+            out[leg, k] = step[k]
+
+
+@nb.njit(cache=True)
 def solve(chain, target, sol, lower, upper, damping, iterations, q, feet, J, Jw, g_leg, g0):
     """``iterations`` damped Newton steps of the four legs' IK, in place on ``sol`` (4, 3).
 
@@ -62,16 +89,7 @@ def solve(chain, target, sol, lower, upper, damping, iterations, q, feet, J, Jw,
                 e[i] = target[leg, i] - feet[leg, i]
                 if abs(e[i]) > err:
                     err = abs(e[i])
-            for i in range(3):
-                rhs[i] = J[leg, 0, i] * e[0] + J[leg, 1, i] * e[1] + J[leg, 2, i] * e[2]
-                for j in range(3):
-                    A[i, j] = (
-                        J[leg, 0, i] * J[leg, 0, j]
-                        + J[leg, 1, i] * J[leg, 1, j]
-                        + J[leg, 2, i] * J[leg, 2, j]
-                    )
-                A[i, i] += damping
-            _solve3_sym(A, rhs, step)
+            _damped_step(J, leg, e, damping, A, rhs, step)
             for k in range(3):
                 s = sol[leg, k] + step[k]
                 sol[leg, k] = min(max(s, lower[leg, k]), upper[leg, k])
@@ -87,4 +105,4 @@ def feet(chain, leg_q, q, feet_out, J, Jw, g_leg, g0):
     _legs(chain, q, g0, feet_out, J, Jw, g_leg)
 
 
-__all__ = ["feet", "solve"]
+__all__ = ["feet", "rates", "solve"]

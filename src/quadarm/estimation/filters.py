@@ -113,6 +113,7 @@ class _Biquad:
         self.fs_hz = float(fs_hz)
         self._z = np.zeros((len(a) - 1, self.n))
         self._y = np.zeros(self.n)
+        self._coef = [float(c) for c in (*b, *a)]  # Python floats for update_scalar
 
     def reset(self, value: ArrayLike = 0.0) -> None:
         """Initialise to the steady state of a constant input ``value`` (scalar or (n,)).
@@ -139,6 +140,24 @@ class _Biquad:
             z[1] = xv * b[2] - y * a[2]
         self._y[:] = y
         return np.array(self._y)
+
+    def update_scalar(self, x: float) -> float:
+        """:meth:`update` of a one-channel filter on a float, returning a float: the same
+        operations in the same order on Python floats (IEEE doubles, as NumPy's), so the same
+        bits, without the ≈ 6 small-array operations (tests/test_filters.py)."""
+        if self.n != 1:
+            raise ConfigError(f"update_scalar needs a one-channel filter; this one has {self.n}")
+        x = float(x)
+        z = self._z
+        c = self._coef
+        y = float(z[0, 0]) + c[0] * x
+        if len(c) == 4:  # order 1: b0, b1, a0, a1
+            z[0, 0] = x * c[1] - y * c[3]
+        else:  # order 2: b0, b1, b2, a0, a1, a2
+            z[0, 0] = float(z[1, 0]) + x * c[1] - y * c[4]
+            z[1, 0] = x * c[2] - y * c[5]
+        self._y[0] = y
+        return y
 
     @property
     def output(self) -> FloatArray:

@@ -31,6 +31,11 @@ mass is under-estimated by the share of the weight along that direction.
 The raw mass is filtered by a first-order Butterworth low-pass at 1 Hz (Section VI-C),
 recomputed every tick. Nothing is clamped: masses outside 0 … ``rated_payload_kg`` are
 reported as they are, with :attr:`PayloadEstimate.exceeds_rated`.
+
+The 6×6 ``"wrench"`` case (every built-in arm) runs its linear algebra (``σ_min``, the damping,
+the solve) in one compiled call (:func:`_wrench6`, Numba's LAPACK bindings): NumPy's
+``eigvalsh`` and ``solve`` on a 6×6 matrix cost ≈ 40 µs each here in their wrappers; the
+general path below is the reference it is tested against (tests/test_payload_math.py).
 """
 
 from __future__ import annotations
@@ -38,6 +43,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -98,6 +104,24 @@ class PayloadConfig:
         check_positive("rated_payload_kg", self.rated_payload_kg, "kg")
 
 
+@nb.njit(cache=True)
+def _wrench6(J, dtau, sigma_threshold, damping_max, out):
+    """Eq. (20)'s ``J⁻ᵀ Δτ`` (or its damped least squares) for a 6×6 ``J`` into ``out``;
+    returns ``σ_min`` — :meth:`PayloadEstimator.update`'s ``"wrench"`` branch, compiled."""
+    JJt = J @ J.T
+    sigma_min = math.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0))
+    lam2 = 0.0
+    if sigma_min < sigma_threshold:
+        lam2 = damping_max**2 * (1.0 - (sigma_min / sigma_threshold) ** 2)
+    if lam2 == 0.0:
+        out[:] = np.linalg.solve(np.ascontiguousarray(J.T), dtau)
+    else:
+        for i in range(6):
+            JJt[i, i] += lam2
+        out[:] = np.linalg.solve(JJt, J @ dtau)
+    return sigma_min
+
+
 @dataclass(frozen=True)
 class PayloadEstimate:
     """One tick's payload estimate.
@@ -131,7 +155,7 @@ class PayloadEstimator:
 
     rated_payload_kg: float = RATED_PAYLOAD_KG
 
-    def __init__(self, config: PayloadConfig | None = None) -> None:
+    def __init__(self, config: PayloadConfig | None = None, compiled: bool = True) -> None:
         self.config = config if config is not None else PayloadConfig()
         c = self.config
         self.rated_payload_kg = c.rated_payload_kg
@@ -140,6 +164,8 @@ class PayloadEstimator:
         self._wrench_W = np.zeros(6)
         self._eye6 = np.eye(6)
         self._eye3 = np.eye(3)
+        #: Whether a 6×6 ``"wrench"`` problem runs compiled (False: always the NumPy path).
+        self.compiled = compiled
         self.reset()
 
     def reset(self, mass_kg: float = 0.0) -> None:
@@ -181,7 +207,14 @@ class PayloadEstimator:
         g = c.gravity if gravity is None else float(gravity)
         dtau = np.asarray(tau_id, dtype=float) - np.asarray(tau_measured, dtype=float)
 
-        if c.mode == "wrench":
+        if c.mode == "wrench" and self.compiled and J.shape[1] == 6:
+            sigma_min = float(
+                _wrench6(
+                    np.ascontiguousarray(J), np.ascontiguousarray(dtau), c.sigma_threshold,
+                    c.damping_max, self._wrench_B,
+                )
+            )  # fmt: skip
+        elif c.mode == "wrench":
             # σ_min² = λ_min(J Jᵀ): the symmetric eigensolver is ≈ 4× cheaper than an SVD here
             sigma_min = math.sqrt(max(float(np.linalg.eigvalsh(J @ J.T)[0]), 0.0))
             lam2 = self._damping_sq(sigma_min)
@@ -208,7 +241,7 @@ class PayloadEstimator:
         if near_singular and c.hold_when_singular:
             mass = float(self._filter.output[0])
         else:
-            mass = float(self._filter.update(raw)[0])
+            mass = self._filter.update_scalar(raw)
         return PayloadEstimate(
             mass_kg=mass,
             raw_mass_kg=raw,
