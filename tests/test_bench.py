@@ -26,6 +26,7 @@ from quadarm.bench import (
 from quadarm.cli import main
 from quadarm.control.state import model_state
 from quadarm.experiments.loop import run_closed_loop
+from quadarm.sim.config import PlantConfig
 
 SCENARIO_KEYS = {"tick_median_us", "tick_p99_us", "mj_step_median_us", "ratio", "realtime_factor"}
 GRF_KEYS = {"step_median_us", "daqp_call_us", "wrapper_overhead_us", "quadprog_us"}
@@ -50,6 +51,7 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
         assert sum(r["stages"].values()) <= 1.5 * r["tick_median_us"]
         assert sum(r["platform_parts"].values()) <= 1.5 * r["stages"]["platform"]
         assert r["stages"]["platform"] > 0 and r["stages"]["step"] > 0
+        assert r["noslip_iterations"] == PlantConfig().noslip_iterations  # the default plant
         # the estimator runs (and is timed) in the realistic world only
         assert (r["stages"]["base_estimator"] > 0) == (r["world"] == "realistic"), r["world"]
     assert out["oracle"]["stand"]["world"] == "oracle"

@@ -547,6 +547,8 @@ def run_world(robot: str, world: str, ticks: int, warmup: int) -> dict[str, Any]
         r["world"] = world
         r["base_estimator"] = sc.sensing is not None
         r["warmup_ticks"] = sc.start + warmup
+        # bare mj_step includes the plant's noslip solver: the ratio's denominator depends on it
+        r["noslip_iterations"] = int(sc.plant.model.opt.noslip_iterations)
     return {"stand": stand, "walk": walk, "_stand": stand_sc}
 
 
@@ -600,7 +602,8 @@ def print_table(result: dict[str, Any]) -> None:
     console.print(
         f"quadarm bench — {result['robot']}, {result['ticks']} ticks per scenario; "
         f"{m['processor']}, {m['cpu_count']} cores, load average {m['load_average']} → "
-        f"{m['load_average_after']}"
+        f"{m['load_average_after']}; plant: MuJoCo noslip "
+        f"{result['stand'].get('noslip_iterations', 0)} iterations (in bare mj_step too)"
     )
     cols = [
         (f"{result['world']} stand", result["stand"]),
