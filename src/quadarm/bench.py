@@ -603,7 +603,7 @@ def print_table(result: dict[str, Any]) -> None:
         f"quadarm bench — {result['robot']}, {result['ticks']} ticks per scenario; "
         f"{m['processor']}, {m['cpu_count']} cores, load average {m['load_average']} → "
         f"{m['load_average_after']}; plant: MuJoCo noslip "
-        f"{result['stand'].get('noslip_iterations', 0)} iterations (in bare mj_step too)"
+        f"{result['stand']['noslip_iterations']} iterations (in bare mj_step too)"
     )
     cols = [
         (f"{result['world']} stand", result["stand"]),

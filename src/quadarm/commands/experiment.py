@@ -290,21 +290,17 @@ def deprecated_flags(name: str) -> dict[str, str]:
 
 
 def rewrite_deprecated(
-    args: Sequence[str], aliases: Mapping[str, str], notes: list[str] | None = None
+    args: Sequence[str], aliases: Mapping[str, str], notes: list[str]
 ) -> list[str]:
     """``args`` with every old flag (``--freq 0.5`` or ``--freq=0.5``) renamed; one note per
-    old flag, appended to ``notes`` (default: printed on stderr at once)."""
+    old flag appended to ``notes`` (printed by :func:`print_notes` once the config is valid)."""
     out = []
     noted: set[str] = set()
     for arg in args:
         flag, eq, value = arg.partition("=")
         if flag in aliases:
             if flag not in noted:
-                note = f"quadarm: deprecated: {flag}, use {aliases[flag]}"
-                if notes is None:
-                    print(note, file=sys.stderr)
-                else:
-                    notes.append(note)
+                notes.append(f"quadarm: deprecated: {flag}, use {aliases[flag]}")
                 noted.add(flag)
             arg = aliases[flag] + eq + value
         out.append(arg)

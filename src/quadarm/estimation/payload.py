@@ -105,14 +105,20 @@ class PayloadConfig:
 
 
 @nb.njit(cache=True)
+def _damping_sq(sigma_min: float, sigma_threshold: float, damping_max: float) -> float:
+    """``λ²`` of the damped least squares at ``sigma_min`` (module docstring)."""
+    if sigma_min >= sigma_threshold:
+        return 0.0
+    return damping_max**2 * (1.0 - (sigma_min / sigma_threshold) ** 2)
+
+
+@nb.njit(cache=True)
 def _wrench6(J, dtau, sigma_threshold, damping_max, out):
     """Eq. (20)'s ``J⁻ᵀ Δτ`` (or its damped least squares) for a 6×6 ``J`` into ``out``;
     returns ``σ_min`` — :meth:`PayloadEstimator.update`'s ``"wrench"`` branch, compiled."""
     JJt = J @ J.T
     sigma_min = math.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0))
-    lam2 = 0.0
-    if sigma_min < sigma_threshold:
-        lam2 = damping_max**2 * (1.0 - (sigma_min / sigma_threshold) ** 2)
+    lam2 = _damping_sq(sigma_min, sigma_threshold, damping_max)
     if lam2 == 0.0:
         out[:] = np.linalg.solve(np.ascontiguousarray(J.T), dtau)
     else:
@@ -173,11 +179,9 @@ class PayloadEstimator:
         self._filter.reset(mass_kg)
 
     def _damping_sq(self, sigma_min: float) -> float:
-        """``λ²`` of the damped least squares at ``sigma_min``."""
-        s0 = self.config.sigma_threshold
-        if sigma_min >= s0:
-            return 0.0
-        return self.config.damping_max**2 * (1.0 - (sigma_min / s0) ** 2)
+        """``λ²`` of the damped least squares at ``sigma_min`` (the compiled path's function)."""
+        c = self.config
+        return float(_damping_sq(sigma_min, c.sigma_threshold, c.damping_max))
 
     def update(
         self,
