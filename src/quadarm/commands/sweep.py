@@ -132,8 +132,8 @@ def _print_table(table: Any, metric: str | None) -> None:
     fixed = [p for p in table.param_names if p not in swept]
     shown = [m for m in table.metric_names if m not in WALL_CLOCK_FIELDS]
     varying = [m for m in shown if m != metric and varies(m)]
-    metrics = ([metric] if metric in shown else []) + varying[: MAX_METRIC_COLUMNS - 1]
-    cols = [*swept, *metrics]
+    first = [metric] if metric is not None and metric in shown else []
+    cols: list[str] = [*swept, *first, *varying[: MAX_METRIC_COLUMNS - 1]]
     caption = ", ".join(f"{p}={_fmt(table.rows[0][p])}" for p in fixed) if table.rows else ""
     out = Table(title=f"sweep {table.experiment}", caption=caption or None)
     out.add_column("#", justify="right")
