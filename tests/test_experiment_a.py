@@ -73,13 +73,13 @@ def test_bad_frequency_with_the_old_flag() -> None:
 
 
 def test_the_paper_pose_swings_within_table_i() -> None:
-    """hyq-hyarm's experiment-A pose: SAA ±0.5 rad about −0.08 rad inside Table I's SAA range
+    """hyq-hyarm's experiment-A pose: SAA ±0.5 rad about its zero inside Table I's SAA range
     (−1.57 … 0.52 rad, 0.02 rad off the limits), the other joints at home, reached from home
     during the first second."""
     d = desc()
     traj, info = arm_trajectory(StaticArmConfig(), d)
-    assert info == {"arm_pose": "paper", "swing_centre_rad": -0.08, "swing_amplitude_rad": 0.5}
-    assert STATIC_ARM_POSE == {**HOME_ARM, "saa": -0.08}
+    assert info == {"arm_pose": "paper", "swing_centre_rad": 0.0, "swing_amplitude_rad": 0.5}
+    assert STATIC_ARM_POSE == {**HOME_ARM, "saa": 0.0}
     c, a = info["swing_centre_rad"], info["swing_amplitude_rad"]
     assert -1.57 + FIT_MARGIN_RAD <= c - a and c + a <= 0.52 - FIT_MARGIN_RAD
     home = np.array([HOME_ARM[k] for k in ("saa", "sfe", "hr", "efe", "wr", "wfe")])
@@ -111,7 +111,7 @@ def test_robots_without_a_documented_pose_swing_from_home(name: str) -> None:
 
 def test_a_swing_that_leaves_the_range_is_refused_in_one_line() -> None:
     d = desc()
-    with pytest.raises(ConfigError, match=r"--amplitude-rad.*valid: ≤ 0\.580 rad") as exc:
+    with pytest.raises(ConfigError, match=r"--amplitude-rad.*valid: ≤ 0\.500 rad") as exc:
         arm_trajectory(StaticArmConfig(amplitude_rad=0.6), d)
     assert "\n" not in str(exc.value)
     with pytest.raises(ConfigError, match="motion_start_s"):

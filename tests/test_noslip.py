@@ -1,6 +1,8 @@
-"""MuJoCo's noslip solver in the plant (``PlantConfig.noslip_iterations``): set on the model,
-refused outside its range, and it stops the soft contacts' creep of feet loaded tangentially
-inside their friction cone."""
+"""The soft contacts' creep of feet loaded tangentially inside their friction cone, and the
+plant's two remedies: MuJoCo's noslip solver (``PlantConfig.noslip_iterations``, off by
+default) and the contacts' friction impedance (``PlantConfig.impratio``, 100 by default): each
+set on the model, refused outside its range, and each stops the creep that MuJoCo's defaults
+(no noslip, impratio 1) show."""
 
 from __future__ import annotations
 
@@ -64,11 +66,12 @@ def test_noslip_stops_the_feet_creeping() -> None:
 
 
 def test_impratio_reaches_the_model_and_stiffens_the_contacts_friction() -> None:
-    """A contacts-only remedy: impratio 100 holds the pushed feet within 1 mm in 2 s (measured
-    0.5 mm; 33 mm at MuJoCo's default of 1), without the noslip pass."""
+    """A contacts-only remedy, the plant's default: impratio 100 holds the pushed feet within
+    1 mm in 2 s (measured 0.5 mm; 33 mm at MuJoCo's default of 1, test above), without the
+    noslip pass."""
     desc = load_robot("hyq-hyarm")
-    assert Plant(desc, PlantConfig(impratio=100.0)).model.opt.impratio == 100.0
-    assert Plant(desc).model.opt.impratio == 1.0
+    assert Plant(desc, PlantConfig(impratio=1.0)).model.opt.impratio == 1.0
+    assert Plant(desc).model.opt.impratio == 100.0
     for bad in (0.5, 2000.0, float("nan")):
         with pytest.raises(ConfigError, match="impratio"):
             PlantConfig(impratio=bad)

@@ -82,10 +82,16 @@ def test_calibration_finds_the_crossing(monkeypatch) -> None:
 
     monkeypatch.setattr(t2s, "closed_loop_p2p", fake)
     res = t2s.calibrate_centre(target_m=0.01)
-    assert res["centre_rad"] == pytest.approx(-0.31, abs=1e-9)
+    assert res["matched"] and res["centre_rad"] == pytest.approx(-0.31, abs=1e-9)
     assert len(calls) < 20
-    with pytest.raises(t2s.ConfigError, match="no SAA centre"):
-        t2s.calibrate_centre(target_m=0.5)
+    # beyond both ends' values: no crossing, the end nearer the target, said so
+    calls.clear()
+    high = t2s.calibrate_centre(target_m=0.5)  # the forward end gives 0.0469 m, the most
+    assert not high["matched"] and high["centre_rad"] == -1.05 and len(calls) == 2
+    assert high["value_m"] == pytest.approx(0.01 - 0.05 * (-1.05 + 0.3137))
+    low = t2s.calibrate_centre(target_m=-0.01)  # the side end gives −0.0057 m, the least
+    assert not low["matched"] and low["centre_rad"] == 0.0
+    assert low["value_m"] == pytest.approx(0.01 - 0.05 * 0.3137)
 
 
 def test_the_command_writes_the_figure_and_the_numbers(tmp_path, capsys) -> None:
@@ -95,9 +101,9 @@ def test_the_command_writes_the_figure_and_the_numbers(tmp_path, capsys) -> None
             "--json"]  # fmt: skip
     assert main(args) == 0
     res = json.loads(capsys.readouterr().out)
-    assert res["pose_rad"]["arm_saa"] == -0.08 and res["home_variant_centre_rad"] == -1.05
+    assert res["pose_rad"]["arm_saa"] == 0.0 and res["home_variant_centre_rad"] == -1.05
     (row,) = res["closed_loop"]
-    assert row["centre_rad"] == -0.08 and row["with"] < 0.5 * row["without"]
+    assert row["centre_rad"] == 0.0 and row["with"] < 0.5 * row["without"]
     assert (out / "table2_sensitivity.png").stat().st_size > 20_000
     saved = json.loads((out / "table2_sensitivity.json").read_text())
     assert len(saved["rigid_by_centre"]["experiment pose"]["p2p_m"]) == 5

@@ -11,10 +11,11 @@ Table II's quantity is the RMS over periods of the per-period peak-to-peak CoM Y
   simulated) at a few centres, with and without the GRF optimization.
 
 The held joints are the robot's experiment-A pose (:attr:`RobotDescription.static_arm_pose`;
-home where it has none) with one joint changed at a time. :func:`calibrate_centre` finds the
-SAA centre at which the closed-loop 0.7 Hz *without*-optimization value equals the paper's
-0.0144 m — how hyq-hyarm's centre (:data:`quadarm.robots.description.STATIC_ARM_POSE`) was
-chosen (docs/experiment-a.md).
+home where it has none) with one joint changed at a time. :func:`calibrate_centre` looks for
+the SAA centre at which the closed-loop 0.7 Hz *without*-optimization value equals the paper's
+0.0144 m; on the default plant none does, so hyq-hyarm's centre
+(:data:`quadarm.robots.description.STATIC_ARM_POSE`) is the paper's plain reading, SAA's zero,
+the end of the range nearest it (docs/experiment-a.md).
 """
 
 from __future__ import annotations
@@ -59,7 +60,7 @@ class SensitivityConfig:
         pose_samples: random held poses (uniform in the joint ranges, seed 0) searched for the
             smallest rigid-trunk value clear of the floor, at the ``home`` variant's centre.
         world: the closed-loop runs' world (docs/worlds.md); ``oracle`` (the plant's base
-            state, no model error) is the one hyq-hyarm's centre was calibrated in.
+            state, no model error) is the one hyq-hyarm's centre was searched in.
     """
 
     robot: str = "hyq-hyarm"
@@ -232,7 +233,9 @@ def calibrate_centre(
     CoM-Y value at ``freq_hz`` equals ``target_m`` (default: Table II's 0.7 Hz cell), the held
     joints at the robot's experiment pose; bisection over the range the swing fits in (the
     value falls as the centre turns the arm from forward to the side: the arm's CoM then moves
-    along X more than along Y). Returns the centre, the value there and every evaluation."""
+    along X more than along Y). Returns the centre, the value there and every evaluation;
+    ``matched`` is False where no centre in the range reaches ``target_m`` (then the centre is
+    the end whose value lies nearer the target: the range's closest, not a crossing)."""
     desc = describe(RobotSetup(robot=robot))
     pose = experiment_pose(desc, amplitude_rad)
     lo, hi = centre_range(desc, amplitude_rad)
@@ -251,10 +254,15 @@ def calibrate_centre(
 
     v_lo, v_hi = value(lo), value(hi)
     if not min(v_lo, v_hi) <= target_m <= max(v_lo, v_hi):
-        raise ConfigError(
-            f"no SAA centre in {lo:.3f} … {hi:.3f} rad gives {target_m} m (the ends give "
-            f"{v_lo:.4f} and {v_hi:.4f} m)"
-        )
+        c, v = min(((lo, v_lo), (hi, v_hi)), key=lambda e: abs(e[1] - target_m))
+        return {
+            "matched": False,
+            "centre_rad": round(c, 2),
+            "value_m": v,
+            "target_m": target_m,
+            "range_rad": [lo, hi],
+            "evaluations": evals,
+        }
     rising = v_hi > v_lo
     while hi - lo > tol_rad:
         mid = 0.5 * (lo + hi)
@@ -264,6 +272,7 @@ def calibrate_centre(
             hi = mid
     centre = round(0.5 * (lo + hi), 2)
     return {
+        "matched": True,
         "centre_rad": centre,
         "value_m": value(centre),
         "target_m": target_m,
@@ -310,10 +319,11 @@ def analyze(config: SensitivityConfig) -> dict[str, Any]:
             "held_rad": float(pose[j]),
         }
     closed = []
-    # evenly over the range, plus the pose's own centre
+    # evenly over the range, plus the pose's own centre unless it is one of them (to rounding:
+    # hyq-hyarm's centre is the range's end)
     at = np.linspace(lo, hi, config.closed_loop) if config.closed_loop > 1 else np.array([])
-    if config.closed_loop:
-        at = np.unique(np.append(at, c0))
+    if config.closed_loop and not np.any(np.isclose(at, c0, rtol=0.0, atol=1e-9)):
+        at = np.sort(np.append(at, c0))
     for c in at:
         p = pose.copy()
         p[0] = float(c)

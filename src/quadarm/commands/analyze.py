@@ -79,11 +79,12 @@ class Table2SensitivityCmd:
     """random held poses searched for the smallest rigid-trunk value clear of the floor at the
     home variant's centre (0: no search)"""
     world: Literal["realistic", "oracle"] = "oracle"
-    """the closed-loop runs' world (docs/worlds.md; hyq-hyarm's centre was calibrated in
+    """the closed-loop runs' world (docs/worlds.md; hyq-hyarm's centre was searched in
     oracle)"""
     calibrate: bool = False
     """also find the centre at which the closed-loop 0.7 Hz value without optimization equals
-    the paper's 0.0144 m (bisection, about 12 runs)"""
+    the paper's 0.0144 m (bisection, about 12 runs; where none in the range does, the end
+    nearest it)"""
     out: Path | None = None
     """output folder (default runs/table2-sensitivity-<UTC time>)"""
     overwrite: bool = False
@@ -158,10 +159,17 @@ class Table2SensitivityCmd:
             )
         if "calibration" in res:
             cal = res["calibration"]
-            print(
-                f"calibrated centre {cal['centre_rad']:.2f} rad: without "
-                f"{1e3 * cal['value_m']:.2f} mm (paper {1e3 * cal['target_m']:.1f} mm)"
-            )
+            if cal["matched"]:
+                print(
+                    f"calibrated centre {cal['centre_rad']:.2f} rad: without "
+                    f"{1e3 * cal['value_m']:.2f} mm (paper {1e3 * cal['target_m']:.1f} mm)"
+                )
+            else:
+                print(
+                    f"no centre in {lo:.2f} … {hi:.2f} rad gives the paper's "
+                    f"{1e3 * cal['target_m']:.1f} mm without optimization; nearest: the end "
+                    f"{cal['centre_rad']:.2f} rad, {1e3 * cal['value_m']:.2f} mm"
+                )
         print(f"written: {out}/table2_sensitivity.json, .png, .svg")
         return 0
 

@@ -44,11 +44,11 @@ class StaticArmConfig:
         optimization: the platform controller (True) or the joint-PD-only baseline (False).
         seed: sensor-noise seed.
         arm_pose: ``paper``: the robot's documented experiment-A pose, SAA swinging ±A about
-            its centre, the other joints held (hyq-hyarm: centre −0.08 rad, the others at home;
-            docs/experiment-a.md); the arm moves there from home before the swing, during the
-            first ``motion_start_s``. A robot without one swings as ``home``. ``home``: SAA
-            swings from the home pose to home + 2A (hyq-hyarm: −1.55 … −0.55 rad, the setup of
-            earlier releases), the other joints at home.
+            its centre, the other joints held (hyq-hyarm: centre 0.0 rad, SAA's zero, the
+            others at home; docs/experiment-a.md); the arm moves there from home before the
+            swing, during the first ``motion_start_s``. A robot without one swings as
+            ``home``. ``home``: SAA swings from the home pose to home + 2A (hyq-hyarm:
+            −1.55 … −0.55 rad, the setup of earlier releases), the other joints at home.
         arm_q: an explicit pose instead [rad], one angle per arm joint, SAA's the swing's
             centre (empty: ``arm_pose``; for analyses, not a flag).
         setup: robot, plant and controller settings.

@@ -41,11 +41,13 @@ HOME_ARM = {"saa": -1.55, "sfe": -0.5, "hr": 0.0, "efe": 1.5, "wr": 1.0, "wfe": 
 #: docs/experiment-a.md: the paper gives the joint (SAA) and the amplitude (0.5 rad), Table I's
 #: SAA range −1.57 … 0.52 bounds the centre of a ±0.5 rad sinusoid to −1.05 … 0.0 (0.02 rad off
 #: the limits) and says nothing else about the pose, so the held joints stay at
-#: :data:`HOME_ARM` and the centre is the one open value: calibrated on Table II's 0.7 Hz
-#: *without*-optimization cell alone (0.0144 m; ``quadarm analyze table2-sensitivity
-#: --calibrate``), it lands 0.08 rad from SAA's zero (the arm to the right side of the trunk,
-#: swinging ±29° about it).
-STATIC_ARM_POSE = {**HOME_ARM, "saa": -0.08}
+#: :data:`HOME_ARM`; the centre is the plain reading of "a sinusoidal trajectory … with an
+#: amplitude of 0.5rad" (l. 236): about SAA's zero (the arm to the right side of the trunk,
+#: swinging ±29° about it), the end of the range that Table I's upper limit just admits. No
+#: value is fitted: on the default plant no centre in the range gives the paper's 0.7 Hz
+#: *without* cell (``quadarm analyze table2-sensitivity --calibrate``: 15.7 mm at 0.0, the
+#: range's smallest, against 14.4 mm).
+STATIC_ARM_POSE = {**HOME_ARM, "saa": 0.0}
 
 
 @dataclass(frozen=True)

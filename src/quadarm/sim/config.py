@@ -198,10 +198,15 @@ class PlantConfig:
             (error 0.140 ± 0.11 kg against ≤ 0.1) and the impedance's 20 N at 1000 N/m
             (2.21 N RMS against ≤ 2) (docs/architecture.md).
         impratio: MuJoCo's ratio of the contacts' frictional to normal constraint impedance
-            (``opt.impratio``, 1 … 1000; 1: MuJoCo's default and this plant's). Larger values
-            make the contacts' friction stiffer, so a foot loaded inside its cone creeps less,
-            and touch no joint: measured (tests/test_noslip.py, HyQ standing, 150 N sideways):
-            the feet crept 33 mm in 2 s at 1, 4.6 mm at 10, 0.5 mm at 100.
+            (``opt.impratio``, 1 … 1000; MuJoCo's default is 1). Larger values make the
+            contacts' friction stiffer, so a foot loaded inside its cone creeps less, and touch
+            no joint: measured (tests/test_noslip.py, HyQ standing, 150 N sideways): the feet
+            crept 33 mm in 2 s at 1, 4.6 mm at 10, 0.5 mm at 100. 100 by default: a real foot
+            inside its friction cone holds, and the base-state estimator takes a stance foot as
+            fixed; at 1 the 5 kg walk's loaded feet crept and the estimator drifted 3.2 % of the
+            distance (goal 2 %), at 100 0.08 % with experiment C and the impedance within their
+            goals (docs/architecture.md). ``impratio = 1.0`` is the plant of the releases
+            before it.
     """
 
     dt: float = 1e-3
@@ -220,7 +225,7 @@ class PlantConfig:
     objects: tuple[SceneBox, ...] = ()
     faults: FaultConfig = field(default_factory=FaultConfig)
     noslip_iterations: int = 0
-    impratio: float = 1.0
+    impratio: float = 100.0
 
     def __post_init__(self) -> None:
         check_range("dt", self.dt, 1e-4, 1e-2, "s")
