@@ -85,17 +85,18 @@ def test_random_pushes_are_seeded_horizontal_of_the_given_force() -> None:
 
 def test_foot_friction_is_what_mujoco_uses_for_that_foot() -> None:
     plant = _plant(foot_friction_lf=0.3, foot_friction_rh=1.7)
-    _hold(plant, 30)  # the feet settle on the floor
     d, m = plant.data, plant.model
-    seen = {}
-    for i in range(d.ncon):
-        for g in d.contact.geom[i]:
-            body = m.body(m.geom_bodyid[g]).name
-            seen[body] = float(d.contact.friction[i][0])
+    seen: dict[str, set[float]] = {}
+    for _ in range(60):  # every contact of 60 ticks: a foot may leave the floor at one tick
+        _hold(plant, 1)
+        for i in range(d.ncon):
+            for g in d.contact.geom[i]:
+                body = m.body(m.geom_bodyid[g]).name
+                seen.setdefault(body, set()).add(round(float(d.contact.friction[i][0]), 9))
     feet = plant.desc.foot_frames
-    assert seen[feet["LF"]] == pytest.approx(0.3)
-    assert seen[feet["RH"]] == pytest.approx(1.7)
-    assert seen[feet["RF"]] == pytest.approx(1.0)  # the floor's
+    assert seen[feet["LF"]] == {0.3}
+    assert seen[feet["RH"]] == {1.7}
+    assert seen[feet["RF"]] == {1.0}  # the floor's
 
 
 def test_sensor_delay_returns_the_reading_of_d_ticks_before() -> None:

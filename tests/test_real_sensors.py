@@ -94,12 +94,18 @@ def test_imu_true_values_are_the_plants() -> None:
     assert np.all(np.isnan(reads[-1].p_base_W)) and np.all(np.isnan(reads[-1].R_base_to_world))
     v_next = [s[0] for s in states[1:]] + [plant.data.qvel[:3].copy()]
     g = np.array([0.0, 0.0, -9.81])
+    errs = []
     for k in range(10, TICKS):
         v, R = states[k]
         acc = R.T @ ((v_next[k] - v) / plant.dt - g)
-        # implicit joint damping makes the step's velocity change differ by ≲ 0.1 %
+        # the accelerometer reads the step's acceleration (qacc); the step's velocity change
+        # integrates the joints' damping implicitly, which differs most just after the folding
+        # legs strike the floor: measured up to 0.044 m/s² at 4.5 m/s² (1 %) and 0.11 m/s² at
+        # an impact's 190 m/s², median 0.004 m/s²; a frame or sign error would be metres per s²
         err = np.abs(reads[k].imu.acc_B - acc).max()
-        assert err <= 0.02 + 2e-3 * np.linalg.norm(acc), (k, err)
+        assert err <= 0.02 + 0.01 * np.linalg.norm(acc), (k, err)
+        errs.append(err)
+    assert np.median(errs) <= 0.01
     np.testing.assert_array_equal(reads[-1].imu.gyro_B, plant.data.qvel[3:6])
     np.testing.assert_array_equal(reads[-1].w_base_B, reads[-1].imu.gyro_B)
 

@@ -67,9 +67,8 @@ def test_quick_reproduction_report(quick_report: tuple[Path, str]) -> None:
     assert f"{rate['runs_per_minute']:.2f} runs/min" in (out / "report.md").read_text()
     # every goal is judged, and only the known ones are not met in the quick run (realistic
     # world, seed 0): the shortened walks average < 0.10 m/s (the first half step weighs more;
-    # the full 60 s meets it); the walk with 5 kg in the realistic world (untared estimate while
-    # walking, model error) makes the estimator drift (also in the full run, README); the two
-    # workspace claims the model does not support (docs/workspace.md)
+    # the full 60 s meets it); the two workspace claims the model does not support
+    # (docs/workspace.md)
     not_met = sorted(
         (r["experiment"], r["quantity"]) for r in metrics["goals"] if r["met"] is False
     )
@@ -82,12 +81,11 @@ def test_quick_reproduction_report(quick_report: tuple[Path, str]) -> None:
         [
             (d, "mean forward speed [m/s]"),
             (d5, "mean forward speed [m/s]"),
-            (d5, "estimator: horizontal drift / distance walked"),
             ("workspace", "elbow-up uniform front/above/below (uniformity)"),
             ("workspace", "elbow-down-aligned larger in front than elbow-up [m³]"),
         ]
     ), not_met
-    assert metrics["goals_met"] >= 65 and metrics["goals_not_met"] == len(not_met)
+    assert metrics["goals_met"] >= 66 and metrics["goals_not_met"] == len(not_met)
     assert len(metrics["table2"]) == 3
     for sub in ("A-table2", "B-tracking-tde", "C-payload", "D-walk", "workspace", "X-hand-hold"):
         assert (out / sub).is_dir()
