@@ -6,8 +6,9 @@ chosen for (Section III) with the arm in the GRF optimisation "as if it was a fi
 The sequence, standing (times in :data:`PHASES`):
 
 1. the arm moves from home to a pose that holds the hand ``hover_m`` above a ground point
-   ahead of the trunk (``hand_x_m``, ``hand_y_m`` in the trunk frame at the start; joint-space
-   minimum jerk to the pose from :class:`~quadarm.control.hand_ik.HandIK`, position only);
+   ahead of the trunk (``hand_x_m``, ``hand_y_m`` in the trunk frame at the start; by default
+   the robot's documented brace point, else :func:`derive_brace_point`; joint-space minimum
+   jerk to the pose from :class:`~quadarm.control.hand_ik.HandIK`, position only);
 2. with hand support, the hand descends to the ground point, ``press_m`` below the touching
    height (joint-space minimum jerk to the IK pose of that point, solved with the base pose
    the controller has when the descent starts, moved by the trunk's coming shift: the CoM is
@@ -74,6 +75,16 @@ PHASES: dict[str, float] = {
 }
 #: Samples of the hand's ground truth are taken every this many ticks.
 SAMPLE_TICKS = 10
+#: Where a brace point may lie, ahead of and beside the trunk origin [m] (``hand_x_m``,
+#: ``hand_y_m``), and the grid a derived point is searched on [m].
+HAND_X_RANGE_M = (0.2, 2.0)
+HAND_Y_RANGE_M = (-1.0, 1.0)
+BRACE_GRID_M = 0.05
+#: A derived point's reach test: random arm poses (seed 0) whose tip comes within
+#: BRACE_REACH_TOL_M of the hover point make it worth an IK solve; at most BRACE_MAX_SOLVES.
+BRACE_REACH_SAMPLES = 2000
+BRACE_REACH_TOL_M = 0.08
+BRACE_MAX_SOLVES = 40
 
 
 @dataclass(frozen=True)
@@ -85,9 +96,12 @@ class BraceConfig:
         hand_support: brace the hand on the ground (a fifth contact of the GRF QP); false: the
             same sequence with the arm held at home, no contact.
         duration_s: how long the lifted leg is held [s] (the run adds the preparation, 6.1 s).
-        hand_x_m: the hand's ground point ahead of the trunk origin, trunk frame at the start [m].
-        hand_y_m: its lateral offset, to the left [m] (HyArm reaches the ground in front on
-            the right side only: its SAA range ends at −1.57 rad, straight ahead).
+        hand_x_m: the hand's ground point ahead of the trunk origin, trunk frame at the start [m]
+            (``None``: the robot's brace point: its documented one, hyq-hyarm's
+            :data:`~quadarm.robots.description.BRACE_POINT_M`, else :func:`derive_brace_point`).
+        hand_y_m: its lateral offset, to the left [m] (``None``: as ``hand_x_m``; HyArm reaches
+            the ground in front on the right side only: its SAA range ends at −1.57 rad,
+            straight ahead).
         hover_m: height of the hand above its ground point before it descends [m].
         press_m: how far below the touching height the descent's target ends [m].
         margin_m: distance the CoM target keeps from every edge of the support polygon [m].
@@ -99,8 +113,8 @@ class BraceConfig:
     leg: Literal["LF", "RF"] = "LF"
     hand_support: bool = True
     duration_s: float = 10.0
-    hand_x_m: float = 0.85
-    hand_y_m: float = -0.15
+    hand_x_m: float | None = None
+    hand_y_m: float | None = None
     hover_m: float = 0.10
     press_m: float = 0.002
     margin_m: float = 0.06
@@ -113,8 +127,10 @@ class BraceConfig:
             raise UnknownNameError(f"unknown leg {self.leg!r} (--leg); valid: {', '.join(LEGS)}")
         require_arm(self.setup, "brace")
         check_range("duration_s (--duration-s)", self.duration_s, 0.5, 3600.0, "s")
-        check_range("hand_x_m (--hand-x-m)", self.hand_x_m, 0.2, 2.0, "m")
-        check_range("hand_y_m (--hand-y-m)", self.hand_y_m, -1.0, 1.0, "m")
+        if self.hand_x_m is not None:
+            check_range("hand_x_m (--hand-x-m)", self.hand_x_m, *HAND_X_RANGE_M, "m")
+        if self.hand_y_m is not None:
+            check_range("hand_y_m (--hand-y-m)", self.hand_y_m, *HAND_Y_RANGE_M, "m")
         check_range("hover_m (--hover-m)", self.hover_m, 0.01, 0.3, "m")
         check_range("press_m (--press-m)", self.press_m, 0.0, 0.02, "m")
         check_range("margin_m (--margin-m)", self.margin_m, 0.0, 0.15, "m")
@@ -243,22 +259,26 @@ class BraceReference:
         R_yaw = np.array([[c, -si, 0.0], [si, c, 0.0], [0.0, 0.0, 1.0]])
         self.leg = LEG_INDEX[config.leg]
         self.tip_E, self.radius = hand_tip(plant)
-        # the ground point: ahead of the trunk origin, in the heading frame, on the floor
-        ground = meas.p_base_W + R_yaw @ np.array([config.hand_x_m, config.hand_y_m, 0.0])
-        ground[2] = 0.0
-        self.ground_W = ground
         base0 = pin.SE3(meas.R_base_to_world, meas.p_base_W)
         self.q_home = meas.q[robot.arm_slice].copy()
-        hover = self.ground_W + np.array([0.0, 0.0, self.radius + config.hover_m])
-        res = self._solve_tip(base0, hover, ik.q_home)
-        down = np.array([0.0, 0.0, config.hover_m + config.press_m])
-        low = self._solve_tip(base0, hover - down, res.q)
+        self._base0, self._R_yaw = base0, R_yaw
+        documented = plant.desc.brace_point_m
+        if config.hand_x_m is None or config.hand_y_m is None:
+            default = documented or self.derive_point(s.feet_W, s.com_W)
+            x = default[0] if config.hand_x_m is None else config.hand_x_m
+            y = default[1] if config.hand_y_m is None else config.hand_y_m
+        else:
+            x, y = config.hand_x_m, config.hand_y_m
+        #: the hand's ground point (x, y) ahead of the trunk origin, heading frame [m]
+        self.point_m = (float(x), float(y))
+        self.ground_W = self._ground(x, y)
+        res, low = self._solve_point(self.ground_W)
         if not (res.reachable and low.reachable):
             raise ConfigError(
-                f"hand_x_m={config.hand_x_m}, hand_y_m={config.hand_y_m}: the hand cannot reach "
-                f"that ground point ({max(res.position_error_m, low.position_error_m):.3f} m "
-                "short); valid: a point of the arm's workspace on the floor (HyArm: x 0.7–1.0, "
-                "y −0.25–0 m)"
+                f"hand_x_m={x:g}, hand_y_m={y:g}: the hand cannot reach that ground point "
+                f"({max(res.position_error_m, low.position_error_m):.3f} m short); valid: a "
+                "point of the arm's workspace on the floor (leave --hand-x-m and --hand-y-m "
+                "out for the robot's own)"
             )
         self.q_hover = res.q
         self.q_ground = low.q  # solved again when the descent starts, from the base pose then
@@ -284,6 +304,76 @@ class BraceReference:
         self._force = HandFloorForce(plant)
         #: samples: t, hand site xyz (truth), floor force on the arm [N], QP's hand force xyz
         self.samples: list[tuple[float, ...]] = []
+
+    def _ground(self, x: float, y: float) -> np.ndarray:
+        """The floor point (x, y) ahead of the trunk origin, in its heading frame [m]."""
+        ground = self._base0.translation + self._R_yaw @ np.array([x, y, 0.0])
+        ground[2] = 0.0
+        return ground
+
+    def _solve_point(self, ground_W: np.ndarray, q0: np.ndarray | None = None) -> tuple[Any, Any]:
+        """The IK of the hover pose above ``ground_W`` (from ``q0``, default the IK's home) and
+        of the pressed pose below it."""
+        hover = ground_W + np.array([0.0, 0.0, self.radius + self.config.hover_m])
+        res = self._solve_tip(self._base0, hover, self.ik.q_home if q0 is None else q0)
+        down = np.array([0.0, 0.0, self.config.hover_m + self.config.press_m])
+        return res, self._solve_tip(self._base0, hover - down, res.q)
+
+    def derive_point(self, feet_W: np.ndarray, com_W: np.ndarray) -> tuple[float, float]:
+        """The brace point of a robot that documents none: of the points of a
+        :data:`BRACE_GRID_M` grid over the allowed range that put the standing CoM
+        ``margin_m`` inside the support polygon of the hand and the three feet left, whichever
+        front leg lifts, the one nearest the arm's base (horizontally: the shortest lever, the
+        arm most upright as a strut) whose hover and pressed poses the IK reaches. Raises a
+        one-line :class:`ConfigError` where none is found."""
+        from quadarm.planning.crawl import LEG_INDEX
+        from quadarm.planning.support import stability_margin
+
+        cfg, desc = self.config, self.plant.desc
+        feet_xy, com_xy = feet_W[:, :2], com_W[:2]
+        others = [np.delete(feet_xy, LEG_INDEX[leg], axis=0) for leg in LEGS]
+        xs = np.arange(HAND_X_RANGE_M[0], HAND_X_RANGE_M[1] + 1e-9, BRACE_GRID_M)
+        ys = np.arange(HAND_Y_RANGE_M[0], HAND_Y_RANGE_M[1] + 1e-9, BRACE_GRID_M)
+        supported = []
+        for x in xs:
+            for y in ys:
+                g = self._ground(float(x), float(y))
+                if all(stability_margin(com_xy, np.vstack((f, g[:2]))) >= cfg.margin_m
+                       for f in others):  # fmt: skip
+                    supported.append((float(x), float(y), g))
+        # reach: the tip over random arm poses, in the trunk frame
+        lower = np.array([desc.limits[j].lower for j in desc.arm_joints])
+        upper = np.array([desc.limits[j].upper for j in desc.arm_joints])
+        poses = np.random.default_rng(0).uniform(lower, upper, (BRACE_REACH_SAMPLES, len(lower)))
+        tips_B = np.array([self.ik.forward(q).act(self.tip_E) for q in poses])
+        touch = np.array([0.0, 0.0, self.radius - cfg.press_m])  # the tip's centre, pressed
+        arm_base_W = self._base0.act(np.asarray(desc.mount.xyz, dtype=float))
+        near, closest = [], np.inf
+        for x, y, g in supported:
+            d = np.linalg.norm(tips_B - self._base0.actInv(g + touch), axis=1)
+            k = int(np.argmin(d))
+            closest = min(closest, float(d[k]))
+            if d[k] <= BRACE_REACH_TOL_M:  # solved from the sampled pose nearest to it
+                near.append((float(np.linalg.norm(g[:2] - arm_base_W[:2])), x, y, g, poses[k]))
+        if not near:
+            raise ConfigError(
+                f"{desc.name}: the hand does not reach a floor point that puts the CoM "
+                f"{cfg.margin_m:g} m inside the support of the hand and three feet (over "
+                f"{BRACE_REACH_SAMPLES} arm poses its tip comes no nearer than {closest:.2f} m "
+                "to one); valid: a robot whose arm reaches the ground ahead, a smaller "
+                "--margin-m, or --hand-x-m and --hand-y-m of a point it reaches"
+            )
+        near.sort(key=lambda c: c[0])
+        for _, x, y, g, q0 in near[:BRACE_MAX_SOLVES]:
+            res, low = self._solve_point(g, q0)
+            if res.reachable and low.reachable:
+                return round(x, 3), round(y, 3)
+        raise ConfigError(
+            f"{desc.name}: no ground point the hand reaches puts the CoM {cfg.margin_m:g} m "
+            f"inside the support of the hand and three feet ({len(supported)} supporting, "
+            f"{len(near)} near the arm's reach, {min(len(near), BRACE_MAX_SOLVES)} solved); "
+            "valid: give --hand-x-m and --hand-y-m, or a smaller --margin-m"
+        )
 
     def _solve_tip(self, base: pin.SE3, tip_W: np.ndarray, q0: np.ndarray) -> Any:
         """IK putting the tip sphere's centre at ``tip_W`` [m] (the end effector's target moved

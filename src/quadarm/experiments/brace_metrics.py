@@ -50,6 +50,7 @@ def brace_metrics(
         "experiment": "brace",
         "leg": config.leg,
         "hand_support": config.hand_support,
+        "hand_point_m": list(ref.point_m),
         "min_stability_margin_m": float(np.nanmin(margins)) if margins.size else float("nan"),
         "max_leg_torque_ratio": stats.max_torque_ratio_legs,
         "max_leg_torque_ratio_lifted": float(tau[lifted].max()) if lifted.any() else float("nan"),

@@ -49,6 +49,13 @@ HOME_ARM = {"saa": -1.55, "sfe": -0.5, "hr": 0.0, "efe": 1.5, "wr": 1.0, "wfe": 
 #: range's smallest, against 14.4 mm).
 STATIC_ARM_POSE = {**HOME_ARM, "saa": 0.0}
 
+#: hyq-hyarm's brace point (docs/brace.md): the hand's ground point for ``quadarm experiment
+#: brace``, ahead of the trunk origin and to its side, in the trunk's heading frame [m]. The
+#: HyArm reaches the ground in front on the right side only (its SAA range ends at −1.57 rad,
+#: straight ahead); chosen inside that reach when the brace was built. A robot without one
+#: gets a derived point (:func:`quadarm.experiments.brace.derive_brace_point`).
+BRACE_POINT_M = (0.85, -0.15)
+
 
 @dataclass(frozen=True)
 class RobotDescription:
@@ -80,6 +87,8 @@ class RobotDescription:
         static_arm_pose: arm joint → angle [rad] of the robot's documented experiment-A pose
             (SAA: the centre of the swing; the others held), or empty: the experiment swings
             SAA from the home pose (hyq-hyarm: :data:`STATIC_ARM_POSE`).
+        brace_point_m: the robot's documented brace point (x, y) [m] (hyq-hyarm:
+            :data:`BRACE_POINT_M`), or ``None``: the brace experiment derives one.
     """
 
     urdf: str
@@ -112,6 +121,7 @@ class RobotDescription:
     source: str = "HyQ: example-robot-data; HyArm: quadarm (hyarm-parameters.md)"
     m_bar: tuple[float, ...] | None = None
     static_arm_pose: dict[str, float] = field(default_factory=dict)
+    brace_point_m: tuple[float, float] | None = None
 
     def __hash__(self) -> int:  # dict fields: hash by identity of the content that matters
         return hash((self.name, self.mount, self.urdf))

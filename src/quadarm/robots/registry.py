@@ -25,6 +25,7 @@ from quadarm.errors import ConfigError, DescriptionError, UnknownNameError
 from quadarm.robots import derive, hyarm
 from quadarm.robots.compose import Composed, compose, from_file
 from quadarm.robots.description import (
+    BRACE_POINT_M,
     HOME_ARM,
     HOME_LEG,
     STATIC_ARM_POSE,
@@ -54,6 +55,7 @@ class RobotEntry:
     default_mount: str = ""  # "" = the base's front-top mount
     home: dict[str, float] = field(default_factory=dict)
     static_arm_pose: dict[str, float] = field(default_factory=dict)  # experiment A's, if any
+    brace_point_m: tuple[float, float] | None = None  # the brace experiment's, if documented
 
 
 def _hyq_home() -> dict[str, float]:
@@ -76,6 +78,7 @@ BUILTIN: dict[str, RobotEntry] = {
             default_mount="elbow-up",
             home=_hyq_home(),
             static_arm_pose={hyarm.ARM_PREFIX + k: v for k, v in STATIC_ARM_POSE.items()},
+            brace_point_m=BRACE_POINT_M,
         ),
         RobotEntry(
             "b1-z1",
@@ -195,7 +198,7 @@ def _build_file(entry: RobotEntry) -> RobotDescription:
     mount = _file_mount(comp)
     _CACHE[key] = finish(
         entry.name, comp, base, arm, mount, dict(entry.home), {},
-        static_arm_pose=entry.static_arm_pose,
+        static_arm_pose=entry.static_arm_pose, brace_point_m=entry.brace_point_m,
     )  # fmt: skip
     return _CACHE[key]
 
@@ -208,7 +211,7 @@ def _build(entry: RobotEntry, mount: Mount) -> RobotDescription:
         comp = compose(base, arm, mount)
         _CACHE[key] = finish(
             entry.name, comp, base, arm, mount, dict(entry.home), {},
-            static_arm_pose=entry.static_arm_pose,
+            static_arm_pose=entry.static_arm_pose, brace_point_m=entry.brace_point_m,
         )  # fmt: skip
     return _CACHE[key]
 
@@ -245,6 +248,7 @@ def finish(
     overrides: dict[str, Any],
     seed_legs: dict[str, float] | None = None,
     static_arm_pose: dict[str, float] | None = None,
+    brace_point_m: tuple[float, float] | None = None,
 ) -> RobotDescription:
     """Derive what the entry does not give (home pose, rating) and validate the robot;
     ``static_arm_pose``: the robot's documented experiment-A arm pose (none: home)."""
@@ -302,6 +306,7 @@ def finish(
         rated_payload_kg=rated,
         m_bar=arm.m_bar,
         static_arm_pose=dict(static_arm_pose or {}),
+        brace_point_m=brace_point_m,
         actuators={"legs": base.actuator, "arm": arm.actuator if arm.joints else "none"},
         actuator_keys={
             "legs": base.actuator_key,

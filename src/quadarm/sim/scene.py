@@ -30,6 +30,12 @@ FLOOR_SOLREF = (0.004, 1.0)
 FLOOR_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 #: Scene boxes' geoms are named with this prefix and the box's name (``scene_wall``).
 SCENE_GEOM_PREFIX = "scene_"
+#: The collision sphere given to an arm's end effector where the file gives the hand no
+#: collision shape (example-robot-data's arms carry meshes, which the descriptions strip):
+#: without it the hand passes through the floor and a table top, so it cannot brace or push.
+#: A fingertip pad's size [m], quadarm's choice; the HyArm's own wrist capsule is kept.
+HAND_TIP_GEOM = "hand_tip"
+HAND_TIP_RADIUS_M = 0.02
 
 
 def foot_site(leg: str) -> str:
@@ -57,6 +63,7 @@ def build_spec(desc: RobotDescription, config: PlantConfig) -> mujoco.MjSpec:
     trunk.add_freejoint(name="root")
 
     _floor_and_visuals(spec, config)
+    _hand_tip(spec, desc)
     _contacts(spec, desc, config)
     _scene_objects(spec, config.objects)
     add_terrain(spec, config.faults, config.floor_friction, FLOOR_CONTYPE, FLOOR_CONAFFINITY,
@@ -126,6 +133,20 @@ def _contacts(spec: mujoco.MjSpec, desc: RobotDescription, config: PlantConfig) 
             geom.rgba = [0.85, 0.45, 0.1, 1]
         else:
             geom.rgba = [0.75, 0.75, 0.78, 1]
+
+
+def _hand_tip(spec: mujoco.MjSpec, desc: RobotDescription) -> None:
+    """A collision sphere at the end-effector frame where neither its body nor the body it is
+    fixed to has a collision geom (:data:`HAND_TIP_RADIUS_M`)."""
+    if not desc.arm_joints:
+        return
+    ee = spec.body(desc.ee_frame)
+    hand = {ee.name, ee.parent.name}
+    if any(g.parent.name in hand and (g.contype or g.conaffinity) for g in spec.geoms):
+        return
+    ee.add_geom(
+        name=HAND_TIP_GEOM, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[HAND_TIP_RADIUS_M, 0, 0]
+    )
 
 
 def _scene_objects(spec: mujoco.MjSpec, boxes: tuple[SceneBox, ...]) -> None:

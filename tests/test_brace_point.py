@@ -1,0 +1,72 @@
+"""The hand's contact shape and the brace point on every registered robot: a hand the robot's
+file leaves without a collision shape gets the plant's tip sphere (so it can touch the floor
+and a table top), the HyArm keeps its own; the brace uses hyq-hyarm's documented point and
+derives one elsewhere, by its stated rule, or refuses in one line where the arm cannot reach
+the ground."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import ARM_ROBOTS
+from quadarm.errors import ConfigError
+from quadarm.experiments.brace import LEGS, BraceReference
+from quadarm.experiments.common import RobotSetup
+from quadarm.experiments.registry import get_experiment, make_config
+from quadarm.planning.crawl import LEG_INDEX
+from quadarm.planning.support import stability_margin
+from quadarm.robots.description import BRACE_POINT_M
+from quadarm.sim.hand_wrench import HandWrenchSensor
+from quadarm.sim.plant import Plant
+from quadarm.sim.scene import HAND_TIP_GEOM, HAND_TIP_RADIUS_M
+
+
+@pytest.mark.parametrize("robot", ARM_ROBOTS)
+def test_every_hand_has_a_collision_shape(robot: str) -> None:
+    from quadarm.experiments.common import describe
+
+    plant = Plant(describe(RobotSetup(robot=robot)))
+    m = plant.model
+    sensor = HandWrenchSensor(plant)
+    assert sensor.geoms.any()  # the wrist sensor and the impedance's table see the hand
+    tips = [g for g in range(m.ngeom) if m.geom(g).name == HAND_TIP_GEOM]
+    if robot == "hyq-hyarm":
+        assert not tips  # its wrist capsule is the hand's shape
+        return
+    (g,) = tips
+    assert m.geom_size[g, 0] == HAND_TIP_RADIUS_M and (m.geom_contype[g] or m.geom_conaffinity[g])
+    assert m.geom_bodyid[g] == m.site_bodyid[plant.ee_site_id]  # at the end effector
+    assert np.allclose(m.geom_pos[g], m.site_pos[plant.ee_site_id])
+
+
+def _reference(robot: str) -> BraceReference:
+    config = make_config("brace", {"robot": robot, "world": "oracle", "duration_s": 1.0})
+    return get_experiment("brace").build(config).reference  # type: ignore[return-value]
+
+
+def test_the_paper_robot_braces_at_its_documented_point() -> None:
+    ref = _reference("hyq-hyarm")
+    assert ref.point_m == BRACE_POINT_M
+
+
+def test_a_derived_point_meets_its_rule() -> None:
+    """ANYmal + Kinova documents none: the derived point supports the CoM margin_m inside the
+    polygon of the hand and the three feet left, for either lifted leg, and the IK reaches it
+    (the experiment would refuse otherwise), inside the allowed range."""
+    ref = _reference("anymal-kinova")
+    feet, com = ref.feet0_W[:, :2], ref.com0_W[:2]
+    for leg in LEGS:
+        pts = np.vstack((np.delete(feet, LEG_INDEX[leg], axis=0), ref.ground_W[:2]))
+        assert stability_margin(com, pts) >= ref.config.margin_m - 1e-9
+    res, low = ref._solve_point(ref.ground_W)
+    assert res.reachable and low.reachable
+    x, y = ref.point_m
+    assert 0.2 <= x <= 2.0 and -1.0 <= y <= 1.0
+
+
+@pytest.mark.parametrize("robot", ["b1-z1", "go2+z1"])
+def test_an_arm_that_cannot_reach_the_ground_is_refused_in_one_line(robot: str) -> None:
+    with pytest.raises(ConfigError, match="does not reach a floor point") as exc:
+        _reference(robot)
+    assert "\n" not in str(exc.value) and robot in str(exc.value)
