@@ -7,8 +7,8 @@ The sequence, standing (times in :data:`PHASES`):
 
 1. the arm moves from home to a pose that holds the hand ``hover_m`` above a ground point
    ahead of the trunk (``hand_x_m``, ``hand_y_m`` in the trunk frame at the start; by default
-   the robot's documented brace point, else :func:`derive_brace_point`; joint-space minimum
-   jerk to the pose from :class:`~quadarm.control.hand_ik.HandIK`, position only);
+   the robot's documented brace point, else :meth:`BraceReference.derive_point`; joint-space
+   minimum jerk to the pose from :class:`~quadarm.control.hand_ik.HandIK`, position only);
 2. with hand support, the hand descends to the ground point, ``press_m`` below the touching
    height (joint-space minimum jerk to the IK pose of that point, solved with the base pose
    the controller has when the descent starts, moved by the trunk's coming shift: the CoM is
@@ -80,8 +80,9 @@ SAMPLE_TICKS = 10
 HAND_X_RANGE_M = (0.2, 2.0)
 HAND_Y_RANGE_M = (-1.0, 1.0)
 BRACE_GRID_M = 0.05
-#: A derived point's reach test: random arm poses (seed 0) whose tip comes within
-#: BRACE_REACH_TOL_M of the hover point make it worth an IK solve; at most BRACE_MAX_SOLVES.
+#: A derived point's reach test: a random arm pose (seed 0) whose tip comes within
+#: BRACE_REACH_TOL_M of the point's pressed tip position makes it worth an IK solve, from that
+#: pose; at most BRACE_MAX_SOLVES solves.
 BRACE_REACH_SAMPLES = 2000
 BRACE_REACH_TOL_M = 0.08
 BRACE_MAX_SOLVES = 40
@@ -98,7 +99,8 @@ class BraceConfig:
         duration_s: how long the lifted leg is held [s] (the run adds the preparation, 6.1 s).
         hand_x_m: the hand's ground point ahead of the trunk origin, trunk frame at the start [m]
             (``None``: the robot's brace point: its documented one, hyq-hyarm's
-            :data:`~quadarm.robots.description.BRACE_POINT_M`, else :func:`derive_brace_point`).
+            :data:`~quadarm.robots.description.BRACE_POINT_M`, else
+            :meth:`BraceReference.derive_point`).
         hand_y_m: its lateral offset, to the left [m] (``None``: as ``hand_x_m``; HyArm reaches
             the ground in front on the right side only: its SAA range ends at −1.57 rad,
             straight ahead).

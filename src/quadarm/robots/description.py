@@ -53,7 +53,7 @@ STATIC_ARM_POSE = {**HOME_ARM, "saa": 0.0}
 #: brace``, ahead of the trunk origin and to its side, in the trunk's heading frame [m]. The
 #: HyArm reaches the ground in front on the right side only (its SAA range ends at −1.57 rad,
 #: straight ahead); chosen inside that reach when the brace was built. A robot without one
-#: gets a derived point (:func:`quadarm.experiments.brace.derive_brace_point`).
+#: gets a derived point (:meth:`quadarm.experiments.brace.BraceReference.derive_point`).
 BRACE_POINT_M = (0.85, -0.15)
 
 
