@@ -25,6 +25,12 @@ class UnknownNameError(ConfigError, KeyError):
         return str(self.args[0]) if self.args else ""
 
 
+class NotApplicable(ConfigError):
+    """The experiment cannot run on this robot as it is built (its arm does not reach what the
+    experiment needs): a property of the robot, not a bad value. The CLI refuses it as any
+    :class:`ConfigError`; a reproduction lists the case as not applicable, not as a failure."""
+
+
 class DescriptionError(QuadarmError):
     """A robot description file is missing or does not parse."""
 

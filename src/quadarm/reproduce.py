@@ -25,8 +25,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from quadarm.errors import ConfigError, check_range
-from quadarm.experiments.paper import PaperCase
+from quadarm.errors import ConfigError, NotApplicable, check_range
+from quadarm.experiments.paper import NOT_APPLICABLE_KEY, PaperCase
 from quadarm.experiments.registry import get_experiment
 from quadarm.robots.registry import PAPER_ROBOT
 
@@ -338,6 +338,8 @@ def _run_all(
             t = futures[fut]
             try:
                 results[t.key] = fut.result()
+            except NotApplicable as exc:  # the robot cannot do it: listed, not a failure
+                results[t.key] = {NOT_APPLICABLE_KEY: str(exc)}
             except Exception as exc:  # a failed experiment is reported, the others go on
                 results[t.key] = {"error": f"{type(exc).__name__}: {exc}"}
             progress.update(bar, advance=1, description=f"{label} (done: {t.key})")

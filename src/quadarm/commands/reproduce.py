@@ -84,6 +84,8 @@ class ReproduceCmd:
         )
         for k, v in summary["errors"].items():
             print(f"failed: {k}: {v}")
+        for k, v in summary.get("not_applicable", {}).items():
+            print(f"not applicable: {k}: {v}")
         print(f"report: {out / 'report.html'}")
         return 0 if not summary["errors"] else 1
 

@@ -43,7 +43,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from quadarm.errors import ConfigError, UnknownNameError, check_range
+from quadarm.errors import ConfigError, NotApplicable, UnknownNameError, check_range
 from quadarm.experiments.base import Experiment, Log, Setup
 from quadarm.experiments.common import RobotSetup, require_arm
 from quadarm.experiments.paper import CaseResult, PaperCase, PaperSection, PaperVideo
@@ -327,7 +327,7 @@ class BraceReference:
         ``margin_m`` inside the support polygon of the hand and the three feet left, whichever
         front leg lifts, the one nearest the arm's base (horizontally: the shortest lever, the
         arm most upright as a strut) whose hover and pressed poses the IK reaches. Raises a
-        one-line :class:`ConfigError` where none is found."""
+        one-line :class:`~quadarm.errors.NotApplicable` where none is found."""
         from quadarm.planning.crawl import LEG_INDEX
         from quadarm.planning.support import stability_margin
 
@@ -358,7 +358,7 @@ class BraceReference:
             if d[k] <= BRACE_REACH_TOL_M:  # solved from the sampled pose nearest to it
                 near.append((float(np.linalg.norm(g[:2] - arm_base_W[:2])), x, y, g, poses[k]))
         if not near:
-            raise ConfigError(
+            raise NotApplicable(
                 f"{desc.name}: the hand does not reach a floor point that puts the CoM "
                 f"{cfg.margin_m:g} m inside the support of the hand and three feet (over "
                 f"{BRACE_REACH_SAMPLES} arm poses its tip comes no nearer than {closest:.2f} m "
@@ -370,7 +370,7 @@ class BraceReference:
             res, low = self._solve_point(g, q0)
             if res.reachable and low.reachable:
                 return round(x, 3), round(y, 3)
-        raise ConfigError(
+        raise NotApplicable(
             f"{desc.name}: no ground point the hand reaches puts the CoM {cfg.margin_m:g} m "
             f"inside the support of the hand and three feet ({len(supported)} supporting, "
             f"{len(near)} near the arm's reach, {min(len(near), BRACE_MAX_SOLVES)} solved); "

@@ -29,6 +29,11 @@ class PaperCase:
     label: str
 
 
+#: The key of a case's result when the robot cannot do it (:class:`~quadarm.errors.NotApplicable`):
+#: its value is the reason; such a case has no metrics and is not a failure.
+NOT_APPLICABLE_KEY = "not_applicable"
+
+
 @dataclass(frozen=True)
 class CaseResult:
     """A case that ran (or failed): its metrics and its run folder."""
@@ -41,6 +46,11 @@ class CaseResult:
     def ok(self) -> bool:
         """Whether the run succeeded (a failed one has only ``error`` in its metrics)."""
         return "error" not in self.metrics
+
+    @property
+    def not_applicable(self) -> str | None:
+        """The reason the robot cannot do this case, or None (:data:`NOT_APPLICABLE_KEY`)."""
+        return self.metrics.get(NOT_APPLICABLE_KEY)
 
 
 @dataclass(frozen=True)

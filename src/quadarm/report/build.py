@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from quadarm.experiments.paper import CaseResult, PaperSection
+from quadarm.experiments.paper import NOT_APPLICABLE_KEY, CaseResult, PaperSection
 from quadarm.experiments.registry import get_experiment
 from quadarm.io.results import write_metrics
 from quadarm.report import goals, stress_section
@@ -72,15 +72,24 @@ def _sections(
             continue
         cases = [CaseResult(t.case, results.get(t.key, {"error": "missing"}), t.out) for t in mine]
         section = Section(info, mine)
+        skipped = [c for c in cases if c.not_applicable is not None]
+        cases = [c for c in cases if c.not_applicable is None]
+        if not cases:  # the robot can do none of them: the reason; no table, goals, figures
+            section = Section(replace(info, figures=()), mine)
+            section.rows = [_not_applicable_row(info.key, skipped[0].not_applicable or "")]
+            sections.append(section)
+            continue
         table = experiment.paper_table(cases, out / (info.folder or ""))
         if info.table is not None:
             summary[info.table] = table.rows if table is not None else []
         if table is not None:
             section.table_md = table.markdown
         # a case that failed counts as a goal not met, never as a missing row
-        section.rows = experiment.paper_goals(cases) + [
-            _failed_row(info.key, c.case.key, c.metrics) for c in cases if not c.ok
-        ]
+        section.rows = (
+            experiment.paper_goals(cases)
+            + [_failed_row(info.key, c.case.key, c.metrics) for c in cases if not c.ok]
+            + [_not_applicable_row(info.key, c.not_applicable or "", c.case.key) for c in skipped]
+        )
         sections.append(section)
     ws = [t for t in tasks if t.kind == "workspace"]
     if not ws:  # left out of the plan, as an experiment's section is
@@ -117,6 +126,12 @@ def _annotate_sections(
         annotate(sec.rows, [rows[i] for rows in per_seed], None if oracle is None else oracle[i])
 
 
+def _not_applicable_row(section: str, reason: str, key: str = "") -> dict[str, Any]:
+    """A row for cases the robot cannot do: the reason, no goal judged (met is None)."""
+    what = f"run {key}" if key else "runs on this robot"
+    return goals._row(section, what, f"not applicable: {reason}", "—", "—", None)
+
+
 def _failed_row(section: str, key: str, result: dict[str, Any]) -> dict[str, Any]:
     """A goal row for a run that failed: not met, with the error."""
     return goals._row(
@@ -133,6 +148,9 @@ def write_report(  # type: ignore[no-untyped-def]
     ``throughput``: the experiments' :class:`~quadarm.throughput.Throughput`."""
     out: Path = config.out
     errors = {k: v["error"] for k, v in results.items() if not _ok(v)}
+    not_applicable = {
+        k: v[NOT_APPLICABLE_KEY] for k, v in results.items() if NOT_APPLICABLE_KEY in v
+    }
     tables: dict[str, Any] = {}
     seeds = int(getattr(config, "n_seeds", 1))
     main, variants = split_results(results)
@@ -184,6 +202,7 @@ def write_report(  # type: ignore[no-untyped-def]
         "goals_not_met": sum(1 for r in rows_goal if r["met"] is False),
         "videos": videos,
         "errors": errors,
+        "not_applicable": not_applicable,
         "figures": [str(p.relative_to(out)) for p in figures],
     }
     if getattr(config, "config_file", None) is not None:

@@ -17,6 +17,8 @@ import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from quadarm.experiments.paper import NOT_APPLICABLE_KEY
+
 _NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
 
 
@@ -62,8 +64,8 @@ def mean_results(
     main: Mapping[str, Any], variants: Mapping[str, Mapping[str, Any]], seeds: int
 ) -> dict[str, Any]:
     """Per case, the mean metrics over seeds 0 … seeds−1; a case with a failed seed is that
-    seed's error (a goal not met). A result no seed variant has (the workspace, run once) is
-    kept as it is."""
+    seed's error (a goal not met), one the robot cannot do its reason. A result no seed
+    variant has (the workspace, run once) is kept as it is."""
     out: dict[str, Any] = {}
     for key, first in main.items():
         if not any(key in v for name, v in variants.items() if name.startswith("seed")):
@@ -71,7 +73,7 @@ def mean_results(
             continue
         runs = [first] + [variants.get(f"seed{s}", {}).get(key, {"error": "missing"})
                           for s in range(1, seeds)]  # fmt: skip
-        failed = [r for r in runs if "error" in r]
+        failed = [r for r in runs if "error" in r or NOT_APPLICABLE_KEY in r]
         out[key] = failed[0] if failed else (mean_metrics(runs) if len(runs) > 1 else first)
     return out
 
