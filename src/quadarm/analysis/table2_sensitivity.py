@@ -169,8 +169,7 @@ def smallest_rigid(
     """The held pose (uniform random samples in the joint ranges) with the smallest rigid-trunk
     CoM-Y peak to peak at ``centre`` among those whose arm stays ``FLOOR_CLEARANCE_M`` above
     the floor (screened on 9 swing samples, reported on the full swing)."""
-    lower = np.array([desc.limits[j].lower for j in desc.arm_joints])
-    upper = np.array([desc.limits[j].upper for j in desc.arm_joints])
+    lower, upper = desc.arm_range()
     rng = np.random.default_rng(seed)
     best, best_pose = np.inf, None
     for _ in range(samples):

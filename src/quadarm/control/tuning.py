@@ -205,8 +205,7 @@ def arm_envelope(desc: RobotDescription) -> tuple[np.ndarray, np.ndarray]:
         end = home[m.joint] + 2 * m.amplitude
         lo[m.joint] = min(lo[m.joint], end - ENVELOPE_MARGIN_RAD)
         hi[m.joint] = max(hi[m.joint], end + ENVELOPE_MARGIN_RAD)
-    lower = np.array([desc.limits[j].lower for j in desc.arm_joints])
-    upper = np.array([desc.limits[j].upper for j in desc.arm_joints])
+    lower, upper = desc.arm_range()
     return np.maximum(lo, lower), np.minimum(hi, upper)
 
 

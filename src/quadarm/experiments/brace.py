@@ -344,8 +344,7 @@ class BraceReference:
                        for f in others):  # fmt: skip
                     supported.append((float(x), float(y), g))
         # reach: the tip over random arm poses, in the trunk frame
-        lower = np.array([desc.limits[j].lower for j in desc.arm_joints])
-        upper = np.array([desc.limits[j].upper for j in desc.arm_joints])
+        lower, upper = desc.arm_range()
         poses = np.random.default_rng(0).uniform(lower, upper, (BRACE_REACH_SAMPLES, len(lower)))
         tips_B = np.array([self.ik.forward(q).act(self.tip_E) for q in poses])
         touch = np.array([0.0, 0.0, self.radius - cfg.press_m])  # the tip's centre, pressed

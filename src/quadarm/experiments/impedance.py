@@ -173,8 +173,7 @@ def task_pose(desc: Any) -> np.ndarray:
     along y reached)."""
     from quadarm.experiments.hand_hold import carry_pose
 
-    lower = np.array([desc.limits[j].lower for j in desc.arm_joints])
-    upper = np.array([desc.limits[j].upper for j in desc.arm_joints])
+    lower, upper = desc.arm_range()
     home = np.array([desc.home[j] for j in desc.arm_joints])
     return np.asarray(carry_pose(home, lower, upper), dtype=float)
 

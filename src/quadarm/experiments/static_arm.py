@@ -131,8 +131,7 @@ def arm_trajectory(
         info = {"arm_pose": "home", "swing_centre_rad": float(home[saa] + sine.amplitude),
                 "swing_amplitude_rad": abs(sine.amplitude)}  # fmt: skip
         return ArmTrajectory(home, (sine,)), info
-    lower = np.array([desc.limits[j].lower for j in desc.arm_joints])
-    upper = np.array([desc.limits[j].upper for j in desc.arm_joints])
+    lower, upper = desc.arm_range()
     outside = np.flatnonzero((pose < lower) | (pose > upper))
     if outside.size:
         j = outside[0]

@@ -71,7 +71,6 @@ def _sections(
         if not mine:  # left out of the plan (an arm experiment on a robot without an arm)
             continue
         cases = [CaseResult(t.case, results.get(t.key, {"error": "missing"}), t.out) for t in mine]
-        section = Section(info, mine)
         skipped = [c for c in cases if c.not_applicable is not None]
         cases = [c for c in cases if c.not_applicable is None]
         if not cases:  # the robot can do none of them: the reason; no table, goals, figures
@@ -79,6 +78,7 @@ def _sections(
             section.rows = [_not_applicable_row(info.key, skipped[0].not_applicable or "")]
             sections.append(section)
             continue
+        section = Section(info, mine)
         table = experiment.paper_table(cases, out / (info.folder or ""))
         if info.table is not None:
             summary[info.table] = table.rows if table is not None else []

@@ -126,6 +126,12 @@ class RobotDescription:
     def __hash__(self) -> int:  # dict fields: hash by identity of the content that matters
         return hash((self.name, self.mount, self.urdf))
 
+    def arm_range(self) -> tuple[np.ndarray, np.ndarray]:
+        """The arm joints' lower and upper limits [rad], in :attr:`arm_joints` order."""
+        lower = np.array([self.limits[j].lower for j in self.arm_joints])
+        upper = np.array([self.limits[j].upper for j in self.arm_joints])
+        return lower, upper
+
     @property
     def actuated_joints(self) -> tuple[str, ...]:
         """Legs (LF RF LH RH × HAA HFE KFE) then arm (chain order): the order of torque vectors."""

@@ -251,7 +251,8 @@ def finish(
     brace_point_m: tuple[float, float] | None = None,
 ) -> RobotDescription:
     """Derive what the entry does not give (home pose, rating) and validate the robot;
-    ``static_arm_pose``: the robot's documented experiment-A arm pose (none: home)."""
+    ``static_arm_pose``: the robot's documented experiment-A arm pose (none: home);
+    ``brace_point_m``: its documented brace point (none: the brace derives one)."""
     if arm.joints:
         check_placement(mount, comp.trunk_box, name)  # the arm base on the trunk, not in it
     comp.tree.set("name", name.replace("+", "_").replace("-", "_"))
