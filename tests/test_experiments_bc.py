@@ -98,7 +98,8 @@ def test_online_estimator_on_a_static_plant() -> None:
 
 
 def test_tde_stability_cli_and_a_failing_mbar(capsys) -> None:
-    assert main(["analyze", "tde-stability", "--samples", "300", "--json"]) == 0
+    assert main(["analyze", "tde-stability", "--samples", "300", "--poses", "envelope",
+                 "--json"]) == 0  # fmt: skip
     res = json.loads(capsys.readouterr().out)
     assert res["condition_holds"] and res["max_norm"] < 1.0 and len(res["m_bar"]) == 6
     too_big = TdeConfig(m_bar=tuple(3.0 * np.array(res["m22_diag_max"])))

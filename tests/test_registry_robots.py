@@ -58,36 +58,15 @@ def test_stands_with_the_arm_forward(name: str) -> None:
 @pytest.mark.parametrize("name", ARM_ROBOTS)
 def test_tde_stability_condition(name: str) -> None:
     """The weighted norm of the TDE condition < 1 where the arm operates (the experiments'
-    envelope; the HyArm: over its whole range), payloads 0 … rated, fresh samples (seed 1)."""
+    envelope, where the derived M̄ is chosen), payloads 0 … rated, fresh samples (seed 1)."""
     desc = load_robot(name)
     m_bar = np.array(tuning(desc).tde.m_bar)
-    envelope = None if desc.arm == "hyarm" else arm_envelope(desc)
-    samples = m22_samples(desc, n=200, seed=1, envelope=envelope)
+    samples = m22_samples(desc, n=200, seed=1, envelope=arm_envelope(desc))
     worst = max(weighted_stability_norm(m, m_bar) for m in samples)
     assert worst < 1.0, f"{name}: TDE stability norm {worst:.3f} (valid < 1)"
 
 
-#: Robots whose rated-payload estimate misses the 3 % goal today (measured values; the issue
-#: note tracks them). Strict: the test fails as soon as a robot starts meeting the goal.
-PAYLOAD_GOAL_NOT_MET = {
-    # with 10 kg at the home pose the HyArm's shoulder and elbow keep a 0.03 rad limit cycle
-    # under the TDE (raw estimate 7.5–12.6 kg): the hydraulic torque loop's lag destabilises
-    # eq. (19) when m̄/m is small. Measured (3.5 s): without the actuator lag 9.97 kg and no
-    # cycle; with SFE's and EFE's m̄ ×1.5 9.95 kg (M̄ is the HyArm's documented value, chosen on
-    # the arm without payload); the paper's 5 kg case reads 5.015 kg (experiment C)
-    "hyq-hyarm": "10 kg read 8.88 kg 1.5 s after attachment",
-}
-
-
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=PAYLOAD_GOAL_NOT_MET[n]))
-        if n in PAYLOAD_GOAL_NOT_MET
-        else n
-        for n in ARM_ROBOTS
-    ],
-)
+@pytest.mark.parametrize("name", ARM_ROBOTS)
 def test_estimates_the_rated_payload(name: str) -> None:
     """Rated payload attached at 1 s: estimate within 3 % of the rating 1.5 s later (goal)."""
     desc, _, plant, robot, ctrl = _system(name, estimator=True)

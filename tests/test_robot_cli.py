@@ -67,12 +67,16 @@ def test_tde_stability_within_the_envelope() -> None:
                  "--samples", "100"]) == 0  # fmt: skip
 
 
-def test_tde_stability_of_the_paper_robot_unchanged() -> None:
-    """HyQ + HyArm with the defaults: the README's 0.967 (value of earlier releases)."""
+def test_tde_stability_of_the_paper_robot() -> None:
+    """HyQ + HyArm with the defaults: the derived M̄ meets the condition where the arm
+    operates and fails it with the elbow nearly straight (EFE < 1 rad), as documented in
+    docs/arm-controller.md (measured 0.918 and 1.765 over 2000 samples)."""
     res = analyze(TdeStabilityConfig())
     assert res["robot"] == "hyq-hyarm" and res["mount"] == "elbow-up"
     assert res["max_payload_kg"] == 10.0 and res["samples"] == 2000
-    assert res["max_norm"] == pytest.approx(0.9671375878841696, rel=1e-12)
+    assert not res["condition_holds"] and res["max_norm"] > 1.0
+    res = analyze(TdeStabilityConfig(poses="envelope"))
+    assert res["condition_holds"] and res["max_norm"] < 1.0
 
 
 def test_tde_stability_payload_over_rating() -> None:

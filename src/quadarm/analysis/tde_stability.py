@@ -13,11 +13,11 @@ M̄ that tracks well, because the arm's inertia is strongly coupled (see docs/ar
 Any robot of the registry (``robot``): samples of its arm joints uniform within their ranges
 (``poses="range"``, the paper's check) or within the envelope the experiments move the arm in
 (``poses="envelope"``: :func:`quadarm.control.tuning.arm_envelope`, the region the derived M̄
-of an arm other than the HyArm is chosen for), legs at the standing pose, trunk level, payload
+is chosen for), legs at the standing pose, trunk level, payload
 uniform in 0 … its rated payload (HyArm: 10 kg); the plant's armature is added to the diagonal
 (it is part of the inertia the actuators drive: the hydraulic ``armature``, or N²·J_rotor of
-an electric joint). M̄ is the robot's derived one (:func:`quadarm.control.tuning.tuning`;
-HyQ + HyArm: :data:`~quadarm.control.tde.DEFAULT_M_BAR`) unless one is given.
+an electric joint). M̄ is the robot's derived one (:func:`quadarm.control.tuning.tuning`)
+unless one is given.
 """
 
 from __future__ import annotations

@@ -61,6 +61,9 @@ FloatArray = NDArray[np.float64]
 #: margin to the instability at 2), m̄_i/m_ii ∈ [0.17, 1.2]; the paper's unweighted spectral
 #: norm is 2.4 (see :func:`choose_m_bar`). It stays < 1 on the floating-base M₂₂^fl of the
 #: elbow-up mount with legs at home (0.87), and with the plant's 0.01 kg·m² armature (0.88).
+#: It is the default for the arm alone (the fixed-base tests); on a robot the TDE gets the M̄
+#: derived with payloads up to the rating (:func:`quadarm.control.tuning.derived_m_bar`; why, in
+#: docs/arm-controller.md).
 DEFAULT_M_BAR: tuple[float, ...] = hyarm.M_BAR
 
 

@@ -11,12 +11,13 @@ are the config defaults.
   (a joint torque m g l per unit angle).
 * **CoM and orientation gains** are acceleration gains (eqs. 3–4): unchanged.
 * **GRF force bounds** ``f_min``, ``f_max`` scale with the weight.
-* **M̄** of the time-delay controller (eq. 17): the HyArm keeps its documented value
-  (:data:`~quadarm.control.tde.DEFAULT_M_BAR`); any other arm gets 0.9 × the ``minimax``
+* **M̄** of the time-delay controller (eq. 17): every arm (the HyArm too; an arm spec may
+  still carry a documented ``m_bar``, which is then used) gets 0.9 × the ``minimax``
   diagonal of :func:`~quadarm.control.tde.choose_m_bar` on the floating-base ``M₂₂^fl``
   (eq. 11) sampled where the arm operates (:func:`arm_envelope`: home widened by the
   experiments' swings; 300 poses, seed 0, legs at home, payloads 0 … rated) with the plant's
-  armature — the HyArm's own rule — with each entry then raised to
+  armature (the HyArm's earlier value came from the same rule on the arm without payload,
+  docs/arm-controller.md), with each entry then raised to
   at least 0.3 × its joint's smallest inertia where the condition still holds
   (:func:`derived_m_bar`).
 * **Crawl**: the default speed, step length, swing clearance, the blocked-foot touchdown
@@ -148,7 +149,7 @@ def tuning(desc: RobotDescription, armature: float = 0.01) -> RobotTuning:
     )
     jpd = JointPdConfig()
     jpd = jpd if s == 1.0 else JointPdConfig(kp=jpd.kp * s, kd=jpd.kd * s)
-    if desc.m_bar is not None:  # the arm's documented M̄ (the HyArm's, robots/parts.py)
+    if desc.m_bar is not None:  # an arm's documented M̄ (ArmSpec.m_bar; robot files)
         m_bar = desc.m_bar
     elif desc.n_arm == 0:  # no arm: unused
         m_bar = DEFAULT_M_BAR

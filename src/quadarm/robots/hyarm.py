@@ -187,8 +187,9 @@ def link_inertials() -> tuple[LinkInertial, ...]:
 #: Links whose published inertia needed a correction (filled at import; see make_physical).
 INERTIA_CORRECTIONS: tuple[str, ...] = tuple(li.name for li in link_inertials() if li.corrected)
 
-#: The HyArm's ``M̄`` of the time-delay controller [kg·m²] (SAA … WFE, eq. 17): how it was
-#: chosen is written at :data:`quadarm.control.tde.DEFAULT_M_BAR`, which is this value.
+#: The fixed-base HyArm's ``M̄`` of the time-delay controller [kg·m²] (SAA … WFE, eq. 17),
+#: chosen without payload: see :data:`quadarm.control.tde.DEFAULT_M_BAR`, which is this value.
+#: On HyQ the arm's M̄ is derived with payloads (:func:`quadarm.control.tuning.derived_m_bar`).
 M_BAR: tuple[float, ...] = (0.47, 0.49, 0.047, 0.09, 0.014, 0.0056)
 ARM_MASS_KG: float = float(sum(link.mass for link in LINKS))
 

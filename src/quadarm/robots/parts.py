@@ -216,7 +216,8 @@ ARMS: dict[str, ArmSpec] = {
             tool_xyz=(0.03, 0.0, 0.0),
             rated_payload_kg=10.0,
             payload_source="the paper, Section III-B (10 kg rated payload)",
-            m_bar=hyarm.M_BAR,
+            # M̄ derived like every arm's (control/tuning.derived_m_bar); hyarm.M_BAR is the
+            # fixed-base arm's value over its whole range, TdeConfig's default
             actuator="hydraulic",
             actuator_key="hyarm",
         ),
