@@ -12,7 +12,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from quadarm.robots import hyarm
 
 LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
 #: Unitree's leg names in quadarm's order LF RF LH RH.
