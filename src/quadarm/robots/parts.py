@@ -12,7 +12,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-
 LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
 #: Unitree's leg names in quadarm's order LF RF LH RH.
 _UNITREE = {"LF": "FL", "RF": "FR", "LH": "RL", "RH": "RR"}
