@@ -136,3 +136,27 @@ def test_bad_settings_are_refused() -> None:
         RealSensorConfig(delay_samples=-1)
     with pytest.raises(UnknownNameError, match="imu='adxl'"):
         RealSensorConfig(imu="adxl")
+
+
+def test_torque_sensor_errors_scale_with_the_joints_range() -> None:
+    """The default torque sensor errors are HyQ's as a fraction of the joints' torque limits:
+    exactly HyQ's on hyq-hyarm, ANYmal's 80 Nm legs get 80/150 of them, the Jaco²'s joints
+    the ratio of its mean limit to the HyArm's; an explicit value is kept."""
+    from quadarm.model.robot_model import RobotModel
+    from quadarm.robots.registry import load_robot
+    from quadarm.sim.sensors import torque_sensor_stds
+
+    hyq = RobotModel(load_robot("hyq-hyarm"))
+    std, off = torque_sensor_stds(RealSensorConfig(), hyq.effort, hyq.n_legs)
+    assert np.array_equal(off, np.r_[np.full(12, 1.0), np.full(6, 0.3)])
+    assert np.array_equal(std, np.r_[np.full(12, 0.5), np.full(6, 0.2)])
+    any_ = RobotModel(load_robot("anymal-kinova"))
+    std, off = torque_sensor_stds(RealSensorConfig(), any_.effort, any_.n_legs)
+    arm_mean = float(np.mean(any_.effort[12:]))
+    np.testing.assert_allclose(off[:12], 80.0 / 150.0, rtol=1e-12)
+    np.testing.assert_allclose(off[12:], 0.3 * arm_mean / np.mean([126, 120, 120, 225, 60, 100]))
+    np.testing.assert_allclose(std[:12], 0.5 * 80.0 / 150.0, rtol=1e-12)
+    std, off = torque_sensor_stds(
+        RealSensorConfig(torque_offset_std_legs_nm=2.0), any_.effort, any_.n_legs
+    )
+    assert np.all(off[:12] == 2.0)

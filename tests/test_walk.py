@@ -45,3 +45,34 @@ def test_bad_walk_input_is_one_line(capsys) -> None:
     assert err.count("\n") == 1 and "speed_mps" in err
     assert main(["experiment", "walk", "--payload-kg", "11"]) == 2
     assert "10.0 kg" in capsys.readouterr().err
+
+
+def test_walk_speed_defaults_to_the_robots_own() -> None:
+    """Without --speed-mps a walk runs at its robot's derived crawl speed (HyQ's 0.12 m/s
+    would be a 19 % faster gait for ANYmal's shorter legs); a given speed is kept."""
+    from quadarm.commands.experiment import parse
+    from quadarm.control.tuning import tuning
+    from quadarm.robots.registry import load_robot
+
+    for robot in ("hyq-hyarm", "anymal-kinova"):
+        cfg = parse(["walk", "--robot", robot]).config()
+        derived = tuning(load_robot(robot)).crawl.speed_mps
+        assert cfg.speed_mps == derived == cfg.gait.speed_mps
+    assert parse(["walk"]).config().speed_mps == 0.12
+    cfg = parse(["walk", "--robot", "anymal-kinova", "--speed-mps", "0.11"]).config()
+    assert cfg.speed_mps == cfg.gait.speed_mps == 0.11
+
+
+def test_anymal_walks_in_the_realistic_world(tmp_path) -> None:
+    """ANYmal + Kinova, realistic world (estimator on real sensors, 5 % model error), seed 0,
+    12 s at its derived speed: no fall, the walking margin goal (≥ 0.02 m), the estimator's
+    velocity goal (≤ 0.02 m/s). With HyQ's absolute torque sensor offsets (1 Nm on 80 Nm
+    joints) the same run left its support polygon (margin −0.098 m, RMSE 0.027 m/s)."""
+    out = tmp_path / "w"
+    args = ["experiment", "walk", "--robot", "anymal-kinova", "--duration-s", "12"]
+    assert main([*args, "--no-meshes", "--out", str(out)]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["world"] == "realistic" and m["base_state"] == "estimator"
+    assert m["fell"] is False
+    assert m["min_stability_margin_m"] >= 0.02, m["min_stability_margin_m"]
+    assert m["base_velocity_rmse_mps"] <= 0.02, m["base_velocity_rmse_mps"]

@@ -28,7 +28,8 @@ class WalkConfig:
     """Experiment D.
 
     Attributes:
-        speed_mps: commanded forward speed [m/s].
+        speed_mps: commanded forward speed [m/s]; None: the gait's, the robot's derived
+            crawl speed (hyq-hyarm 0.12, anymal-kinova 0.101; `quadarm model --robot NAME`).
         yaw_rate_rps: commanded yaw rate [rad/s] (turning is not tuned: expect higher torques).
         duration_s: simulated time [s].
         arm_motion: ``none`` (arm held) or ``sine`` (SAA 0.5 rad at 0.5 Hz from the home pose,
@@ -43,7 +44,7 @@ class WalkConfig:
         setup: robot, plant and controller settings.
     """
 
-    speed_mps: float = 0.12
+    speed_mps: float | None = None
     yaw_rate_rps: float = 0.0
     duration_s: float = 60.0
     arm_motion: Literal["none", "sine"] = "sine"
@@ -73,8 +74,10 @@ class WalkConfig:
             from quadarm.control.tuning import tuning
 
             gait = tuning(describe(self.setup), self.setup.plant.armature).crawl
+        speed = gait.speed_mps if self.speed_mps is None else self.speed_mps
+        object.__setattr__(self, "speed_mps", speed)  # None: the gait's (the robot's, derived)
         try:  # validates speed and yaw rate with the gait
-            gait = replace(gait, speed_mps=self.speed_mps, yaw_rate_rps=self.yaw_rate_rps)
+            gait = replace(gait, speed_mps=speed, yaw_rate_rps=self.yaw_rate_rps)
         except ConfigError as exc:
             if not derived:
                 raise

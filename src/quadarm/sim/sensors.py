@@ -37,7 +37,14 @@ others' draws. Noise is drawn in blocks of ``block`` ticks (no per-tick generato
 
 Defaults (HyQ): 80 000 counts per revolution (HyQ's high-resolution relative encoders — from
 memory), no encoder noise, a 2nd-order 100 Hz velocity filter, torque noise 0.5 Nm (legs) /
-0.2 Nm (arm) and offsets of 1.0 Nm / 0.3 Nm (1σ; assumptions), no delay.
+0.2 Nm (arm) and offsets of 1.0 Nm / 0.3 Nm (1σ; assumptions), no delay. A torque sensor's
+error is specified as a fraction of its range, so on another robot the torque defaults scale
+with its joints' torque limits (:func:`torque_sensor_scale`: the mean leg limit over HyQ's
+150 Nm, the mean arm limit over the HyArm's): ANYmal's 80 Nm legs get 0.53 Nm of offset, a
+Go2's 24–45 Nm legs 0.21 Nm. With HyQ's absolute 1 Nm, ANYmal's derived stance stiffness
+(30 Nm/rad, 0.3 × HyQ's) turned seed 0's −1.9 Nm on RF's hip into a 0.06 rad error; its foot
+slid at up to 0.25 m/s while in stance, and the walk left its support polygon (measured,
+docs/worlds.md).
 """
 
 from __future__ import annotations
@@ -71,8 +78,10 @@ class RealSensorConfig:
         encoder_noise_std_rad: white noise added before quantisation [rad].
         velocity_cutoff_hz: cutoff of the joint-rate low-pass [Hz]; ``None``: raw differences.
         velocity_filter_order: 1 or 2.
-        torque_noise_std_legs_nm, torque_noise_std_arm_nm: torque sensor white noise [Nm].
-        torque_offset_std_legs_nm, torque_offset_std_arm_nm: per-run offset, 1σ [Nm].
+        torque_noise_std_legs_nm, torque_noise_std_arm_nm: torque sensor white noise [Nm];
+            ``None``: HyQ's 0.5 / 0.2 Nm times the robot's :func:`torque_sensor_scale`.
+        torque_offset_std_legs_nm, torque_offset_std_arm_nm: per-run offset, 1σ [Nm];
+            ``None``: HyQ's 1.0 / 0.3 Nm times the robot's :func:`torque_sensor_scale`.
         torque_loop_on_sensor: the joint's torque loop (hydraulic) or current loop (electric)
             is closed on this sensor's reading, as on the robots: the loop drives the reading
             to the command, so the offset becomes an error of the joint's true torque (the
@@ -89,10 +98,10 @@ class RealSensorConfig:
     encoder_noise_std_rad: float = 0.0
     velocity_cutoff_hz: float | None = 100.0
     velocity_filter_order: int = 2
-    torque_noise_std_legs_nm: float = 0.5
-    torque_noise_std_arm_nm: float = 0.2
-    torque_offset_std_legs_nm: float = 1.0
-    torque_offset_std_arm_nm: float = 0.3
+    torque_noise_std_legs_nm: float | None = None
+    torque_noise_std_arm_nm: float | None = None
+    torque_offset_std_legs_nm: float | None = None
+    torque_offset_std_arm_nm: float | None = None
     torque_loop_on_sensor: bool = True
     delay_samples: int = 0
     seed: int = 0
@@ -118,7 +127,8 @@ class RealSensorConfig:
             "torque_offset_std_legs_nm",
             "torque_offset_std_arm_nm",
         ):
-            check_range(f"sensors.{name}", getattr(self, name), 0.0, 100.0, "Nm")
+            if getattr(self, name) is not None:
+                check_range(f"sensors.{name}", getattr(self, name), 0.0, 100.0, "Nm")
         if not (0 <= self.delay_samples <= 100):
             raise ConfigError(f"sensors.delay_samples={self.delay_samples!r}; valid: 0 … 100")
         if self.seed < 0:
@@ -153,6 +163,46 @@ class RealSensorConfig:
         return math.hypot(self.encoder_noise_std_rad, self.encoder_step_rad / math.sqrt(12.0))
 
 
+#: HyQ's torque sensor errors [Nm] (legs, arm): white noise and per-run offset, 1σ
+#: (assumptions; what a ``None`` field of :class:`RealSensorConfig` scales).
+HYQ_TORQUE_NOISE_NM = (0.5, 0.2)
+HYQ_TORQUE_OFFSET_NM = (1.0, 0.3)
+#: Mean torque limit [Nm] of HyQ's leg joints and of the HyArm's joints (their models): the
+#: ranges of the sensors :data:`HYQ_TORQUE_NOISE_NM` and :data:`HYQ_TORQUE_OFFSET_NM` describe.
+HYQ_LEG_EFFORT_NM = 150.0
+HYARM_EFFORT_NM = float(np.mean((126.0, 120.0, 120.0, 225.0, 60.0, 100.0)))
+
+
+def torque_sensor_scale(effort: np.ndarray, n_leg_joints: int) -> tuple[float, float]:
+    """(legs, arm) factors on HyQ's torque sensor errors for a robot with joint torque limits
+    ``effort`` (actuated order, legs first) [Nm]: its mean leg limit over HyQ's, its mean arm
+    limit over the HyArm's (1, 1 for HyQ + HyArm; an arm-less robot's arm factor is 1, unused).
+    A torque sensor's error is a fraction of its range, as datasheets state it."""
+    e = np.asarray(effort, dtype=float)
+    legs = float(np.mean(e[:n_leg_joints])) / HYQ_LEG_EFFORT_NM
+    arm = float(np.mean(e[n_leg_joints:])) / HYARM_EFFORT_NM if e.size > n_leg_joints else 1.0
+    return legs, arm
+
+
+def torque_sensor_stds(
+    config: RealSensorConfig, effort: np.ndarray, n_leg_joints: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per actuated joint, the torque sensor's white-noise σ and per-run offset σ [Nm]: the
+    config's values, or for a ``None`` field HyQ's times :func:`torque_sensor_scale`."""
+    k_legs, k_arm = torque_sensor_scale(effort, n_leg_joints)
+
+    def pick(value: float | None, hyq: float, k: float) -> float:
+        return hyq * k if value is None else value
+
+    c = config
+    n = len(effort)
+    std = np.full(n, pick(c.torque_noise_std_arm_nm, HYQ_TORQUE_NOISE_NM[1], k_arm))
+    std[:n_leg_joints] = pick(c.torque_noise_std_legs_nm, HYQ_TORQUE_NOISE_NM[0], k_legs)
+    off = np.full(n, pick(c.torque_offset_std_arm_nm, HYQ_TORQUE_OFFSET_NM[1], k_arm))
+    off[:n_leg_joints] = pick(c.torque_offset_std_legs_nm, HYQ_TORQUE_OFFSET_NM[0], k_legs)
+    return std, off
+
+
 def imu_of(config: RealSensorConfig, legs_actuation: str) -> ImuSpec:
     """The IMU a config names (or the robot's default), its errors scaled."""
     spec = default_imu(legs_actuation) if config.imu is None else imu_spec(config.imu)
@@ -183,11 +233,7 @@ class RealSensors:
         self.imu = ImuModel(actual, plant.dt, int(s_imu.generate_state(1)[0]), cfg.block)
         self._rng_enc = np.random.default_rng(s_enc)
         self._rng_tau = np.random.default_rng(s_tau)
-        n_legs = plant.robot.n_legs
-        std = np.full(n, cfg.torque_noise_std_arm_nm)
-        std[:n_legs] = cfg.torque_noise_std_legs_nm
-        off = np.full(n, cfg.torque_offset_std_arm_nm)
-        off[:n_legs] = cfg.torque_offset_std_legs_nm
+        std, off = torque_sensor_stds(cfg, plant.robot.effort, plant.robot.n_legs)
         std *= k
         off *= k
         self._enc_std = cfg.encoder_noise_std_rad * k
@@ -303,4 +349,4 @@ class RealSensors:
         )
 
 
-__all__ = ["RealSensorConfig", "RealSensors", "imu_of"]
+__all__ = ["RealSensorConfig", "RealSensors", "imu_of", "torque_sensor_scale", "torque_sensor_stds"]
