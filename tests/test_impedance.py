@@ -173,3 +173,38 @@ def test_impedance_goals_on_hyq_hyarm(tmp_path: Path) -> None:
     assert not m["fell"] and m["min_stability_margin_m"] > 0.05
     for fig in ("fig_impedance_displacement.png", "fig_impedance_contact_force.png"):
         assert (tmp_path / "imp" / fig).exists()
+
+
+def test_the_hand_is_the_last_link_and_below() -> None:
+    """The wrist sensor's hand starts at the body the arm's last joint moves: on the HyArm the
+    end-effector frame's parent, on the Z1 also through the fixed ``gripperStator`` (its last
+    link's collision capsule reaches lower than the tip sphere)."""
+    from quadarm.robots.registry import load_robot
+    from quadarm.sim.config import PlantConfig
+    from quadarm.sim.hand_wrench import HandWrenchSensor
+    from quadarm.sim.plant import Plant
+
+    def hand(name: str) -> set[str]:
+        p = Plant(load_robot(name), PlantConfig(meshes=False))
+        m = p.model
+        return {m.body(m.geom_bodyid[g]).name for g in np.flatnonzero(HandWrenchSensor(p).geoms)}
+
+    assert hand("hyq-hyarm") == {"arm_wrist_fe"}
+    assert hand("b1-z1") == {"link06", "arm_ee"}
+
+
+def test_impedance_touches_the_table_on_b1_z1(tmp_path: Path) -> None:
+    """B1 + Z1, the shortened run (oracle world, K 500 N/m): the hand reaches the table and
+    holds the commanded 20 N (measured 20.0 N, 3.5 N RMS). With the Z1's last link left out of
+    the hand, the table was placed against that link, the sensor never read a contact and the
+    arm pushed to its torque limits (contact_hold_s 0)."""
+    from quadarm.experiments.registry import run_experiment
+
+    m = run_experiment(
+        "impedance",
+        {"robot": "b1-z1", "axes": "y", "world": "oracle"},
+        tmp_path / "imp",
+    )
+    assert m["contact_hold_s"] > 2.0, m["contact_hold_s"]
+    assert abs(m["contact_force_mean_N"] - 20.0) < 1.0, m["contact_force_mean_N"]
+    assert not m["fell"]

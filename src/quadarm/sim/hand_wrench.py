@@ -61,6 +61,12 @@ def subtree_bodies(model: mujoco.MjModel, root: int) -> NDArray[np.bool_]:
     return mask
 
 
+def hand_root_body(plant: Plant) -> int:
+    """The hand's first body: the one the arm's last joint moves."""
+    m = plant.model
+    return int(m.jnt_bodyid[m.joint(plant.desc.arm_joints[-1]).id])
+
+
 @dataclass(frozen=True)
 class HandWrenchSensorConfig:
     """A wrist force/torque sensor.
@@ -85,9 +91,14 @@ class HandWrenchSensor:
     arm's last joint and the hand reads it: force [N] and torque about the end-effector point
     [N·m], in the end-effector frame (6,), noise added.
 
-    "The hand" is the last arm link (the body of the end-effector frame's parent) and every
-    body below it (end effector, payload). What acts on it from outside: contacts with every
-    geom that is not the hand's, and forces applied to its bodies (``xfrc_applied``, e.g. a
+    "The hand" is the last arm link (the body the arm's last joint moves) and every body below
+    it (end effector, tool bodies fixed to it, payload). Not the end-effector frame's parent:
+    where the robot file puts fixed bodies between the last link and the end effector (the
+    Z1's ``gripperStator``) that parent has no geometry and the last link's own collision
+    shape, which reaches lower than the tip, was left out (the impedance experiment's table
+    then touched it unseen and the arm pushed to its torque limits, measured on b1-z1). What
+    acts on it from outside: contacts with every geom that is not the hand's, and forces
+    applied to its bodies (``xfrc_applied``, e.g. a
     :class:`~quadarm.experiments.events.BodyWrench` on the hand). Its own weight and inertia
     are not read (a sensor compensates its tool's; the payload's weight is not external).
     """
@@ -96,8 +107,7 @@ class HandWrenchSensor:
         self.plant = plant
         self.config = config if config is not None else HandWrenchSensorConfig()
         m = plant.model
-        ee_body = m.body(plant.desc.ee_frame).id
-        self.bodies = subtree_bodies(m, int(m.body_parentid[ee_body]))
+        self.bodies = subtree_bodies(m, hand_root_body(plant))
         self.body_ids = np.flatnonzero(self.bodies)
         self.geoms = self.bodies[m.geom_bodyid] & (m.geom_contype | m.geom_conaffinity > 0)
         self._rng = np.random.default_rng(self.config.seed)
