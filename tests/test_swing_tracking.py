@@ -109,3 +109,30 @@ def test_swing_feedforward_tracks_the_swing() -> None:
     assert late <= 0.010, f"late touchdown {late * 1e3:.0f} ms"
     err_pd, late_pd = _walk("hyq-hyarm", swing_feedforward=False, swing_in_measured_trunk=False)
     assert err_pd > 0.05 and late_pd > 0.02, (err_pd, late_pd)
+
+
+def test_anymal_swing_lands_on_time() -> None:
+    """ANYmal + Kinova with its derived per-joint swing gains: the swing goal HyQ's test holds
+    (≤ 2.5 cm off the path, no touchdown more than 10 ms late). With one gain for every joint
+    scaled by (m l) / (m l)_HyQ its hind feet landed late (measured: 30 mm and 35 ms; per
+    joint 19 mm and 0 ms)."""
+    err, late = _walk("anymal-kinova")
+    assert err <= 0.025, f"swing error {err * 1e3:.1f} mm"
+    assert late <= 0.010, f"late touchdown {late * 1e3:.0f} ms"
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_swing_gains_keep_the_reference_bandwidth(name: str) -> None:
+    """Every robot's swing PD gives each leg joint the reference robot's (HyQ's) natural
+    frequency √(kp/I) and damping ratio kd / (2√(kp I)) on the home-pose inertia."""
+    ref = swing_leg_inertia(RobotModel(load_robot("hyq-hyarm")))
+    own = swing_leg_inertia(RobotModel(load_robot(name)))
+    i_ref = np.diagonal(ref, axis1=1, axis2=2).ravel()
+    i_own = np.diagonal(own, axis1=1, axis2=2).ravel()
+    p_ref = tuning(load_robot("hyq-hyarm")).platform
+    p = tuning(load_robot(name)).platform
+    kp, kd = np.broadcast_to(p.kp_swing, i_own.shape), np.broadcast_to(p.kd_swing, i_own.shape)
+    np.testing.assert_allclose(np.sqrt(kp / i_own), np.sqrt(p_ref.kp_swing / i_ref), rtol=1e-12)
+    np.testing.assert_allclose(
+        kd / np.sqrt(kp * i_own), p_ref.kd_swing / np.sqrt(p_ref.kp_swing * i_ref), rtol=1e-12
+    )

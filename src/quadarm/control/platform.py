@@ -24,7 +24,7 @@ from quadarm.control.hand_contact import HandContactConfig, hand_jacobian
 from quadarm.control.leg_ik import LegIK
 from quadarm.control.slip import SlipConfig, SlipDetector
 from quadarm.control.state import ModelState
-from quadarm.errors import check_range
+from quadarm.errors import ConfigError, check_range
 from quadarm.interfaces import Reference
 from quadarm.model.robot_model import RobotModel
 
@@ -40,7 +40,9 @@ class PlatformConfig:
         kp_swing, kd_swing: higher joint PD gains of swing legs. A swing lower leg is light
             (≈ 0.03 kg·m² about the knee with armature): kd 10 Nm·s/rad put its damping pole
             above the 40 Hz torque loop and the knee chattered at ±250 Nm (measured); 300 / 4
-            tracks the swing and stays below the limits.
+            tracks the swing and stays below the limits. One value for every leg joint, or one
+            per leg joint (legs' order, ``n_leg_joints`` values): the derived gains of a robot
+            other than HyQ are per joint (:mod:`quadarm.control.tuning`).
         leg_gravity: add the legs' own gravity torques g(q) to eq. (7). The paper's model
             has massless legs; HyQ's legs weigh 6.4 kg each (a quarter of its mass), and without
             this term the joint PD has to hold them, leaving a CoM error of ≈ 4 mm standing
@@ -85,8 +87,8 @@ class PlatformConfig:
     grf: GrfConfig = field(default_factory=GrfConfig)
     kp_stance: float = 100.0
     kd_stance: float = 4.0
-    kp_swing: float = 300.0
-    kd_swing: float = 4.0
+    kp_swing: float | tuple[float, ...] = 300.0
+    kd_swing: float | tuple[float, ...] = 4.0
     leg_gravity: bool = True
     torque_limit_ratio: float | None = 0.9
     torque_limits_include_pd: bool = True
@@ -98,7 +100,9 @@ class PlatformConfig:
 
     def __post_init__(self) -> None:
         for name in ("kp_stance", "kd_stance", "kp_swing", "kd_swing"):
-            check_range(name, getattr(self, name), 0.0, 5000.0)
+            value = getattr(self, name)
+            for v in value if isinstance(value, tuple) else (value,):
+                check_range(name, v, 0.0, 5000.0)
         if self.torque_limit_ratio is not None:
             check_range("torque_limit_ratio", self.torque_limit_ratio, 0.1, 1.0)
 
@@ -123,6 +127,13 @@ class PlatformController:
         self.leg_v = robot.v_idx[robot.leg_slice]
         self.n_feet = robot.desc.n_legs
         self.n_leg_joints = robot.n_legs  # joints of all legs (3 per leg)
+        for name in ("kp_swing", "kd_swing"):
+            value = getattr(self.config, name)
+            if isinstance(value, tuple) and len(value) != self.n_leg_joints:
+                raise ConfigError(
+                    f"{name} has {len(value)} values; valid: one, or {self.n_leg_joints} (one "
+                    f"per leg joint of {robot.desc.name})"
+                )
         self.effort_legs = robot.effort[robot.leg_slice].reshape(self.n_feet, 3)
         self._leg_names = tuple(robot.desc.legs)
         self._legs = np.arange(self.n_feet)  # stance legs and their names, set with _stance

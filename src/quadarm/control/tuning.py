@@ -5,10 +5,17 @@ other robots get them scaled by the rules below, so that every robot of the regi
 the same code and no hand tuning. For ``hyq-hyarm`` every factor is exactly 1, and the values
 are the config defaults.
 
-* **Joint PD gains** of the legs (stance, swing and the joint-PD baseline) scale with
+* **Joint PD gains** of the stance legs and the joint-PD baseline scale with
   ``s = (m l) / (m l)_HyQ``, ``m`` the robot's total mass and ``l`` its leg length (HFE → knee
   → foot at home): the stiffness that holds the same relative sag under the robot's own weight
-  (a joint torque m g l per unit angle).
+  (a joint torque m g l per unit angle). The **swing** gains are per joint and scale with that
+  joint's own inertia, ``k_j = k_HyQ · I_j / I_HyQ,j`` (``I`` the diagonal of each leg's
+  joint-space inertia at home with the drives' reflected rotor inertia,
+  :func:`~quadarm.control.platform.swing_leg_inertia`; the same ratio on kp and kd): a swing
+  leg carries only itself, so this keeps HyQ's bandwidth and damping ratio on every joint.
+  Measured reason: with the ``s`` rule ANYmal's swing joints got 22–38 rad/s against HyQ's
+  31–91 and its hind feet landed up to 35 ms late (4.5 s crawl, the plant's base state:
+  swing error 30 mm, late 35 ms; per joint 19 mm, 0 ms).
 * **CoM and orientation gains** are acceleration gains (eqs. 3–4): unchanged.
 * **GRF force bounds** ``f_min``, ``f_max`` scale with the weight.
 * **M̄** of the time-delay controller (eq. 17): every arm (the HyArm too; an arm spec may
@@ -40,6 +47,7 @@ from quadarm.control.tde import (
     choose_m_bar,
     weighted_stability_norm,
 )
+from quadarm.errors import ConfigError
 from quadarm.planning.crawl import CrawlConfig
 from quadarm.robots.description import RobotDescription
 
@@ -111,6 +119,39 @@ def _mass_and_height(desc: RobotDescription) -> tuple[float, float]:
 
 
 @functools.cache
+def _reference_swing_inertia() -> np.ndarray:
+    """Diagonal of the reference robot's swing-leg inertia at home, per leg joint."""
+    from quadarm.robots.registry import load_robot
+
+    return _swing_inertia_diag(load_robot(REFERENCE_ROBOT))
+
+
+def _swing_inertia_diag(desc: RobotDescription) -> np.ndarray:
+    from quadarm.control.platform import swing_leg_inertia
+    from quadarm.model.robot_model import RobotModel
+
+    blocks = swing_leg_inertia(RobotModel(desc))
+    return np.diagonal(blocks, axis1=1, axis2=2).ravel()
+
+
+def swing_gain_ratio(desc: RobotDescription) -> np.ndarray:
+    """Per leg joint, the ratio of its swing inertia to the reference robot's (the factor on
+    the swing gains; 1 on every joint of the reference robot)."""
+    ref = _reference_swing_inertia()
+    own = _swing_inertia_diag(desc)
+    if own.shape != ref.shape:
+        raise ConfigError(
+            f"{desc.name} has {own.size} leg joints; the swing gains are scaled per joint from "
+            f"{REFERENCE_ROBOT}'s {ref.size}"
+        )
+    return own / ref
+
+
+def _per_joint(value: float | tuple[float, ...], ratio: np.ndarray) -> tuple[float, ...]:
+    return tuple(float(x) for x in np.asarray(value, dtype=float) * ratio)
+
+
+@functools.cache
 def _reference() -> tuple[float, float]:
     from quadarm.robots.registry import load_robot
 
@@ -134,6 +175,7 @@ def tuning(desc: RobotDescription, armature: float = 0.01) -> RobotTuning:
     r = length / l_ref
     w = mass / m_ref
     base = PlatformConfig()
+    swing_ratio = swing_gain_ratio(desc) if s != 1.0 else np.ones(1)
     grf = GrfConfig(f_min=base.grf.f_min * w, f_max=base.grf.f_max * w) if w != 1.0 else base.grf
     platform = (
         base
@@ -142,8 +184,8 @@ def tuning(desc: RobotDescription, armature: float = 0.01) -> RobotTuning:
             base,
             kp_stance=base.kp_stance * s,
             kd_stance=base.kd_stance * s,
-            kp_swing=base.kp_swing * s,
-            kd_swing=base.kd_swing * s,
+            kp_swing=_per_joint(base.kp_swing, swing_ratio),
+            kd_swing=_per_joint(base.kd_swing, swing_ratio),
             grf=grf,
         )
     )
