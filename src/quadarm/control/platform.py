@@ -10,6 +10,7 @@ included).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -97,6 +98,12 @@ class PlatformConfig:
     swing_in_measured_trunk: bool = True
     hand: HandContactConfig = field(default_factory=HandContactConfig)
     slip: SlipConfig = field(default_factory=SlipConfig)
+
+    @functools.cached_property
+    def swing_gains(self) -> tuple[np.ndarray, np.ndarray]:
+        """``kp_swing``, ``kd_swing`` as arrays (0-d or one per leg joint), made once per config
+        rather than from the tuples every tick."""
+        return np.asarray(self.kp_swing, dtype=float), np.asarray(self.kd_swing, dtype=float)
 
     def __post_init__(self) -> None:
         for name in ("kp_stance", "kd_stance", "kp_swing", "kd_swing"):
@@ -314,8 +321,9 @@ class PlatformController:
         else:  # swing feet: joint rates of their trajectory (trunk assumed still)
             qd_des = self.ik.joint_rates(ref.feet_vel_W @ ref.R_base_W).ravel()
             qd_des[np.repeat(stance, 3)] = 0.0
-        kp = np.where(np.repeat(stance, 3), cfg.kp_stance, cfg.kp_swing)
-        kd = np.where(np.repeat(stance, 3), cfg.kd_stance, cfg.kd_swing)
+        kp_swing, kd_swing = cfg.swing_gains
+        kp = np.where(np.repeat(stance, 3), cfg.kp_stance, kp_swing)
+        kd = np.where(np.repeat(stance, 3), cfg.kd_stance, kd_swing)
         tau_pd = kp * (q_des - q_legs) + kd * (qd_des - qd_legs)
         if cfg.swing_feedforward and ref.feet_acc_W is not None and not stance.all():
             qdd_des = self.ik.joint_rates(ref.feet_acc_W @ ref.R_base_W)  # J⁻¹ a (no J̇ q̇)

@@ -175,20 +175,18 @@ def tuning(desc: RobotDescription, armature: float = 0.01) -> RobotTuning:
     r = length / l_ref
     w = mass / m_ref
     base = PlatformConfig()
-    swing_ratio = swing_gain_ratio(desc) if s != 1.0 else np.ones(1)
     grf = GrfConfig(f_min=base.grf.f_min * w, f_max=base.grf.f_max * w) if w != 1.0 else base.grf
-    platform = (
-        base
-        if s == 1.0
-        else replace(
+    platform = base
+    if s != 1.0:
+        swing = swing_gain_ratio(desc)
+        platform = replace(
             base,
             kp_stance=base.kp_stance * s,
             kd_stance=base.kd_stance * s,
-            kp_swing=_per_joint(base.kp_swing, swing_ratio),
-            kd_swing=_per_joint(base.kd_swing, swing_ratio),
+            kp_swing=_per_joint(base.kp_swing, swing),
+            kd_swing=_per_joint(base.kd_swing, swing),
             grf=grf,
         )
-    )
     jpd = JointPdConfig()
     jpd = jpd if s == 1.0 else JointPdConfig(kp=jpd.kp * s, kd=jpd.kd * s)
     if desc.m_bar is not None:  # an arm's documented M̄ (ArmSpec.m_bar; robot files)

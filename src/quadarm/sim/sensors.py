@@ -49,6 +49,7 @@ docs/worlds.md).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -167,10 +168,18 @@ class RealSensorConfig:
 #: (assumptions; what a ``None`` field of :class:`RealSensorConfig` scales).
 HYQ_TORQUE_NOISE_NM = (0.5, 0.2)
 HYQ_TORQUE_OFFSET_NM = (1.0, 0.3)
-#: Mean torque limit [Nm] of HyQ's leg joints and of the HyArm's joints (their models): the
-#: ranges of the sensors :data:`HYQ_TORQUE_NOISE_NM` and :data:`HYQ_TORQUE_OFFSET_NM` describe.
-HYQ_LEG_EFFORT_NM = 150.0
-HYARM_EFFORT_NM = float(np.mean((126.0, 120.0, 120.0, 225.0, 60.0, 100.0)))
+
+
+@functools.cache
+def _reference_efforts() -> tuple[float, float]:
+    """Mean torque limit [Nm] of the paper robot's leg joints and of its arm's joints (from its
+    description): the ranges of the sensors :data:`HYQ_TORQUE_NOISE_NM` and
+    :data:`HYQ_TORQUE_OFFSET_NM` describe (HyQ: 150 Nm; the HyArm: 125 Nm)."""
+    from quadarm.robots.registry import PAPER_ROBOT, load_robot
+
+    ref = load_robot(PAPER_ROBOT)
+    e = np.array([ref.limits[j].effort for j in ref.actuated_joints])
+    return float(np.mean(e[: ref.n_leg_joints])), float(np.mean(e[ref.n_leg_joints :]))
 
 
 def torque_sensor_scale(effort: np.ndarray, n_leg_joints: int) -> tuple[float, float]:
@@ -179,8 +188,9 @@ def torque_sensor_scale(effort: np.ndarray, n_leg_joints: int) -> tuple[float, f
     limit over the HyArm's (1, 1 for HyQ + HyArm; an arm-less robot's arm factor is 1, unused).
     A torque sensor's error is a fraction of its range, as datasheets state it."""
     e = np.asarray(effort, dtype=float)
-    legs = float(np.mean(e[:n_leg_joints])) / HYQ_LEG_EFFORT_NM
-    arm = float(np.mean(e[n_leg_joints:])) / HYARM_EFFORT_NM if e.size > n_leg_joints else 1.0
+    ref_legs, ref_arm = _reference_efforts()
+    legs = float(np.mean(e[:n_leg_joints])) / ref_legs
+    arm = float(np.mean(e[n_leg_joints:])) / ref_arm if e.size > n_leg_joints else 1.0
     return legs, arm
 
 
