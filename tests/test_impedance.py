@@ -33,17 +33,19 @@ def simulate(
     sensor: bool = True,
     wall_k: float | None = None,
     force_n: float = 0.0,
+    wrench_cutoff_hz: float | None = 50.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """The impedance on the fixed-base arm, 1 kHz, semi-implicit Euler on ``pinocchio.aba``;
     external force ``F_STEP`` from ``T_ON`` at the hand (or, with ``wall_k``, a spring wall
-    [N/m] just under the hand along −z and a force task of ``force_n`` down on it). Returns
+    [N/m] just under the hand along −z and a force task of ``force_n`` down on it); the wrist
+    sensor's reading low-passed at ``wrench_cutoff_hz`` (the default's 50 Hz; None: raw). Returns
     (hand displacement from the start (N, 3) [m], external force on the hand (N, 3) [N])."""
     model = pin.buildModelFromXML(arm_urdf())
     data = model.createData()
     fid = model.getFrameId("arm_ee")
     kin = ArmKinematics(model, "arm_ee", tuple(model.names[1:]))
     D = 2.0 * zeta * np.sqrt(K * M)
-    cfg = ImpedanceConfig((K,) * 3, (D,) * 3, (M,) * 3)
+    cfg = ImpedanceConfig((K,) * 3, (D,) * 3, (M,) * 3, wrench_cutoff_hz=wrench_cutoff_hz)
     q, v = Q0.copy(), np.zeros(6)
     f_ext = np.zeros(3)
 
@@ -93,11 +95,11 @@ def closed_form(K: float, M: float, zeta: float, n: int) -> np.ndarray:
 
 @pytest.mark.parametrize("K", [200.0, 500.0, 1000.0])
 def test_step_response_matches_the_mass_spring_damper(K: float) -> None:
-    """Raw second differences (Ĥ one tick late): the hand's displacement along the force is
-    the closed form's to 3 % of F/K at every tick (measured ≤ 2.4 %), settles at F/K to 0.1 %,
-    and moves < 3 % of F/K across it."""
+    """Raw second differences (Ĥ one tick late) and the raw wrench: the hand's displacement
+    along the force is the closed form's to 3 % of F/K at every tick (measured ≤ 2.4 %),
+    settles at F/K to 0.1 %, and moves < 3 % of F/K across it."""
     M, zeta = 2.5, 0.7
-    x, _ = simulate(K, M, zeta, TdeConfig(accel_cutoff_hz=None))
+    x, _ = simulate(K, M, zeta, TdeConfig(accel_cutoff_hz=None), wrench_cutoff_hz=None)
     ref = closed_form(K, M, zeta, len(x))
     scale = F_STEP[1] / K
     assert np.abs(x[:, 1] - ref).max() <= 0.03 * scale
@@ -130,6 +132,22 @@ def test_force_task_holds_the_force_on_a_spring_wall() -> None:
     _, f = simulate(500.0, 8.0, 2.0, TdeConfig(), seconds=3.0, wall_k=2e4, force_n=20.0)
     assert f[-500:, 2].mean() == pytest.approx(20.0, rel=0.01)
     assert np.abs(f[-500:, 2] - 20.0).max() < 0.5
+
+
+@pytest.mark.parametrize("wall_k", [2e5, 1e6])
+def test_the_filtered_wrench_holds_the_force_on_a_stiff_wall(wall_k: float) -> None:
+    """Against a stiff wall (200 kN/m, 1 MN/m: a table's contact) the hand holds 20 N within
+    0.5 N with the wrist reading low-passed (the default; measured within 3e-6 N). With the raw
+    reading the cancellation −Jᵀw (I5) acts a tick after each impact and the hand chatters on
+    the wall (measured 47 / 89 N RMS, 140 / 500 N peaks): the same check fails."""
+
+    def error(cut: float | None) -> float:
+        _, f = simulate(500.0, 8.0, 2.0, TdeConfig(), seconds=3.0, wall_k=wall_k, force_n=20.0,
+                        wrench_cutoff_hz=cut)  # fmt: skip
+        return float(np.abs(f[-500:, 2] - 20.0).max())
+
+    assert error(50.0) < 0.5
+    assert error(None) > 0.5
 
 
 @pytest.mark.parametrize(
@@ -173,6 +191,19 @@ def test_impedance_goals_on_hyq_hyarm(tmp_path: Path) -> None:
     assert not m["fell"] and m["min_stability_margin_m"] > 0.05
     for fig in ("fig_impedance_displacement.png", "fig_impedance_contact_force.png"):
         assert (tmp_path / "imp" / fig).exists()
+
+
+def test_impedance_holds_the_force_on_anymal_kinova(tmp_path: Path) -> None:
+    """ANYmal + Kinova Jaco², the shortened run (realistic world, K 500 N/m): the 20 N is held
+    with RMS error ≤ 2 N, the goal's threshold (measured 1.1 N, peak 25 N). With the raw wrist
+    reading the hand bounced on the table at ≈ 20 Hz (35.9 N RMS, 111 N peaks)."""
+    from quadarm.experiments.registry import run_experiment
+
+    m = run_experiment("impedance", {"robot": "anymal-kinova", "axes": "y"}, tmp_path / "imp")
+    assert m["contact_hold_s"] > 2.0, m["contact_hold_s"]
+    assert m["contact_force_rms_error_N"] <= 2.0, m["contact_force_rms_error_N"]
+    assert abs(m["contact_force_mean_N"] - 20.0) < 1.0, m["contact_force_mean_N"]
+    assert not m["fell"]
 
 
 def test_the_hand_is_the_last_link_and_below() -> None:

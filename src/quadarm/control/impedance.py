@@ -72,6 +72,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from quadarm.control.tde import TdeConfig, TimeDelayController
 from quadarm.errors import ConfigError, check_positive, check_range
+from quadarm.estimation.filters import LowPassConfig, make_lowpass
 from quadarm.model.robot_model import arm_model
 from quadarm.robots.description import RobotDescription
 
@@ -104,6 +105,9 @@ class ImpedanceConfig:
         rot_zeta: damping ratio of the orientation hold [-].
         force_ki: integral gain ``k_I`` of the force error (I4) [1/s].
         dls_damping: ``λ`` of the damped least-squares inverse (I3) [-] (m and rad rows).
+        wrench_cutoff_hz: cutoff of the 2nd-order Butterworth low-pass on the wrist sensor's
+            reading [Hz] (10 … 400; ``None``: the raw reading); both its uses, (I2) and the
+            cancellation (I5), take the filtered wrench (see :class:`ImpedanceArmController`).
     """
 
     stiffness_N_per_m: tuple[float, float, float] = (500.0, 500.0, 500.0)
@@ -114,6 +118,7 @@ class ImpedanceConfig:
     rot_zeta: float = 1.0
     force_ki: float = 5.0
     dls_damping: float = 1e-3
+    wrench_cutoff_hz: float | None = 50.0
 
     def __post_init__(self) -> None:
         _triple("stiffness_N_per_m", self.stiffness_N_per_m, 1.0, 1e5, "N/m")
@@ -126,6 +131,8 @@ class ImpedanceConfig:
         check_range("rot_zeta", self.rot_zeta, 0.05, 10.0)
         check_range("force_ki", self.force_ki, 0.0, 1e3, "1/s")
         check_range("dls_damping", self.dls_damping, 0.0, 1.0)
+        if self.wrench_cutoff_hz is not None:
+            check_range("wrench_cutoff_hz", self.wrench_cutoff_hz, 10.0, 400.0, "Hz")
 
     @property
     def K(self) -> FloatArray:
@@ -371,6 +378,17 @@ class ImpedanceArmController:
             [N·m]) (6,), hand frame``: the wrist force/torque sensor's reading (a real
             robot's driver, or the plant's :class:`~quadarm.sim.hand_wrench.HandWrenchSensor`);
             ``None``: no force feedback (the TDE then rejects external forces, see the module doc).
+
+    The reading is low-passed (``ImpedanceConfig.wrench_cutoff_hz``, 50 Hz by default, the
+    TDE's own cutoff) before either use. The cancellation ``−Jᵀ w`` of (I5) acts one tick after
+    the sensor and through the actuators; an impact on a stiff surface rises and falls within a
+    few ticks (≈ 100 N over 14 ms for the Jaco² at 0.03 m/s), so the raw reading's cancellation
+    pushed the hand down after it had already rebounded. On ANYmal + Kinova (oracle world, its
+    encoders' white noise seeding it) that kept the hand bouncing on the table at ≈ 20 Hz
+    (35 N RMS force error at 500 N/m); with the reading filtered the impact is absorbed by the
+    arm's own inertia and the TDE (its part above the cutoff stays in ``H``, estimated by the
+    TDE's 50 Hz filter): 4.2 N in the oracle world, 1.1 N in the realistic one (measured,
+    docs/impedance.md).
     """
 
     def __init__(
@@ -393,21 +411,34 @@ class ImpedanceArmController:
         self._kp, self._kd = tde.kp, tde.kd
         self._zero = np.zeros(6)
         self._tau_ext_prev = np.zeros(self.n)
+        cut = self.impedance.config.wrench_cutoff_hz
+        self._wrench_filter = (
+            None
+            if cut is None
+            else make_lowpass(2, LowPassConfig(cutoff_hz=cut, fs_hz=1.0 / self.dt), 6)
+        )
 
     def reset(self, q: np.ndarray, tau0: np.ndarray) -> None:
         self.tde.reset(q, tau0)
         self._tau_ext_prev[:] = 0.0
+        if self._wrench_filter is not None:
+            self._wrench_filter.reset(0.0)
 
     def activate(self, active: bool = True) -> None:
         """Switch between the hand impedance (True) and the TDE on joint references (the
         external torque's bookkeeping (I5) starts from zero: switch while the hand is free)."""
         self.active = active
         self._tau_ext_prev[:] = 0.0
+        if self._wrench_filter is not None:
+            self._wrench_filter.reset(0.0)
 
     def read_wrench(self) -> FloatArray:
-        """The wrist sensor's reading (force [N], torque [N·m], hand frame) (6,); zeros
-        without a sensor."""
-        return self._zero if self.force_sensor is None else self.force_sensor()
+        """The wrist sensor's reading, low-passed (force [N], torque [N·m], hand frame) (6,);
+        zeros without a sensor."""
+        if self.force_sensor is None:
+            return self._zero
+        w = self.force_sensor()
+        return w if self._wrench_filter is None else self._wrench_filter.update(w)
 
     def compute(
         self,
