@@ -225,17 +225,43 @@ def test_the_hand_is_the_last_link_and_below() -> None:
 
 
 def test_impedance_touches_the_table_on_b1_z1(tmp_path: Path) -> None:
-    """B1 + Z1, the shortened run (oracle world, K 500 N/m): the hand reaches the table and
-    holds the commanded 20 N (measured 20.0 N, 3.5 N RMS). With the Z1's last link left out of
-    the hand, the table was placed against that link, the sensor never read a contact and the
-    arm pushed to its torque limits (contact_hold_s 0)."""
+    """B1 + Z1, the shortened run along x at 200 N/m (oracle world): the hand reaches the table
+    and holds the commanded 20 N (measured 20.2 N, 3.4 N RMS) with every commanded torque
+    within its limit (measured 0.34). With the Z1's last link left out of the hand, the table
+    was placed against that link and the arm pushed to its torque limits (contact_hold_s 0);
+    with the table colliding in free space, the push put the Z1's wrist link on it and a
+    joint was commanded 2.1× its limit (the hand then fell on the table, 785 N)."""
     from quadarm.experiments.registry import run_experiment
 
     m = run_experiment(
         "impedance",
-        {"robot": "b1-z1", "axes": "y", "world": "oracle"},
+        {"robot": "b1-z1", "axes": "x", "world": "oracle", "stiffness_n_per_m": 200.0},
         tmp_path / "imp",
     )
     assert m["contact_hold_s"] > 2.0, m["contact_hold_s"]
     assert abs(m["contact_force_mean_N"] - 20.0) < 1.0, m["contact_force_mean_N"]
+    assert m["max_torque_ratio"] <= 1.0, m["max_torque_ratio"]
+    assert m["stiffness_error_rel"] <= 0.15, m["stiffness_error_rel"]
     assert not m["fell"]
+
+
+def test_the_table_collides_from_the_contact_phase_on() -> None:
+    """The table's collisions are off from the first tick and back when the approach starts
+    (experiments/events.py: GeomCollision)."""
+    from quadarm.experiments.events import EventQueue
+    from quadarm.experiments.registry import get_experiment, make_config
+    from quadarm.sim.scene import scene_geom
+
+    config = make_config("impedance", {"axes": "x", "world": "oracle"})
+    setup = get_experiment("impedance").build(config)
+    m = setup.plant.model
+    g = m.geom(scene_geom("surface")).id
+    bits = (int(m.geom_contype[g]), int(m.geom_conaffinity[g]))
+    assert bits != (0, 0)
+    queue = EventQueue(setup.events)
+    queue.apply_due(0.0, setup.plant)
+    assert (int(m.geom_contype[g]), int(m.geom_conaffinity[g])) == (0, 0)
+    queue.apply_due(config.contact_start_s - 1e-3, setup.plant)
+    assert (int(m.geom_contype[g]), int(m.geom_conaffinity[g])) == (0, 0)
+    queue.apply_due(config.contact_start_s, setup.plant)
+    assert (int(m.geom_contype[g]), int(m.geom_conaffinity[g])) == bits

@@ -1,5 +1,5 @@
 """Scheduled plant events: what an experiment does to the robot at a given time (a payload, a
-wrench on a body: the trunk, the hand or any other).
+wrench on a body: the trunk, the hand or any other; a scene object's collisions switched).
 
 An event is applied once, by the closed loop, before the first tick whose time ``t`` satisfies
 ``t ≥ t_s`` (so before that tick's measurement). Events change the plant only, never the
@@ -111,6 +111,34 @@ class TrunkWrench(BodyWrench):
         super().__post_init__()
         if self.body != TRUNK:
             raise ConfigError(f"TrunkWrench acts on the trunk, not {self.body!r}; use BodyWrench")
+
+
+@dataclass(frozen=True)
+class GeomCollision:
+    """A geom's collision filter set from ``t_s`` on (MuJoCo's ``contype`` / ``conaffinity``:
+    0 and 0 switch its collisions off; the geom stays where it is and visible).
+
+    Attributes:
+        t_s: the time [s].
+        geom: the MuJoCo geom's name.
+        contype, conaffinity: the filter bits it takes.
+    """
+
+    t_s: float
+    geom: str
+    contype: int
+    conaffinity: int
+
+    def __post_init__(self) -> None:
+        check_range("geom collision time", self.t_s, 0.0, 1e6, "s")
+
+    def apply(self, plant: Plant) -> None:
+        try:
+            g = plant.model.geom(self.geom).id
+        except KeyError:
+            raise UnknownNameError(f"unknown geom {self.geom!r} for a collision switch") from None
+        plant.model.geom_contype[g] = self.contype
+        plant.model.geom_conaffinity[g] = self.conaffinity
 
 
 def wrench_pulse(

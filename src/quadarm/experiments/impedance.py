@@ -16,7 +16,10 @@ controller throughout):
    least-squares fit of the closed-form mass–spring–damper response (with ``M_d``) to the
    displacement.
 3. Contact: a box (a table top, :class:`~quadarm.sim.config.SceneBox`) sits ``SURFACE_GAP_M``
-   under the hand's lowest point. The hand's set point moves down at ``APPROACH_MPS``
+   under the hand's lowest point; it collides from this phase on (a
+   :class:`~quadarm.experiments.events.GeomCollision` pair: the free-space pushes carry the
+   hand a few centimetres, and on the Z1 they put its wrist link on the table, unmeasured by
+   the wrist sensor, while the arm was pushed). The hand's set point moves down at ``APPROACH_MPS``
    (impedance: stiff in free motion); when the wrist sensor reads more than
    ``CONTACT_THRESHOLD_N`` along the normal, the vertical becomes force-controlled (eq. I4),
    the commanded force rising to ``force_n`` over ``FORCE_RAMP_S`` (minimum jerk) and held to
@@ -312,7 +315,7 @@ class Impedance(Experiment):
             home_arm,
             robot_configs,
         )
-        from quadarm.experiments.events import HAND, wrench_pulse
+        from quadarm.experiments.events import HAND, GeomCollision, wrench_pulse
         from quadarm.planning.arm_trajectories import Approach, ArmTrajectory
         from quadarm.sim.config import SceneBox
         from quadarm.sim.hand_wrench import HandWrenchSensor, HandWrenchSensorConfig
@@ -339,7 +342,6 @@ class Impedance(Experiment):
         plant_cfg = replace(config.setup.plant, objects=(*config.setup.plant.objects, surface))
         setup = replace(config.setup, plant=plant_cfg)
         plant, robot, controller = build_system(setup, True, "tde", config.seed)
-        assert plant.model.geom(scene_geom("surface")).id >= 0
         noisy = plant.config.sensors.enabled
         sensor = HandWrenchSensor(
             plant,
@@ -356,7 +358,16 @@ class Impedance(Experiment):
         move = Approach(tuple(home_arm(robot)), POSE_S)
         standing = StandingReference(robot, plant.measure(), ArmTrajectory(pose, (), move))
         task = ImpedanceTask(standing, arm, plant, config, sensor)
-        events: list[Any] = []
+        # the table collides from the contact phase on: in free space the pushes carry the
+        # hand (and, on the Z1, its wrist link) a few cm, which had reached the table 3 cm under
+        # the hand (the push then pressed the arm on it unmeasured)
+        surface_geom = scene_geom("surface")
+        g, mj = plant.model.geom(surface_geom).id, plant.model
+        contype, conaffinity = int(mj.geom_contype[g]), int(mj.geom_conaffinity[g])
+        events: list[Any] = [
+            GeomCollision(0.0, surface_geom, 0, 0),
+            GeomCollision(config.contact_start_s, surface_geom, contype, conaffinity),
+        ]
         unit = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
         for axis, t_on, t_off in push_times(config):
             force = tuple(config.push_force_n * np.array(unit[axis]))
