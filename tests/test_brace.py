@@ -39,6 +39,25 @@ def test_brace_goals_left_front_leg(tmp_path: Path) -> None:
     assert (tmp_path / "hand" / "fig_brace.png").exists()
 
 
+def test_anymal_kinova_braces_on_its_hand_before_the_lift(tmp_path: Path) -> None:
+    """ANYmal + Kinova at its derived point (oracle world, 0.5 s hold): the descent's IK reaches
+    the ground point (measured 0.0 m left), the floor carries the hand while the CoM shifts
+    (measured 70 N), and no joint is commanded beyond its limit (measured 0.70). With the trunk
+    rising as the arm lowered (the whole CoM's height held) the point was 50 mm out of reach:
+    the hand hung 35 mm above the floor until the lift tipped the robot onto it (2.3 kN) and a
+    Kinova joint was commanded 2.5× its limit."""
+    m = run_experiment(
+        "brace",
+        {"robot": "anymal-kinova", "duration_s": 0.5, "world": "oracle"},
+        tmp_path / "brace",
+    )
+    assert m["descent_ik_error_m"] < 1e-3, m["descent_ik_error_m"]
+    assert m["hand_force_shift_N"] > 30.0, m["hand_force_shift_N"]
+    assert m["max_torque_ratio"] <= 1.0, m["max_torque_ratio"]
+    assert m["hand_unplanned_contact_N"] == 0.0
+    assert not m["fell"]
+
+
 def test_hand_feed_forward_beside_the_tde_and_default_path() -> None:
     """Without a hand contact the arm controller gets the measured torque as it is and no
     feed-forward is added; with one the arm torque is the TDE's plus −J_handᵀ f_hand, and the

@@ -12,8 +12,10 @@ The sequence, standing (times in :data:`PHASES`):
 2. with hand support, the hand descends to the ground point, ``press_m`` below the touching
    height (joint-space minimum jerk to the IK pose of that point, solved with the base pose
    the controller has when the descent starts, moved by the trunk's coming shift: the CoM is
-   held, so lowering the arm raises the trunk, by ≈ 25 mm while reaching and ≈ 7 mm while
-   descending, measured); then the arm's joint
+   held horizontally, so reaching forward moves the trunk back); the trunk keeps its height
+   (the CoM's height reference follows the arm's own drop: holding the whole CoM's height
+   raised the trunk ≈ 25 mm on HyQ and 45 mm on ANYmal as the arm lowered, and the Kinova then
+   no longer reached the floor); then the arm's joint
    reference stays there, so the arm holds the hand as a strut (the TDE keeps its joints).
    A differential-IK step every tick towards a world target moving down chattered: with the
    hand's orientation free (position task) the steps jumped in the null space, up to 6 rad/s
@@ -263,6 +265,11 @@ class BraceReference:
         self.tip_E, self.radius = hand_tip(plant)
         base0 = pin.SE3(meas.R_base_to_world, meas.p_base_W)
         self.q_home = meas.q[robot.arm_slice].copy()
+        self._meas0 = meas
+        self._com0_model = self._com(meas.q, meas)
+        self._dz, self._dz_rate = 0.0, 0.0  # the CoM height's offset [m] and rate [m/s]
+        #: the IK's remaining position error of the pressed pose solved at the descent [m]
+        self.descent_ik_error_m = float("nan")
         self._base0, self._R_yaw = base0, R_yaw
         documented = plant.desc.brace_point_m
         if config.hand_x_m is None or config.hand_y_m is None:
@@ -315,11 +322,31 @@ class BraceReference:
 
     def _solve_point(self, ground_W: np.ndarray, q0: np.ndarray | None = None) -> tuple[Any, Any]:
         """The IK of the hover pose above ``ground_W`` (from ``q0``, default the IK's home) and
-        of the pressed pose below it."""
+        of the pressed pose below it, each from the base pose the trunk will have there: the
+        CoM is held horizontally, so the trunk moves by −Δ_xy when the arm's pose moves the CoM
+        by Δ from home (two passes, as :meth:`_solve_descent`)."""
         hover = ground_W + np.array([0.0, 0.0, self.radius + self.config.hover_m])
-        res = self._solve_tip(self._base0, hover, self.ik.q_home if q0 is None else q0)
         down = np.array([0.0, 0.0, self.config.hover_m + self.config.press_m])
-        return res, self._solve_tip(self._base0, hover - down, res.q)
+        res = self._solve_tip(self._base0, hover, self.ik.q_home if q0 is None else q0)
+        low = self._solve_tip(self._base0, hover - down, res.q)
+        for _ in range(2):
+            res = self._solve_tip(self._shifted_base(res.q), hover, res.q)
+            low = self._solve_tip(self._shifted_base(low.q), hover - down, low.q)
+        return res, low
+
+    def _shifted_base(self, q_arm: np.ndarray) -> pin.SE3:
+        """The start's base pose moved by −Δ_xy, Δ the CoM's move when the arm goes from home
+        to ``q_arm`` (the legs and the base as at the start; the trunk keeps its height)."""
+        shift = self._arm_com_shift(q_arm)
+        shift[2] = 0.0
+        return pin.SE3(self._base0.rotation, self._base0.translation - shift)
+
+    def _arm_com_shift(self, q_arm: np.ndarray) -> np.ndarray:
+        """The model CoM's move [m], W, when the arm goes from home to ``q_arm``, the legs and
+        the base as at the start."""
+        q = self._meas0.q.copy()
+        q[self.robot.arm_slice] = q_arm
+        return self._com(q, self._meas0) - self._com0_model
 
     def derive_point(self, feet_W: np.ndarray, com_W: np.ndarray) -> tuple[float, float]:
         """The brace point of a robot that documents none: of the points of a
@@ -420,10 +447,19 @@ class BraceReference:
         if ref.hand_contact:
             s_load, _, _ = min_jerk((t - T.contact) / PHASES["load"])
             ref.hand_f_max_N = max(s_load * self.f_max, 1.0)
-        # the CoM shift
+        # the CoM shift, and the CoM's height following the arm's own drop (the trunk keeps
+        # its height; computed while the arm moves, then constant)
+        if t < T.contact:
+            dz = float(self._arm_com_shift(ref.arm_q)[2])
+            self._dz_rate = (dz - self._dz) / self.plant.dt if self._k else 0.0
+            self._dz = dz
+        else:
+            self._dz_rate = 0.0
         s, ds, _ = min_jerk((t - T.shift) / PHASES["shift"])
         ref.com_W = self.com0_W + s * (self.com_target_W - self.com0_W)
+        ref.com_W[2] += self._dz
         ref.com_vel_W = ds / PHASES["shift"] * (self.com_target_W - self.com0_W)
+        ref.com_vel_W[2] += self._dz_rate
         # the lift
         if t >= T.lift:
             assert ref.feet_W is not None and ref.feet_vel_W is not None
@@ -455,8 +491,8 @@ class BraceReference:
 
     def _solve_descent(self, meas: Measurement) -> None:
         """The ground pose of the arm from the base pose at the descent's start, moved by the
-        trunk's coming shift: with the CoM held, the trunk moves by −Δ when lowering the arm
-        moves the CoM by Δ (two passes)."""
+        trunk's coming shift: with the CoM held horizontally, the trunk moves by −Δ_xy when
+        lowering the arm moves the CoM by Δ (two passes)."""
         goal = self.ground_W + np.array([0.0, 0.0, self.radius - self.config.press_m])
         q = meas.q.copy()
         arm = self.robot.arm_slice
@@ -466,8 +502,10 @@ class BraceReference:
         for _ in range(2):
             q[arm] = q_ground
             shift = self._com(q, meas) - com_hover
+            shift[2] = 0.0  # the trunk keeps its height
             base = pin.SE3(meas.R_base_to_world, meas.p_base_W - shift)
             res = self._solve_tip(base, goal, q_ground)
+            self.descent_ik_error_m = float(res.position_error_m)
             if not res.reachable:
                 break
             q_ground = res.q

@@ -35,6 +35,7 @@ def brace_metrics(
     braced = ts >= T.contact if ref.support else np.zeros(len(ts), dtype=bool)
     held = ts >= T.lift
     free = ts < T.descend if ref.support else np.ones(len(ts), dtype=bool)  # must not touch
+    shifting = (ts >= T.shift) & (ts < T.lift) if ref.support else np.zeros(len(ts), dtype=bool)
     slip = float("nan")
     force = force_qp = float("nan")
     touching = braced & (smp[:, 4] > TOUCH_N)
@@ -61,6 +62,9 @@ def brace_metrics(
         "hand_slip_m": slip,
         # the floor's largest force on the arm where the hand should not touch (no support)
         "hand_unplanned_contact_N": float(np.max(smp[free, 4])) if free.any() else 0.0,
+        # the floor's mean force on the hand while the CoM shifts (≈ 0: the hand never landed)
+        "hand_force_shift_N": float(np.mean(smp[shifting, 4])) if shifting.any() else float("nan"),
+        "descent_ik_error_m": ref.descent_ik_error_m,
         "lift_time_s": T.lift,
         "hold_s": config.duration_s,
         **stats.metrics(),
