@@ -13,7 +13,7 @@ from conftest import desc
 from quadarm.errors import ConfigError, UnknownNameError
 from quadarm.sim.config import PlantConfig
 from quadarm.sim.plant import Plant
-from quadarm.sim.sensors import RealSensorConfig, RealSensors
+from quadarm.sim.sensors import RealSensorConfig, RealSensors, torque_sensor_scale
 
 TICKS = 300
 
@@ -160,3 +160,24 @@ def test_torque_sensor_errors_scale_with_the_joints_range() -> None:
         RealSensorConfig(torque_offset_std_legs_nm=2.0), any_.effort, any_.n_legs
     )
     assert np.all(off[:12] == 2.0)
+
+
+def test_the_oracle_worlds_torque_noise_scales_as_the_realistic_one() -> None:
+    """The plain measurement's torque noise (``SensorConfig``, the oracle world) is HyQ's
+    0.5 / 0.2 Nm times the same factors: exactly those on hyq-hyarm, 80/150 of the legs' on
+    ANYmal; an explicit value is kept. With HyQ's absolute 0.2 Nm the TDE integrated the noise
+    on the Z1's lightly loaded joints (m̄/m ≈ 0.25) and the impedance's hand rang laterally at
+    ≈ 1.6 Hz (b1-z1, 500 N/m: stiffness 23 % off along y; scaled, 4.7 %)."""
+    from quadarm.robots.registry import load_robot
+    from quadarm.sim.config import PlantConfig, SensorConfig
+    from quadarm.sim.plant import Plant
+
+    hyq = Plant(load_robot("hyq-hyarm"), PlantConfig(meshes=False))
+    assert np.array_equal(hyq._torque_std, np.r_[np.full(12, 0.5), np.full(6, 0.2)])
+    any_ = Plant(load_robot("anymal-kinova"), PlantConfig(meshes=False))
+    _, k_arm = torque_sensor_scale(any_.effort, 12)
+    np.testing.assert_allclose(any_._torque_std[:12], 0.5 * 80.0 / 150.0, rtol=1e-12)
+    np.testing.assert_allclose(any_._torque_std[12:], 0.2 * k_arm, rtol=1e-12)
+    assert k_arm < 0.5
+    fixed = PlantConfig(meshes=False, sensors=SensorConfig(torque_std_arm_nm=0.2))
+    assert np.all(Plant(load_robot("anymal-kinova"), fixed)._torque_std[12:] == 0.2)

@@ -387,7 +387,7 @@ class ImpedanceArmController:
     encoders' white noise seeding it) that kept the hand bouncing on the table at ≈ 20 Hz
     (35 N RMS force error at 500 N/m); with the reading filtered the impact is absorbed by the
     arm's own inertia and the TDE (its part above the cutoff stays in ``H``, estimated by the
-    TDE's 50 Hz filter): 4.5 N in the oracle world, 0.9–1.2 N in the realistic one (measured,
+    TDE's 50 Hz filter): 4.2–4.4 N in the oracle world, 0.9–1.2 N in the realistic one (measured,
     docs/impedance.md).
     """
 

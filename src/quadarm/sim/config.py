@@ -139,13 +139,18 @@ class FrictionConfig:
 
 @dataclass(frozen=True)
 class SensorConfig:
-    """Sensor noise (standard deviations, Gaussian, white) and the noise seed."""
+    """Sensor noise (standard deviations, Gaussian, white) and the noise seed.
+
+    ``torque_std_legs_nm`` / ``torque_std_arm_nm`` ``None`` (the default): HyQ's 0.5 / 0.2 Nm
+    times the robot's :func:`~quadarm.sim.sensors.torque_sensor_scale` (its joints' mean torque
+    limit over HyQ's and the HyArm's: a sensor's noise is a fraction of its range), as the
+    realistic world's torque sensors; HyQ + HyArm get exactly 0.5 / 0.2 Nm."""
 
     enabled: bool = True
     encoder_std_rad: float = 1e-4
     encoder_rate_std_rad_s: float = 5e-3
-    torque_std_legs_nm: float = 0.5
-    torque_std_arm_nm: float = 0.2
+    torque_std_legs_nm: float | None = None
+    torque_std_arm_nm: float | None = None
     gyro_std_rad_s: float = 2e-3
     orientation_std_rad: float = 1e-3
 
@@ -158,7 +163,9 @@ class SensorConfig:
             "gyro_std_rad_s",
             "orientation_std_rad",
         ):
-            check_range(f"sensors.{name}", getattr(self, name), 0.0, 10.0)
+            value = getattr(self, name)
+            if value is not None:
+                check_range(f"sensors.{name}", value, 0.0, 10.0)
 
 
 @dataclass(frozen=True)

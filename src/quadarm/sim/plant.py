@@ -99,8 +99,17 @@ class Plant:
         faults = self.config.faults
         k = faults.sensor_noise_scale  # the faults' noise multiple (1: as configured)
         legs = slice(0, self.robot.n_legs)
-        self._torque_std = np.full(self.n, sc.torque_std_arm_nm * k)
-        self._torque_std[legs] = sc.torque_std_legs_nm * k
+        from quadarm.sim.sensors import HYQ_TORQUE_NOISE_NM, torque_sensor_scale
+
+        k_legs, k_arm = torque_sensor_scale(self.effort, self.desc.n_leg_joints)
+        std_legs = HYQ_TORQUE_NOISE_NM[0] * k_legs
+        std_arm = HYQ_TORQUE_NOISE_NM[1] * k_arm
+        if sc.torque_std_legs_nm is not None:
+            std_legs = sc.torque_std_legs_nm
+        if sc.torque_std_arm_nm is not None:
+            std_arm = sc.torque_std_arm_nm
+        self._torque_std = np.full(self.n, std_arm * k)
+        self._torque_std[legs] = std_legs * k
         self._std = (
             sc.encoder_std_rad * k,
             sc.encoder_rate_std_rad_s * k,
