@@ -344,9 +344,7 @@ class BraceReference:
     def _arm_com_shift(self, q_arm: np.ndarray) -> np.ndarray:
         """The model CoM's move [m], W, when the arm goes from home to ``q_arm``, the legs and
         the base as at the start."""
-        q = self._meas0.q.copy()
-        q[self.robot.arm_slice] = q_arm
-        return self._com(q, self._meas0) - self._com0_model
+        return self._com_with_arm(q_arm, self._meas0) - self._com0_model
 
     def derive_point(self, feet_W: np.ndarray, com_W: np.ndarray) -> tuple[float, float]:
         """The brace point of a robot that documents none: of the points of a
@@ -494,14 +492,10 @@ class BraceReference:
         trunk's coming shift: with the CoM held horizontally, the trunk moves by −Δ_xy when
         lowering the arm moves the CoM by Δ (two passes)."""
         goal = self.ground_W + np.array([0.0, 0.0, self.radius - self.config.press_m])
-        q = meas.q.copy()
-        arm = self.robot.arm_slice
-        q[arm] = self.q_hover
-        com_hover = self._com(q, meas)
+        com_hover = self._com_with_arm(self.q_hover, meas)
         q_ground = self.q_ground
         for _ in range(2):
-            q[arm] = q_ground
-            shift = self._com(q, meas) - com_hover
+            shift = self._com_with_arm(q_ground, meas) - com_hover
             shift[2] = 0.0  # the trunk keeps its height
             base = pin.SE3(meas.R_base_to_world, meas.p_base_W - shift)
             res = self._solve_tip(base, goal, q_ground)
@@ -511,6 +505,12 @@ class BraceReference:
             q_ground = res.q
         self.q_ground = q_ground
         self._descent_solved = True
+
+    def _com_with_arm(self, q_arm: np.ndarray, meas: Measurement) -> np.ndarray:
+        """:meth:`_com` with the measured joint angles, the arm's replaced by ``q_arm``."""
+        q = meas.q.copy()
+        q[self.robot.arm_slice] = q_arm
+        return self._com(q, meas)
 
     def _com(self, q_joints: np.ndarray, meas: Measurement) -> np.ndarray:
         """The model's whole-body CoM [m], W, with these joint angles at the measured base."""

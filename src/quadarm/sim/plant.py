@@ -98,18 +98,11 @@ class Plant:
         sc = self.config.sensors
         faults = self.config.faults
         k = faults.sensor_noise_scale  # the faults' noise multiple (1: as configured)
-        legs = slice(0, self.robot.n_legs)
-        from quadarm.sim.sensors import HYQ_TORQUE_NOISE_NM, torque_sensor_scale
+        from quadarm.sim.sensors import HYQ_TORQUE_NOISE_NM, torque_error_std
 
-        k_legs, k_arm = torque_sensor_scale(self.effort, self.desc.n_leg_joints)
-        std_legs = HYQ_TORQUE_NOISE_NM[0] * k_legs
-        std_arm = HYQ_TORQUE_NOISE_NM[1] * k_arm
-        if sc.torque_std_legs_nm is not None:
-            std_legs = sc.torque_std_legs_nm
-        if sc.torque_std_arm_nm is not None:
-            std_arm = sc.torque_std_arm_nm
-        self._torque_std = np.full(self.n, std_arm * k)
-        self._torque_std[legs] = std_legs * k
+        self._torque_std = k * torque_error_std(HYQ_TORQUE_NOISE_NM, sc.torque_std_legs_nm,
+                                                sc.torque_std_arm_nm, self.effort,
+                                                self.desc.n_leg_joints)  # fmt: skip
         self._std = (
             sc.encoder_std_rad * k,
             sc.encoder_rate_std_rad_s * k,

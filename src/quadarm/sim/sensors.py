@@ -194,22 +194,32 @@ def torque_sensor_scale(effort: np.ndarray, n_leg_joints: int) -> tuple[float, f
     return legs, arm
 
 
+def torque_error_std(
+    hyq: tuple[float, float],
+    legs: float | None,
+    arm: float | None,
+    effort: np.ndarray,
+    n_leg_joints: int,
+) -> np.ndarray:
+    """Per actuated joint, a torque sensor error's σ [Nm]: ``legs`` on the leg joints and
+    ``arm`` on the arm's, or for a ``None`` HyQ's (``hyq``: legs, arm) times
+    :func:`torque_sensor_scale`."""
+    k_legs, k_arm = torque_sensor_scale(effort, n_leg_joints)
+    out = np.full(len(effort), hyq[1] * k_arm if arm is None else arm)
+    out[:n_leg_joints] = hyq[0] * k_legs if legs is None else legs
+    return out
+
+
 def torque_sensor_stds(
     config: RealSensorConfig, effort: np.ndarray, n_leg_joints: int
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per actuated joint, the torque sensor's white-noise σ and per-run offset σ [Nm]: the
     config's values, or for a ``None`` field HyQ's times :func:`torque_sensor_scale`."""
-    k_legs, k_arm = torque_sensor_scale(effort, n_leg_joints)
-
-    def pick(value: float | None, hyq: float, k: float) -> float:
-        return hyq * k if value is None else value
-
     c = config
-    n = len(effort)
-    std = np.full(n, pick(c.torque_noise_std_arm_nm, HYQ_TORQUE_NOISE_NM[1], k_arm))
-    std[:n_leg_joints] = pick(c.torque_noise_std_legs_nm, HYQ_TORQUE_NOISE_NM[0], k_legs)
-    off = np.full(n, pick(c.torque_offset_std_arm_nm, HYQ_TORQUE_OFFSET_NM[1], k_arm))
-    off[:n_leg_joints] = pick(c.torque_offset_std_legs_nm, HYQ_TORQUE_OFFSET_NM[0], k_legs)
+    std = torque_error_std(HYQ_TORQUE_NOISE_NM, c.torque_noise_std_legs_nm,
+                           c.torque_noise_std_arm_nm, effort, n_leg_joints)  # fmt: skip
+    off = torque_error_std(HYQ_TORQUE_OFFSET_NM, c.torque_offset_std_legs_nm,
+                           c.torque_offset_std_arm_nm, effort, n_leg_joints)  # fmt: skip
     return std, off
 
 
@@ -359,4 +369,11 @@ class RealSensors:
         )
 
 
-__all__ = ["RealSensorConfig", "RealSensors", "imu_of", "torque_sensor_scale", "torque_sensor_stds"]
+__all__ = [
+    "RealSensorConfig",
+    "RealSensors",
+    "imu_of",
+    "torque_error_std",
+    "torque_sensor_scale",
+    "torque_sensor_stds",
+]
