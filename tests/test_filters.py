@@ -99,6 +99,57 @@ def test_update_scalar_gives_the_same_bits(cls: type) -> None:
         cls(n=2).update_scalar(1.0)
 
 
+def _numpy_biquad_step(b: np.ndarray, a: np.ndarray, z: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The recurrence as NumPy element-wise expressions (the filters' earlier implementation):
+    the reference the compiled step must equal to the bit."""
+    y = z[0] + b[0] * x
+    if len(a) == 2:
+        z[0] = x * b[1] - y * a[1]
+    else:
+        z[0] = z[1] + x * b[1] - y * a[1]
+        z[1] = x * b[2] - y * a[2]
+    return y
+
+
+@pytest.mark.parametrize("cls", [ButterworthLowPass1, ButterworthLowPass2])
+@pytest.mark.parametrize("n", [1, 24])
+def test_compiled_step_gives_numpy_bits(cls: type, n: int) -> None:
+    """The compiled update and differentiator against the NumPy expressions, to the last bit
+    (state included), on inputs spanning 12 orders of magnitude."""
+    rng = np.random.default_rng(11)
+    x = rng.standard_normal((3000, n)) * 10.0 ** rng.uniform(-6, 6, (3000, n))
+    f = cls(LowPassConfig(cutoff_hz=7.0), n=n)
+    f.reset(0.25)
+    z = f._z.copy()
+    for xi in x:
+        y_ref = _numpy_biquad_step(f.b, f.a, z, xi)
+        assert np.array_equal(f.update(xi), y_ref)
+    assert np.array_equal(f._z, z)
+    assert np.array_equal(f.update(0.5), _numpy_biquad_step(f.b, f.a, z, np.full(n, 0.5)))
+
+    order = 1 if cls is ButterworthLowPass1 else 2
+    d = FilteredDifferentiator(DifferentiatorConfig(cutoff_hz=50.0, order=order), n=n)
+    d.reset(x[0])
+    q1, q2 = d._q1.copy(), d._q2.copy()
+    fv, fa = d._vel_filter, d._acc_filter
+    assert fv is not None and fa is not None
+    zv, za = fv._z.copy(), fa._z.copy()
+    inv_dt = 1.0 / d.dt
+    for qk in np.cumsum(x, axis=0) * 1e-3:
+        d1 = qk - q1
+        vel = _numpy_biquad_step(fv.b, fv.a, zv, d1 * inv_dt)
+        acc = _numpy_biquad_step(fa.b, fa.a, za, (d1 - (q1 - q2)) * (inv_dt * inv_dt))
+        q2, q1 = q1, qk.copy()
+        v, acc_c = d.update(qk)
+        assert np.array_equal(v, vel) and np.array_equal(acc_c, acc)
+    unfiltered = FilteredDifferentiator(DifferentiatorConfig(cutoff_hz=None), n=n)
+    unfiltered.reset(0.0)
+    v, acc_c = unfiltered.update(np.full(n, 2e-3))
+    step = np.full(n, 2e-3)
+    assert np.array_equal(v, step * inv_dt)
+    assert np.array_equal(acc_c, step * (inv_dt * inv_dt))
+
+
 def test_update_returns_a_copy() -> None:
     f = ButterworthLowPass1(n=2)
     y = f.update([1.0, 2.0])

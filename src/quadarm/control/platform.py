@@ -150,6 +150,10 @@ class PlatformController:
             robot.leg_slice
         ].reshape(self.n_feet, 3)
         self._stance: np.ndarray | None = None
+        self._stance_key = b""
+        #: per stance set: the joints' stance mask and the joint PD's gains (see _pd_gains)
+        self._pd_cache: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray, bool]] = {}
+        self._pd_config: PlatformConfig | None = None
         self._hand = False  # whether the hand was a contact at the last tick
         self._com_B0: np.ndarray | None = None  # CoM offset at the first tick (uncompensated)
         #: each leg's joint-space inertia at home (n_legs, 3, 3), reflected rotor inertia
@@ -195,9 +199,11 @@ class PlatformController:
             else np.zeros(self.robot.nv)
         )
         g_legs = g_full[self.leg_v] if cfg.leg_gravity else np.zeros(self.n_leg_joints)
-        if self._stance is None or not np.array_equal(self._stance, stance) or hand != self._hand:
+        key = stance.tobytes()  # the stance set, compared as bytes (≈ 0.2 µs; array_equal ≈ 4)
+        if self._stance is None or key != self._stance_key or hand != self._hand:
             self._previous = None  # a previous solution belongs to another set of contacts
             self._stance = stance.copy()
+            self._stance_key = key
             self._hand = hand
             self._legs = np.flatnonzero(stance)
             self._names = tuple(self._leg_names[i] for i in self._legs)
@@ -221,7 +227,7 @@ class PlatformController:
             sol = self.grf.solve(buf, self._previous)
         self._previous = sol
         forces = np.zeros((self.n_feet, 3))
-        forces[stance] = sol.forces
+        forces[self._legs] = sol.forces  # the stance legs, ascending: as forces[stance]
         if self.slip is not None:  # a loaded stance foot that moves: lower μ (control/slip.py)
             self.slip.update(stance, self.slip.feet_velocities(s.Jc, s.v), forces[:, 2])
         tau_ff = -(s.Jc.T @ forces.ravel())[self.leg_v] + g_legs  # eq. (7) (+ leg weight)
@@ -309,27 +315,45 @@ class PlatformController:
             com_B = self._com_B0
         p_base_des = ref.com_W - ref.R_base_W @ com_B
         feet_B_des = (feet_ref - p_base_des) @ ref.R_base_W  # rows: R_desᵀ (p − p_base)
+        stance3, kp, kd, all_stance = self._pd_gains(stance)
         swing = ~stance
-        if cfg.swing_in_measured_trunk and swing.any():
+        if cfg.swing_in_measured_trunk and not all_stance:
             # a swing foot's target is a point in the world: seen from the trunk as it is, so
             # the trunk's own tracking error does not move the foothold
             feet_B_des[swing] = (feet_ref[swing] - s.q[:3]) @ s.R
         self._q_des, _ = self.ik.solve(feet_B_des, self._q_des)
         q_des = self._q_des.ravel()
-        if ref.feet_vel_W is None or stance.all():
+        if ref.feet_vel_W is None or all_stance:
             qd_des = np.zeros(self.n_leg_joints)
         else:  # swing feet: joint rates of their trajectory (trunk assumed still)
             qd_des = self.ik.joint_rates(ref.feet_vel_W @ ref.R_base_W).ravel()
-            qd_des[np.repeat(stance, 3)] = 0.0
-        kp_swing, kd_swing = cfg.swing_gains
-        kp = np.where(np.repeat(stance, 3), cfg.kp_stance, kp_swing)
-        kd = np.where(np.repeat(stance, 3), cfg.kd_stance, kd_swing)
+            qd_des[stance3] = 0.0
         tau_pd = kp * (q_des - q_legs) + kd * (qd_des - qd_legs)
-        if cfg.swing_feedforward and ref.feet_acc_W is not None and not stance.all():
+        if cfg.swing_feedforward and ref.feet_acc_W is not None and not all_stance:
             qdd_des = self.ik.joint_rates(ref.feet_acc_W @ ref.R_base_W)  # J⁻¹ a (no J̇ q̇)
             qdd_des[stance] = 0.0
             tau_pd += np.einsum("kij,kj->ki", self.swing_inertia, qdd_des).ravel()
         return tau_pd, q_des
+
+    def _pd_gains(self, stance: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """The joints' stance mask (``repeat(stance, 3)``), the joint PD's ``kp`` and ``kd``
+        per leg joint (stance or swing gains) and whether every foot is in stance: made once
+        per stance set and configuration (a crawl has five sets), not every tick."""
+        cfg = self.config
+        if cfg is not self._pd_config:
+            self._pd_cache.clear()
+            self._pd_config = cfg
+        key = stance.tobytes()
+        hit = self._pd_cache.get(key)
+        if hit is None:
+            stance3 = np.repeat(stance, 3)
+            kp_swing, kd_swing = cfg.swing_gains
+            kp = np.where(stance3, cfg.kp_stance, kp_swing)
+            kd = np.where(stance3, cfg.kd_stance, kd_swing)
+            for a in (stance3, kp, kd):
+                a.flags.writeable = False
+            hit = self._pd_cache[key] = (stance3, kp, kd, bool(stance.all()))
+        return hit
 
 
 def swing_leg_inertia(robot: RobotModel) -> np.ndarray:

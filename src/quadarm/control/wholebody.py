@@ -64,7 +64,9 @@ class WholeBodyController:
     def update_payload(self, mass_kg: float) -> None:
         """Use an estimate [kg]; the model takes it clipped to its valid range."""
         self.payload_estimate_kg = float(mass_kg)
-        self.robot.set_payload(float(np.clip(mass_kg, 0.0, self.robot.max_payload_kg)))
+        # min/max on floats: np.clip's value for a float (NaN passes through to set_payload's
+        # check either way), without its ≈ 5 µs of dispatch
+        self.robot.set_payload(min(max(float(mass_kg), 0.0), self.robot.max_payload_kg))
 
     def compute(self, meas: Measurement, ref: Reference) -> ControlOutput:
         if self.payload_estimator is not None:

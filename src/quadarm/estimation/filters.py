@@ -3,7 +3,11 @@
 All filters run at a fixed sample rate ``fs_hz`` (1 kHz, the control loop of the paper) and
 process one sample of ``n`` channels per :meth:`update` call, without Python loops over
 channels. They are implemented in transposed direct form II, the form that
-``scipy.signal.lfilter`` uses, so their outputs match ``lfilter`` to rounding.
+``scipy.signal.lfilter`` uses, so their outputs match ``lfilter`` to rounding. One sample of
+every channel is one compiled (Numba) call: the recurrence's few multiply-adds per channel,
+each the IEEE operation NumPy's element-wise expression does, in its order (Numba compiles
+without fast-math: no reassociation, no fused multiply-add), so the bits are NumPy's
+(tests/test_filters.py); the NumPy expressions cost ≈ 16 µs a call in the 1 kHz loop.
 
 * :class:`ButterworthLowPass1` — first-order Butterworth (the paper's 1 Hz payload filter,
   Section VI-C).
@@ -21,6 +25,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -99,6 +104,61 @@ def _freq_response(b: FloatArray, a: FloatArray, f_hz: float, fs_hz: float) -> c
     return num / den
 
 
+@nb.njit(cache=True)
+def _iir_channel(x: float, c: np.ndarray, z: np.ndarray, i: int) -> float:
+    """One sample of channel ``i`` of a DF-II-T filter of order ``z.shape[0]`` (1 or 2) with
+    coefficients ``c = (b0, b1[, b2], a0, a1[, a2])``; updates the state ``z[:, i]``."""
+    y = z[0, i] + c[0] * x
+    if z.shape[0] == 1:  # b0, b1, a0, a1
+        z[0, i] = x * c[1] - y * c[3]
+    else:  # b0, b1, b2, a0, a1, a2
+        z[0, i] = z[1, i] + x * c[1] - y * c[4]
+        z[1, i] = x * c[2] - y * c[5]
+    return y
+
+
+@nb.njit(cache=True)
+def _iir_step(x: np.ndarray, c: np.ndarray, z: np.ndarray, y: np.ndarray) -> None:
+    """:meth:`_Biquad.update` of every channel: input ``x`` (n,), output into ``y`` (n,)."""
+    for i in range(y.shape[0]):
+        y[i] = _iir_channel(x[i], c, z, i)
+
+
+@nb.njit(cache=True)
+def _diff_step(
+    q: np.ndarray,
+    q1: np.ndarray,
+    q2: np.ndarray,
+    inv_dt: float,
+    inv_dt2: float,
+    cv: np.ndarray,
+    zv: np.ndarray,
+    yv: np.ndarray,
+    ca: np.ndarray,
+    za: np.ndarray,
+    ya: np.ndarray,
+    filtered: bool,
+    vel: np.ndarray,
+    acc: np.ndarray,
+) -> None:
+    """:meth:`FilteredDifferentiator.update` of every channel (the raw differences, the
+    history's shift and both low-passes, whose outputs ``yv``, ``ya`` are kept as theirs)."""
+    for i in range(q.shape[0]):
+        d1 = q[i] - q1[i]
+        v_raw = d1 * inv_dt
+        a_raw = (d1 - (q1[i] - q2[i])) * inv_dt2
+        q2[i] = q1[i]
+        q1[i] = q[i]
+        if filtered:
+            yv[i] = _iir_channel(v_raw, cv, zv, i)
+            ya[i] = _iir_channel(a_raw, ca, za, i)
+            vel[i] = yv[i]
+            acc[i] = ya[i]
+        else:
+            vel[i] = v_raw
+            acc[i] = a_raw
+
+
 class _Biquad:
     """Shared machinery: an IIR filter of order 1 or 2, transposed direct form II, n channels."""
 
@@ -113,7 +173,7 @@ class _Biquad:
         self.fs_hz = float(fs_hz)
         self._z = np.zeros((len(a) - 1, self.n))
         self._y = np.zeros(self.n)
-        self._coef = [float(c) for c in (*b, *a)]  # Python floats for update_scalar
+        self._c = np.array([float(c) for c in (*b, *a)])  # b0, b1[, b2], a0, a1[, a2]
 
     def reset(self, value: ArrayLike = 0.0) -> None:
         """Initialise to the steady state of a constant input ``value`` (scalar or (n,)).
@@ -128,34 +188,23 @@ class _Biquad:
         self._y[:] = v
 
     def update(self, x: ArrayLike) -> FloatArray:
-        """Filter one sample ``x`` (scalar or shape (n,)); return the output, a new (n,) array."""
+        """Filter one sample ``x`` (scalar or shape (n,)); return the output, a new (n,) array.
+
+        The same operations in the same order as ``scipy.signal.lfilter`` (so results agree
+        to the last bit), in one compiled call (:func:`_iir_step`)."""
         xv = np.asarray(x, dtype=float)
-        b, a, z = self.b, self.a, self._z
-        # same operation order as scipy.signal.lfilter, so results agree to the last bit
-        y = z[0] + b[0] * xv
-        if len(a) == 2:
-            z[0] = xv * b[1] - y * a[1]
-        else:
-            z[0] = z[1] + xv * b[1] - y * a[1]
-            z[1] = xv * b[2] - y * a[2]
-        self._y[:] = y
-        return np.array(self._y)
+        if xv.shape != self._y.shape:
+            xv = np.broadcast_to(xv, self._y.shape)
+        _iir_step(xv, self._c, self._z, self._y)
+        return self._y.copy()
 
     def update_scalar(self, x: float) -> float:
         """:meth:`update` of a one-channel filter on a float, returning a float: the same
-        operations in the same order on Python floats (IEEE doubles, as NumPy's), so the same
-        bits, without the ≈ 6 small-array operations (tests/test_filters.py)."""
+        compiled recurrence (:func:`_iir_channel`), so the same bits (tests/test_filters.py),
+        without the array's wrapping."""
         if self.n != 1:
             raise ConfigError(f"update_scalar needs a one-channel filter; this one has {self.n}")
-        x = float(x)
-        z = self._z
-        c = self._coef
-        y = float(z[0, 0]) + c[0] * x
-        if len(c) == 4:  # order 1: b0, b1, a0, a1
-            z[0, 0] = x * c[1] - y * c[3]
-        else:  # order 2: b0, b1, b2, a0, a1, a2
-            z[0, 0] = float(z[1, 0]) + x * c[1] - y * c[4]
-            z[1, 0] = x * c[2] - y * c[5]
+        y = float(_iir_channel(float(x), self._c, self._z, 0))
         self._y[0] = y
         return y
 
@@ -243,6 +292,10 @@ class DifferentiatorConfig:
         return LowPassConfig(cutoff_hz=self.cutoff_hz, fs_hz=self.fs_hz)
 
 
+_NO_COEF = np.zeros(4)  # the unfiltered differentiator's placeholders (not read)
+_NO_STATE = np.zeros((1, 1))
+
+
 class FilteredDifferentiator:
     """Velocity and acceleration of ``n`` channels from sampled positions.
 
@@ -306,21 +359,25 @@ class FilteredDifferentiator:
             self._acc_filter.reset(av)
 
     def update(self, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """Add the sample ``q`` (n,); return (velocity [unit/s], acceleration [unit/s²]) copies."""
+        """Add the sample ``q`` (n,); return (velocity [unit/s], acceleration [unit/s²]) copies.
+
+        Raw differences, then the low-passes, in one compiled call (:func:`_diff_step`)."""
         qv = np.asarray(q, dtype=float)
+        if qv.shape != self._q1.shape:
+            qv = np.broadcast_to(qv, self._q1.shape)
         inv_dt = 1.0 / self.dt
-        d1 = qv - self._q1
-        vel_raw = d1 * inv_dt
-        acc_raw = (d1 - (self._q1 - self._q2)) * (inv_dt * inv_dt)
-        self._q2[:] = self._q1
-        self._q1[:] = qv
-        if self._vel_filter is not None and self._acc_filter is not None:
-            self._vel[:] = self._vel_filter.update(vel_raw)
-            self._acc[:] = self._acc_filter.update(acc_raw)
+        fv, fa = self._vel_filter, self._acc_filter
+        if fv is not None and fa is not None:
+            _diff_step(
+                qv, self._q1, self._q2, inv_dt, inv_dt * inv_dt, fv._c, fv._z, fv._y, fa._c,
+                fa._z, fa._y, True, self._vel, self._acc,
+            )  # fmt: skip
         else:
-            self._vel[:] = vel_raw
-            self._acc[:] = acc_raw
-        return np.array(self._vel), np.array(self._acc)
+            _diff_step(
+                qv, self._q1, self._q2, inv_dt, inv_dt * inv_dt, _NO_COEF, _NO_STATE, _NO_STATE[0],
+                _NO_COEF, _NO_STATE, _NO_STATE[0], False, self._vel, self._acc,
+            )  # fmt: skip
+        return self._vel.copy(), self._acc.copy()
 
     @property
     def velocity(self) -> FloatArray:

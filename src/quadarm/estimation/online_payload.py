@@ -41,6 +41,8 @@ class OnlinePayloadEstimator:
         self.arm = self.model.arm_slice
         self.last: PayloadEstimate | None = None
         self._J_B = np.zeros((6, len(self.arm_v)))
+        self._zero_a = np.zeros(self.model.nv)  # rnea's joint accelerations (read only)
+        self._zero_a.flags.writeable = False
 
     def reset(self, mass_kg: float = 0.0) -> None:
         self.estimator.reset(mass_kg)
@@ -63,7 +65,7 @@ class OnlinePayloadEstimator:
         R = meas.R_base_to_world
         q = r.q_from(meas.q, meas.p_base_W, meas.quat_base_xyzw)
         v = r.v_from(meas.qd, R.T @ meas.v_base_W, meas.w_base_B)
-        tau_id = pin.rnea(r.model, r.data, q, v, np.zeros(r.nv))[self.arm_v]
+        tau_id = pin.rnea(r.model, r.data, q, v, self._zero_a)[self.arm_v]
         pin.computeJointJacobians(r.model, r.data, q)
         pin.updateFramePlacements(r.model, r.data)
         J_W = pin.getFrameJacobian(r.model, r.data, r.ee_frame_id, LWA)[:, self.arm_v]

@@ -246,7 +246,8 @@ class PayloadEstimator:
             mass = float(self._filter.output[0])
         else:
             mass = self._filter.update_scalar(raw)
-        return PayloadEstimate(
+        est = object.__new__(PayloadEstimate)  # the frozen dataclass's fields, set at once
+        est.__dict__.update(
             mass_kg=mass,
             raw_mass_kg=raw,
             wrench_W=self._wrench_W.copy(),
@@ -254,6 +255,7 @@ class PayloadEstimator:
             sigma_min=sigma_min,
             rated_payload_kg=self.rated_payload_kg,
         )
+        return est
 
     @property
     def mass_kg(self) -> float:
