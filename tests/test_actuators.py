@@ -37,3 +37,29 @@ def test_saturation_at_the_limit_and_ideal_mode() -> None:
     ideal = HydraulicTorqueLoop(np.array([50.0]), 1e-3, ActuatorConfig(enabled=False))
     assert ideal.update(np.array([30.0]))[0] == 30.0
     assert ideal.update(np.array([-70.0]))[0] == -50.0
+
+
+def test_compiled_step_gives_the_numpy_expressions_bits() -> None:
+    """The compiled period against the element-wise NumPy expressions it replaced, to the last
+    bit: random commands beyond the limits (saturation, the state clipped), with the delay."""
+    effort = np.array([150.0, 150.0, 150.0, 80.0, 40.0, 5.0])
+    loop = HydraulicTorqueLoop(effort, 1e-3, ActuatorConfig())
+    loop.reset(np.linspace(-10.0, 10.0, 6))
+    tau, tau_dot = loop.tau.copy(), loop.tau_dot.copy()
+    buffer, head = loop._buffer.copy(), 0
+    saturated = 0
+    rng = np.random.default_rng(4)
+    for command in rng.standard_normal((3000, 6)) * 120.0:
+        if loop.delay_steps > 0:
+            u = buffer[head].copy()
+            buffer[head] = command
+            head = (head + 1) % loop.delay_steps
+        else:
+            u = command
+        new = loop._a11 * tau + loop._a12 * tau_dot + loop._b1 * u
+        tau_dot = loop._a21 * tau + loop._a22 * tau_dot + loop._b2 * u
+        tau = np.clip(new, -effort, effort)
+        out = loop.update(command)
+        assert np.array_equal(out, tau) and np.array_equal(loop.tau_dot, tau_dot)
+        saturated += int(np.any(np.abs(tau) == effort))
+    assert saturated > 100  # the limits were reached, and left again

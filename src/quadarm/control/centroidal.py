@@ -91,6 +91,14 @@ class CentroidalGains:
         )
 
 
+def _f64(x: ArrayLike) -> FloatArray:
+    """``x`` as a float64 array (itself when it is one: ``np.subtract(…, dtype=)``'s keyword
+    parsing cost ≈ 1 µs a call in the 1 kHz loop)."""
+    if type(x) is np.ndarray and x.dtype == np.float64:
+        return x
+    return np.asarray(x, dtype=np.float64)
+
+
 def desired_accelerations(
     gains: CentroidalGains,
     x_com_des: ArrayLike,
@@ -124,11 +132,11 @@ def desired_accelerations(
     Returns:
         ``(xdd_com_des [m/s²], wd_base_des [rad/s²])``, each shape (3,), W.
     """
-    e_x = np.subtract(x_com_des, x_com, dtype=np.float64)
-    e_xd = np.subtract(xd_com_des, xd_com, dtype=np.float64)
+    e_x = _f64(x_com_des) - _f64(x_com)
+    e_xd = _f64(xd_com_des) - _f64(xd_com)
     xdd_com_des = gains._kp_com * e_x + gains._kd_com * e_xd  # eq. (3)
     e_R = orientation_error(R_des, R)  # e(R_b^d R_b^T), world frame
-    e_w = np.subtract(w_des, w, dtype=np.float64)
+    e_w = _f64(w_des) - _f64(w)
     wd_base_des = gains._kp_base * e_R + gains._kd_base * e_w  # eq. (4)
     if xdd_com_ff is not None:
         xdd_com_des += np.asarray(xdd_com_ff, dtype=np.float64)

@@ -364,11 +364,11 @@ class CrawlPlanner:
         moves the target, and a target moving steadily (the CoM walking up a plane) is
         followed without lag."""
         w = 1.0 / self.config.terrain_filter_s
-        x, v = self._filt[i]
-        v += (w * w * (target - x) + 2.0 * w * (target_rate - v)) * dt
+        x, v = self._filt[i].tolist()  # Python floats: the same IEEE operations, no wrapping
+        v += (w * w * (float(target) - x) + 2.0 * w * (float(target_rate) - v)) * dt
         x += v * dt
         self._filt[i] = x, v
-        return float(x), float(v)
+        return x, v
 
     def _fit_ground(self, t: float | None = None) -> None:
         """Fit :attr:`ground` to the latest measured feet."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -11,9 +12,14 @@ from quadarm.errors import SolverError
 
 def convex_hull_2d(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull (monotone chain) of (n, 2) points."""
-    pts = sorted(map(tuple, np.asarray(points, dtype=float)[:, :2]))
+    return np.array(_hull(np.asarray(points, dtype=float)[:, :2].tolist()))
+
+
+def _hull(points: Sequence[Sequence[float]]) -> list[tuple[float, float]]:
+    """:func:`convex_hull_2d` on Python floats (the vertices as tuples)."""
+    pts: list[tuple[float, float]] = sorted((p[0], p[1]) for p in points)
     if len(pts) <= 2:
-        return np.array(pts)
+        return pts
 
     def cross(o, a, b) -> float:  # type: ignore[no-untyped-def]
         return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
@@ -28,7 +34,7 @@ def convex_hull_2d(points: np.ndarray) -> np.ndarray:
         while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
             upper.pop()
         upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
+    return lower[:-1] + upper[:-1]
 
 
 def halfplanes(polygon_ccw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -49,10 +55,10 @@ def stability_margin(com_xy: np.ndarray, feet_xy: np.ndarray) -> float:
     Called every control tick on 3–4 points, so it works on Python floats: numpy's per-call
     overhead made the array version cost ≈ 100 µs a tick (measured).
     """
-    px, py = float(com_xy[0]), float(com_xy[1])
-    pts = [(float(f[0]), float(f[1])) for f in feet_xy]
+    px, py = np.asarray(com_xy, dtype=float)[:2].tolist()
+    pts = [(p[0], p[1]) for p in np.asarray(feet_xy, dtype=float).tolist()]
     if len(pts) >= 3:
-        hull = [tuple(p) for p in convex_hull_2d(np.array(pts))] if len(pts) > 3 else _ccw(pts)
+        hull = _hull(pts) if len(pts) > 3 else _ccw(pts)
         if len(hull) >= 3:
             best = math.inf
             for (ax, ay), (bx, by) in zip(hull, hull[1:] + hull[:1], strict=True):

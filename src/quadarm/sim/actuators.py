@@ -9,7 +9,10 @@ transport delay and saturated at the joint's torque limit (``hyarm-parameters.md
     τ̈ = ω² (u(t − d) − τ) − 2 ζ ω τ̇,   ω = 2π f_bw,   τ_out = clip(τ, −τ_max, τ_max)
 
 The continuous system is discretised exactly for a zero-order-hold input (matrix exponential,
-computed once), so the response does not depend on the period beyond sampling.
+computed once), so the response does not depend on the period beyond sampling. One period of
+every joint is one compiled (Numba) call, :func:`_loop_step`: the same IEEE operations in
+NumPy's order (no fast-math, no fused multiply-add), so the same bits as the element-wise
+NumPy expressions it replaced (tests/test_actuators.py).
 
 Electric joints get the gear-motor model of ``sim/electric.py``; a robot mixing both (a hydraulic
 quadruped carrying an electric arm) gets a :class:`CompositeActuator` of one model per kind.
@@ -20,6 +23,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Protocol, runtime_checkable
 
+import numba as nb
 import numpy as np
 from scipy.linalg import expm
 
@@ -27,6 +31,29 @@ from quadarm.errors import ConfigError
 from quadarm.robots.drives import GearMotorSpec, HydraulicDrive, JointDrive
 from quadarm.sim.config import ActuatorConfig, ElectricActuatorConfig
 from quadarm.sim.electric import GearMotorActuator
+
+
+@nb.njit(cache=True)
+def _loop_step(
+    E: np.ndarray,  # (6,): a11, a12, b1, a21, a22, b2
+    u: np.ndarray,
+    effort: np.ndarray,
+    tau: np.ndarray,
+    tau_dot: np.ndarray,
+    output: np.ndarray,
+) -> None:
+    """:meth:`HydraulicTorqueLoop.update`'s state update for every joint, in place:
+    ``τ⁺ = a11 τ + a12 τ̇ + b1 u``, ``τ̇⁺ = a21 τ + a22 τ̇ + b2 u`` (both from the old state),
+    ``τ⁺`` clipped to ``±effort`` as ``np.clip`` does (a NaN passes through), the output ``τ⁺``."""
+    for i in range(tau.shape[0]):
+        t, td, ui = tau[i], tau_dot[i], u[i]
+        x = E[0] * t + E[1] * td + E[2] * ui
+        tau_dot[i] = E[3] * t + E[4] * td + E[5] * ui
+        lo, hi = -effort[i], effort[i]
+        x = x if (x != x or x > lo) else lo
+        x = x if (x != x or x < hi) else hi
+        tau[i] = x
+        output[i] = x
 
 
 @runtime_checkable
@@ -71,6 +98,7 @@ class HydraulicTorqueLoop:
         E = expm(big)
         self._a11, self._a12, self._b1 = E[0, 0], E[0, 1], E[0, 2]
         self._a21, self._a22, self._b2 = E[1, 0], E[1, 1], E[1, 2]
+        self._E = np.array([self._a11, self._a12, self._b1, self._a21, self._a22, self._b2])
         self.delay_steps = round(config.delay_s / dt) if config.enabled else 0
         self._buffer = np.zeros((max(self.delay_steps, 1), self.n))
         self._head = 0
@@ -100,12 +128,11 @@ class HydraulicTorqueLoop:
             self._buffer[self._head] = command
             self._head = (self._head + 1) % self.delay_steps
         else:
-            u = command
-        tau = self._a11 * self.tau + self._a12 * self.tau_dot + self._b1 * u
-        self.tau_dot = self._a21 * self.tau + self._a22 * self.tau_dot + self._b2 * u
-        # the pressure limit saturates the torque itself: clip the state too (no wind-up)
-        np.clip(tau, -self.effort, self.effort, out=self.tau)
-        self.output[:] = self.tau
+            u = np.asarray(command, dtype=float)
+            if u.shape != self.tau.shape:
+                u = np.broadcast_to(u, self.tau.shape)
+        # the pressure limit saturates the torque itself: the state is clipped too (no wind-up)
+        _loop_step(self._E, u, self.effort, self.tau, self.tau_dot, self.output)
         return self.output
 
 

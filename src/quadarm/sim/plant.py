@@ -89,6 +89,11 @@ class Plant:
         self._is_trunk_geom = m.geom_bodyid == self.trunk_id
         names = [m.geom(i).name for i in range(m.ngeom)]  # the floor and the terrain are ground
         self._is_ground_geom = np.array([n == "floor" or n.startswith("terrain") for n in names])
+        # contact pairs (geom, geom) between the trunk and the ground, as one lookup table
+        ground, trunk = self._is_ground_geom, self._is_trunk_geom
+        self._trunk_ground_pair = (ground[:, None] | ground[None, :]) & (
+            trunk[:, None] | trunk[None, :]
+        )
         self.foot_site_ids = np.array([m.site(foot_site(leg)).id for leg in self.desc.legs])
         self.ee_site_id = m.site(EE_SITE).id
         self._sens = {
@@ -239,10 +244,8 @@ class Plant:
         d = self.data
         if d.ncon == 0:
             return False
-        pairs = d.contact.geom[: d.ncon]
-        floor = self._is_ground_geom[pairs].any(axis=1)
-        trunk = self._is_trunk_geom[pairs].any(axis=1)
-        return bool(np.any(floor & trunk))
+        pairs = d.contact.geom[: d.ncon]  # a contact with ground on one side, trunk on one
+        return bool(self._trunk_ground_pair[pairs[:, 0], pairs[:, 1]].any())
 
     def ee_position_W(self) -> np.ndarray:
         return self.data.site_xpos[self.ee_site_id].copy()
