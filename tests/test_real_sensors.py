@@ -181,3 +181,46 @@ def test_the_oracle_worlds_torque_noise_scales_as_the_realistic_one() -> None:
     assert k_arm < 0.5
     fixed = PlantConfig(meshes=False, sensors=SensorConfig(torque_std_arm_nm=0.2))
     assert np.all(Plant(load_robot("anymal-kinova"), fixed)._torque_std[12:] == 0.2)
+
+
+@pytest.mark.parametrize(
+    "cfg",
+    [
+        RealSensorConfig(seed=3),
+        RealSensorConfig(seed=4, velocity_cutoff_hz=None, torque_loop_on_sensor=False),
+        RealSensorConfig(seed=5, counts_per_rev=None, encoder_noise_std_rad=1e-4),
+    ],
+)
+def test_compiled_joint_readings_give_the_numpy_expressions_bits(cfg: RealSensorConfig) -> None:
+    """The encoders, their rates and the torque readings of one compiled call against the
+    element-wise NumPy expressions they replaced, to the last bit, tick by tick."""
+    plant = _plant()
+    plant.reset()
+    sensors = RealSensors(plant, cfg)
+    lp = sensors._lp
+    z = None if lp is None else lp._z.copy()
+    q_prev = sensors._q_prev.copy()
+    zero = np.zeros(plant.n)
+    for _ in range(300):
+        plant.apply(zero)
+        plant.step()
+        m = sensors.measure(plant)
+        k = sensors._k - 1
+        tau_noise, enc_noise = sensors._blk_tau[k], sensors._blk_enc[k]
+        q = plant.data.qpos[sensors._q_idx] + sensors._enc_std * enc_noise
+        if sensors._step > 0.0:
+            q = np.round(q / sensors._step) * sensors._step
+        raw = (q - q_prev) * (1.0 / sensors.dt)
+        q_prev = q
+        if lp is None or z is None:
+            qd = raw
+        else:  # DF-II-T, as in tests/test_filters.py
+            y = z[0] + lp.b[0] * raw
+            if len(lp.a) == 2:
+                z[0] = raw * lp.b[1] - y * lp.a[1]
+            else:
+                z[0] = z[1] + raw * lp.b[1] - y * lp.a[1]
+                z[1] = raw * lp.b[2] - y * lp.a[2]
+            qd = y
+        tau = plant.actuator.output + sensors._reading_offset + tau_noise
+        assert np.array_equal(m.q, q) and np.array_equal(m.qd, qd) and np.array_equal(m.tau, tau)

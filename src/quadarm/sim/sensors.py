@@ -53,10 +53,11 @@ import functools
 import math
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from quadarm.errors import ConfigError, check_range
-from quadarm.estimation.filters import LowPassConfig, make_lowpass
+from quadarm.estimation.filters import LowPassConfig, _iir_channel, make_lowpass
 from quadarm.interfaces import ImuMeasurement, ImuSample
 from quadarm.sim.fault_runtime import sensor_stage
 from quadarm.sim.imu import ImuModel, ImuSpec, default_imu, imu_spec
@@ -229,6 +230,51 @@ def imu_of(config: RealSensorConfig, legs_actuation: str) -> ImuSpec:
     return spec.scaled(config.imu_error_scale)
 
 
+@nb.njit(cache=True)
+def _joint_readings(
+    qpos: np.ndarray,
+    q_idx: np.ndarray,
+    enc_noise: np.ndarray,
+    enc_std: float,
+    step: float,
+    q_prev: np.ndarray,
+    inv_dt: float,
+    filtered: bool,
+    lp_c: np.ndarray,
+    lp_z: np.ndarray,
+    lp_y: np.ndarray,
+    tau_out: np.ndarray,
+    offset: np.ndarray,
+    tau_noise: np.ndarray,
+    ring_q: np.ndarray,
+    ring_qd: np.ndarray,
+    ring_tau: np.ndarray,
+    h: int,
+) -> None:
+    """One tick of every joint's encoder, velocity and torque reading into row ``h`` of the
+    delay line: ``q = rint((q_true + σ n) / step) step`` (``np.round``'s half-to-even),
+    ``q̇ = LP((q − q_prev) / T)``, ``τ = τ_out + offset + noise``; ``q_prev ← q``. The
+    element-wise NumPy expressions of :meth:`RealSensors.measure`, the same operations in the
+    same order (tests/test_real_sensors.py)."""
+    for i in range(q_idx.shape[0]):
+        q = qpos[q_idx[i]] + enc_std * enc_noise[i]
+        if step > 0.0:
+            q = np.rint(q / step) * step
+        raw = (q - q_prev[i]) * inv_dt
+        q_prev[i] = q
+        if filtered:
+            qd = _iir_channel(raw, lp_c, lp_z, i)
+            lp_y[i] = qd
+        else:
+            qd = raw
+        ring_q[h, i] = q
+        ring_qd[h, i] = qd
+        ring_tau[h, i] = tau_out[i] + offset[i] + tau_noise[i]
+
+
+_NO_LP = np.zeros(4), np.zeros((1, 1)), np.zeros(1)  # an unfiltered reading's placeholders
+
+
 class RealSensors:
     """What a real robot's sensors read from one :class:`Plant` (see the module docstring).
 
@@ -263,6 +309,7 @@ class RealSensors:
         # loop on the sensor it is the joint that is off, by −offset
         plant.torque_error[:] = self.torque_offset if cfg.torque_loop_on_sensor else 0.0
         self._reading_offset = 0.0 if cfg.torque_loop_on_sensor else self.torque_offset
+        self._offset_n = np.broadcast_to(np.asarray(self._reading_offset, dtype=float), (n,)).copy()
         self._tau_std = std
         self._step = cfg.encoder_step_rad
         self._lp = (
@@ -294,8 +341,7 @@ class RealSensors:
     # ------------------------------------------------------------------ state
     def reset(self, plant: Plant) -> None:
         """Start from the plant's current state at rest (encoder history, filters, delay line)."""
-        q = self._encoders(plant.data.qpos[self._q_idx])
-        self._q_prev = q
+        self._q_prev = self._encoders(plant.data.qpos[self._q_idx])  # updated in place per tick
         if self._lp is not None:
             self._lp.reset(0.0)
         self._head = -1
@@ -324,20 +370,19 @@ class RealSensors:
         """The sensors' reading at the plant's current time (delayed by ``delay_samples``)."""
         d = plant.data
         tau_noise, enc_noise = self._noise_rows()
-        q = self._encoders(d.qpos[self._q_idx], enc_noise)
-        raw = (q - self._q_prev) * (1.0 / self.dt)
-        self._q_prev = q
-        qd = raw if self._lp is None else self._lp.update(raw)
-        tau = plant.actuator.output + self._reading_offset + tau_noise
-        a = self._acc_adr
-        imu = self.imu.sample(float(d.time), d.qvel[3:6], d.sensordata[a : a + 3])
-        # delay line
         depth = len(self._ring_q)
         self._head = (self._head + 1) % depth
         h = self._head
-        self._ring_q[h] = q
-        self._ring_qd[h] = qd
-        self._ring_tau[h] = tau
+        lp = self._lp
+        c, z, y = _NO_LP if lp is None else (lp._c, lp._z, lp._y)
+        # encoders, their rates and the torque sensors, into the delay line's row h
+        _joint_readings(
+            d.qpos, self._q_idx, enc_noise, self._enc_std, self._step, self._q_prev,
+            1.0 / self.dt, lp is not None, c, z, y, plant.actuator.output, self._offset_n,
+            tau_noise, self._ring_q, self._ring_qd, self._ring_tau, h,
+        )  # fmt: skip
+        a = self._acc_adr
+        imu = self.imu.sample(float(d.time), d.qvel[3:6], d.sensordata[a : a + 3])
         self._ring_imu[h, 0] = imu.t
         self._ring_imu[h, 1:4] = imu.gyro_B
         self._ring_imu[h, 4:7] = imu.acc_B
