@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from quadarm.control.centroidal import CentroidalGains, desired_accelerations
-from quadarm.control.so3 import exp_map
+from quadarm.control.so3 import exp_map, orientation_error
 from quadarm.errors import ConfigError
 
 Z = np.zeros(3)
@@ -114,3 +114,20 @@ def test_gain_validation(kwargs: dict[str, object], needle: str) -> None:
     with pytest.raises(ConfigError) as exc:
         CentroidalGains(**kwargs)  # type: ignore[arg-type]
     assert needle in str(exc.value)
+
+
+def test_compiled_law_gives_the_numpy_expressions_bits() -> None:
+    """The one-call path of desired_accelerations against eqs. (3)–(4) as NumPy expressions
+    (orientation_error for e(R_d Rᵀ)), to the last bit, on random states and gains."""
+    rng = np.random.default_rng(2)
+    for _ in range(2000):
+        g = CentroidalGains(
+            kp_com=tuple(rng.uniform(1, 900, 3)), kd_com=tuple(rng.uniform(1, 60, 3)),
+            kp_base=tuple(rng.uniform(1, 900, 3)), kd_base=tuple(rng.uniform(1, 60, 3)),
+        )  # fmt: skip
+        x_d, x, xd_d, xd, w_d, w = rng.standard_normal((6, 3)) * 10.0 ** rng.uniform(-4, 1, (6, 1))
+        R_d, R = exp_map(rng.standard_normal((2, 3)))
+        xdd, wd = desired_accelerations(g, x_d, x, xd_d, xd, R_d, R, w_d, w)
+        e_R = orientation_error(R_d, R)
+        assert np.array_equal(xdd, g._kp_com * (x_d - x) + g._kd_com * (xd_d - xd))
+        assert np.array_equal(wd, g._kp_base * e_R + g._kd_base * (w_d - w))

@@ -149,3 +149,22 @@ def test_bad_shapes() -> None:
         log_map(np.eye(4))
     with pytest.raises(ValueError, match="3"):
         skew([1.0, 2.0])
+
+
+def test_compiled_log_map_gives_the_float_paths_bits() -> None:
+    """log_map_into (compiled) against _log_map_single (Python floats) to the last bit: random
+    rotations, angles near 0 (the series branch) and near π (every Shepperd column)."""
+    from quadarm.control.so3 import _log_map_single, exp_map, log_map_into
+
+    rng = np.random.default_rng(8)
+    axes = rng.standard_normal((3000, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = np.concatenate([
+        rng.uniform(0.0, np.pi, 1000), 10.0 ** rng.uniform(-12, -3, 1000),
+        np.pi - 10.0 ** rng.uniform(-12, -1, 1000),
+    ])  # fmt: skip
+    out = np.empty(3)
+    for R in exp_map(axes * angles[:, None]):
+        R = R + rng.standard_normal((3, 3)) * 1e-12  # slightly non-orthonormal, as measured
+        log_map_into(R, out)
+        assert np.array_equal(out, _log_map_single(R))

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from quadarm.control.so3 import orientation_error
+from quadarm.control.so3 import log_map_into, orientation_error
 from quadarm.errors import ConfigError, check_positive
 
 __all__ = ["CentroidalGains", "desired_accelerations"]
@@ -99,6 +100,31 @@ def _f64(x: ArrayLike) -> FloatArray:
     return np.asarray(x, dtype=np.float64)
 
 
+@nb.njit(cache=True)
+def _pd_law(
+    x_des: np.ndarray,
+    x: np.ndarray,
+    xd_des: np.ndarray,
+    xd: np.ndarray,
+    R_err: np.ndarray,
+    w_des: np.ndarray,
+    w: np.ndarray,
+    kp_com: np.ndarray,
+    kd_com: np.ndarray,
+    kp_base: np.ndarray,
+    kd_base: np.ndarray,
+    xdd_out: np.ndarray,
+    wd_out: np.ndarray,
+) -> None:
+    """Eqs. (3)–(4) for one tick, the orientation error ``log(R_err)`` included: the
+    element-wise expressions of :func:`desired_accelerations`, in their order."""
+    e_R = np.empty(3)
+    log_map_into(R_err, e_R)
+    for i in range(3):
+        xdd_out[i] = kp_com[i] * (x_des[i] - x[i]) + kd_com[i] * (xd_des[i] - xd[i])
+        wd_out[i] = kp_base[i] * e_R[i] + kd_base[i] * (w_des[i] - w[i])
+
+
 def desired_accelerations(
     gains: CentroidalGains,
     x_com_des: ArrayLike,
@@ -132,6 +158,17 @@ def desired_accelerations(
     Returns:
         ``(xdd_com_des [m/s²], wd_base_des [rad/s²])``, each shape (3,), W.
     """
+    if xdd_com_ff is None and wd_ff is None:
+        v = [_f64(a) for a in (x_com_des, x_com, xd_com_des, xd_com, w_des, w)]
+        R_des_a, R_a = _f64(R_des), _f64(R)
+        if all(a.shape == (3,) for a in v) and R_des_a.shape == R_a.shape == (3, 3):
+            # one compiled call; the rotation product stays NumPy's, as orientation_error's
+            xdd, wd = np.empty(3), np.empty(3)
+            _pd_law(
+                v[0], v[1], v[2], v[3], R_des_a @ R_a.T, v[4], v[5], gains._kp_com,
+                gains._kd_com, gains._kp_base, gains._kd_base, xdd, wd,
+            )  # fmt: skip
+            return xdd, wd
     e_x = _f64(x_com_des) - _f64(x_com)
     e_xd = _f64(xd_com_des) - _f64(xd_com)
     xdd_com_des = gains._kp_com * e_x + gains._kd_com * e_xd  # eq. (3)

@@ -93,9 +93,10 @@ class ArmTrajectory:
                 continue
             w = 2 * np.pi * s.freq_hz
             tt = t - s.t0
-            q[s.joint] += s.amplitude * (1 - np.cos(w * tt))
+            c = np.cos(w * tt)  # once for q and q̈
+            q[s.joint] += s.amplitude * (1 - c)
             qd[s.joint] += s.amplitude * w * np.sin(w * tt)
-            qdd[s.joint] += s.amplitude * w * w * np.cos(w * tt)
+            qdd[s.joint] += s.amplitude * w * w * c
         return q.copy(), qd.copy(), qdd.copy()
 
 
