@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 from quadarm.interfaces import Measurement
+from quadarm.model.frame_jacobian import frame_jacobians
 from quadarm.model.robot_model import RobotModel
 
 
@@ -56,9 +57,9 @@ def model_state(robot: RobotModel, meas: Measurement) -> ModelState:
     Jc = np.empty((3 * n_feet, robot.nv))
     for k, fid in enumerate(robot.foot_frame_ids):
         feet[k] = d.oMf[fid].translation
-        Jc[3 * k : 3 * k + 3] = pin.getFrameJacobian(
-            m, d, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        )[:3]
+    # the feet's world-aligned Jacobians (linear rows) from data.J in one compiled call: the
+    # bits of getFrameJacobian(m, d, fid, LOCAL_WORLD_ALIGNED)[:3] (tests/test_frame_jacobian.py)
+    frame_jacobians(d.J, feet, robot.foot_columns, 3, Jc)
     return ModelState(
         q=q,
         v=v,

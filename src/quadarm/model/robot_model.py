@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from quadarm.errors import check_range
+from quadarm.model.frame_jacobian import support_columns
 from quadarm.robots.description import RobotDescription
 
 #: The model accepts payloads up to this multiple of the arm's rating (HyArm: 10 kg → 20 kg):
@@ -113,6 +114,8 @@ class RobotModel:
         self.leg_slice = slice(0, self.n_legs)
         self.arm_slice = slice(self.n_legs, self.n_joints)
         self.foot_frame_ids = [int(m.getFrameId(desc.foot_frames[leg])) for leg in desc.legs]
+        #: the feet's support columns (model/frame_jacobian.py), for the tick's foot Jacobians
+        self.foot_columns = support_columns(m, self.foot_frame_ids)
         self.ee_frame_id = m.getFrameId(desc.ee_frame)
         self.trunk_frame_id = m.getFrameId(desc.trunk_link)
         self.arm_base_frame_id = m.getFrameId(desc.arm_base_link)
