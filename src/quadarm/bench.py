@@ -179,7 +179,7 @@ def run_ticks(
     under the experiment loop (tests/test_bench.py checks it). ``sensing``: the realistic
     world's estimator (reset here, as the loop does); ``None``: the plant's measurement.
     """
-    from quadarm.experiments.loop import rpy_from_matrix, signals
+    from quadarm.experiments.loop import rpy_from_matrix, signals, torque_ratios
 
     n_stages = len(STAGES)
     stages = np.zeros((ticks, n_stages), dtype=np.int64)
@@ -197,6 +197,7 @@ def run_ticks(
     ctrl = controller
     robot = ctrl.robot
     legs, arm_sl = ctrl.legs, ctrl.arm_sl
+    n_legs = robot.leg_slice.stop
     estimator = ctrl.payload_estimator
     max_ratio = max_ratio_legs = 0.0
     qp_failures = 0
@@ -249,9 +250,9 @@ def run_ticks(
             stamps[8] = clock()
             plant.apply(out.tau)
             stamps[9] = clock()
-            ratio = np.abs(out.tau) / effort
-            max_ratio = max(max_ratio, float(ratio.max()))
-            max_ratio_legs = max(max_ratio_legs, float(ratio[legs].max()))
+            top, top_legs = torque_ratios(out.tau, effort, n_legs)
+            max_ratio = max(max_ratio, top)
+            max_ratio_legs = max(max_ratio_legs, top_legs)
             qp_failures += int(out.qp_fallback)
             stamps[10] = clock()
             gt = plant.ground_truth()

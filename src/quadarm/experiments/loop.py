@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numba as nb
 import numpy as np
 
 from quadarm.control.wholebody import WholeBodyController
@@ -84,8 +85,38 @@ def signals(plant: Plant, estimator: bool = False) -> dict[str, tuple[int, ...]]
 
 def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
     """Roll, pitch, yaw (ZYX) [rad]."""
-    pitch = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
-    return np.array([np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])])
+    out = np.empty(3)
+    _rpy(np.ascontiguousarray(R, dtype=float), out)
+    return out
+
+
+@nb.njit(cache=True)
+def _rpy(R: np.ndarray, out: np.ndarray) -> None:
+    """``(atan2(r21, r22), atan2(−r20, hypot(r00, r10)), atan2(r10, r00))``, compiled: the
+    libm functions NumPy's ufuncs call, so NumPy's bits (tests/test_loop.py)."""
+    out[0] = np.arctan2(R[2, 1], R[2, 2])
+    out[1] = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
+    out[2] = np.arctan2(R[1, 0], R[0, 0])
+
+
+@nb.njit(cache=True)
+def torque_ratios(tau: np.ndarray, effort: np.ndarray, n_legs: int) -> tuple[float, float]:
+    """The largest ``|τ| / τ_max`` of every joint and of the first ``n_legs`` (the legs'):
+    ``(np.abs(tau) / effort).max()`` and its legs' slice's, NaN when one is NaN."""
+    top = -np.inf
+    top_legs = -np.inf
+    for i in range(tau.shape[0]):
+        r = abs(tau[i]) / effort[i]
+        if r != r:
+            top = r
+            if i < n_legs:
+                top_legs = r
+            continue
+        if top == top and r > top:
+            top = r
+        if i < n_legs and top_legs == top_legs and r > top_legs:
+            top_legs = r
+    return top, top_legs
 
 
 @dataclass
@@ -151,6 +182,9 @@ def run_closed_loop(
     n_ticks = round(duration / plant.dt)
     effort = plant.effort
     legs = controller.robot.leg_slice
+    if legs.start not in (0, None) or legs.step not in (1, None):
+        raise ValueError(f"the legs' joints must come first: leg_slice={legs!r}")
+    n_legs = int(legs.stop)
     show = sys.stderr.isatty() if progress is None else progress
     queue = EventQueue(events)
     fall_height = fall_height_m(plant.data.qpos[2])
@@ -171,9 +205,9 @@ def run_closed_loop(
             stance = ref.stance
             out: ControlOutput = controller.compute(meas, ref)
             plant.apply(out.tau)
-            ratio = np.abs(out.tau) / effort
-            stats.max_torque_ratio = max(stats.max_torque_ratio, float(ratio.max()))
-            stats.max_torque_ratio_legs = max(stats.max_torque_ratio_legs, float(ratio[legs].max()))
+            top, top_legs = torque_ratios(out.tau, effort, n_legs)  # |τ| / τ_max, all and legs
+            stats.max_torque_ratio = max(stats.max_torque_ratio, top)
+            stats.max_torque_ratio_legs = max(stats.max_torque_ratio_legs, top_legs)
             stats.qp_failures += int(out.qp_fallback)
             gt = plant.ground_truth()
             margin = np.nan if stability_margin is None else stability_margin(ref, gt)
