@@ -179,7 +179,7 @@ def run_ticks(
     under the experiment loop (tests/test_bench.py checks it). ``sensing``: the realistic
     world's estimator (reset here, as the loop does); ``None``: the plant's measurement.
     """
-    from quadarm.experiments.loop import rpy_from_matrix, signals, torque_ratios
+    from quadarm.experiments.loop import FALL_CHECK_TICKS, rpy_from_matrix, signals, torque_ratios
 
     n_stages = len(STAGES)
     stages = np.zeros((ticks, n_stages), dtype=np.int64)
@@ -255,7 +255,7 @@ def run_ticks(
             max_ratio_legs = max(max_ratio_legs, top_legs)
             qp_failures += int(out.qp_fallback)
             stamps[10] = clock()
-            gt = plant.ground_truth()
+            gt = plant.ground_truth(contacts=k % FALL_CHECK_TICKS == 0)  # as the loop's
             stamps[11] = clock()
             margin = np.nan if stability_margin is None else stability_margin(ref, gt)
             stamps[12] = clock()

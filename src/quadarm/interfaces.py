@@ -64,7 +64,7 @@ class GroundTruth:
     R_base_to_world: np.ndarray
     feet_W: np.ndarray  # (n_legs, 3) foot centres
     payload_kg: float
-    trunk_on_ground: bool
+    trunk_on_ground: bool | None  # None: not checked at this tick (Plant.ground_truth)
 
 
 @dataclass

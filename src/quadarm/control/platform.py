@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 import pinocchio as pin
 
@@ -230,9 +231,12 @@ class PlatformController:
         forces[self._legs] = sol.forces  # the stance legs, ascending: as forces[stance]
         if self.slip is not None:  # a loaded stance foot that moves: lower μ (control/slip.py)
             self.slip.update(stance, self.slip.feet_velocities(s.Jc, s.v), forces[:, 2])
-        tau_ff = -(s.Jc.T @ forces.ravel())[self.leg_v] + g_legs  # eq. (7) (+ leg weight)
-        # swing legs carry no force: their feed-forward is zero by construction (forces = 0)
-        return PlatformOutput(tau_ff + tau_pd, forces, sol, q_des.copy())
+        # eq. (7) (+ leg weight) plus the joint PD: −(Jcᵀ f)[legs] + g + τ_pd, the sum in
+        # one compiled call after NumPy's product; swing legs carry no force, so their
+        # feed-forward is zero by construction (forces = 0)
+        tau = np.empty(self.n_leg_joints)
+        _leg_torques(s.Jc.T @ forces.ravel(), self.leg_v, g_legs, tau_pd, tau)
+        return PlatformOutput(tau, forces, sol, q_des.copy())
 
     def _leg_blocks(
         self, s: ModelState, bias: np.ndarray
@@ -323,12 +327,12 @@ class PlatformController:
             feet_B_des[swing] = (feet_ref[swing] - s.q[:3]) @ s.R
         self._q_des, _ = self.ik.solve(feet_B_des, self._q_des)
         q_des = self._q_des.ravel()
+        tau_pd = np.empty(self.n_leg_joints)
         if ref.feet_vel_W is None or all_stance:
-            qd_des = np.zeros(self.n_leg_joints)
+            _joint_pd_torques(q_des, q_legs, _ZERO_RATES, qd_legs, kp, kd, stance3, False, tau_pd)
         else:  # swing feet: joint rates of their trajectory (trunk assumed still)
             qd_des = self.ik.joint_rates(ref.feet_vel_W @ ref.R_base_W).ravel()
-            qd_des[stance3] = 0.0
-        tau_pd = kp * (q_des - q_legs) + kd * (qd_des - qd_legs)
+            _joint_pd_torques(q_des, q_legs, qd_des, qd_legs, kp, kd, stance3, True, tau_pd)
         if cfg.swing_feedforward and ref.feet_acc_W is not None and not all_stance:
             qdd_des = self.ik.joint_rates(ref.feet_acc_W @ ref.R_base_W)  # J⁻¹ a (no J̇ q̇)
             qdd_des[stance] = 0.0
@@ -354,6 +358,37 @@ class PlatformController:
                 a.flags.writeable = False
             hit = self._pd_cache[key] = (stance3, kp, kd, bool(stance.all()))
         return hit
+
+
+_ZERO_RATES = np.zeros(0)  # the all-stance PD's joint-rate reference (not read: zero)
+
+
+@nb.njit(cache=True)
+def _joint_pd_torques(
+    q_des: np.ndarray,
+    q: np.ndarray,
+    qd_des: np.ndarray,
+    qd: np.ndarray,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    stance3: np.ndarray,
+    swing_rates: bool,
+    out: np.ndarray,
+) -> None:
+    """``kp (q_des − q) + kd (q̇_des − q̇)`` per leg joint, with ``q̇_des`` the swing legs'
+    rates (``swing_rates``; zero on stance joints) or zero: NumPy's element-wise expression."""
+    for i in range(out.shape[0]):
+        rate = qd_des[i] if swing_rates and not stance3[i] else 0.0
+        out[i] = kp[i] * (q_des[i] - q[i]) + kd[i] * (rate - qd[i])
+
+
+@nb.njit(cache=True)
+def _leg_torques(
+    JTf: np.ndarray, leg_v: np.ndarray, g: np.ndarray, tau_pd: np.ndarray, out: np.ndarray
+) -> None:
+    """``(−JTf[leg_v] + g) + τ_pd`` into ``out``: eq. (7)'s feed-forward and the joint PD."""
+    for i in range(out.shape[0]):
+        out[i] = (-JTf[leg_v[i]] + g[i]) + tau_pd[i]
 
 
 def swing_leg_inertia(robot: RobotModel) -> np.ndarray:

@@ -33,6 +33,8 @@ FALL_TILT_RAD = 0.5
 #: 0.35 m (see :func:`fall_height_m`).
 HYQ_STANDING_HEIGHT_M = 0.5992595750374549
 FALL_HEIGHT_FRACTION = 0.35 / HYQ_STANDING_HEIGHT_M  # ≈ 0.584
+#: The fall is checked (and the progress bar advanced) every this many ticks (20 ms at 1 kHz).
+FALL_CHECK_TICKS = 20
 
 
 def fall_height_m(standing_height_m: float) -> float:
@@ -209,7 +211,8 @@ def run_closed_loop(
             stats.max_torque_ratio = max(stats.max_torque_ratio, top)
             stats.max_torque_ratio_legs = max(stats.max_torque_ratio_legs, top_legs)
             stats.qp_failures += int(out.qp_fallback)
-            gt = plant.ground_truth()
+            fall_check = k % FALL_CHECK_TICKS == 0
+            gt = plant.ground_truth(contacts=fall_check)  # the trunk's contacts: fall checks
             margin = np.nan if stability_margin is None else stability_margin(ref, gt)
             est: dict[str, Any] = {}
             if sensing is not None:
@@ -247,8 +250,8 @@ def run_closed_loop(
             )
             plant.step()
             stats.ticks = k + 1
-            if k % 20 == 0:
-                bar.advance(20)
+            if fall_check:
+                bar.advance(FALL_CHECK_TICKS)
                 tilt = np.arccos(np.clip(gt.R_base_to_world[2, 2], -1.0, 1.0))
                 if gt.trunk_on_ground or tilt > FALL_TILT_RAD or gt.p_base_W[2] < fall_height:
                     stats.fell = True

@@ -108,6 +108,7 @@ class RobotModel:
         ids = [m.getJointId(n) for n in names]
         #: Pinocchio q / v indices of the actuated joints, in actuated order.
         self.q_idx = np.array([m.idx_qs[i] for i in ids])
+        self._q_neutral = pin.neutral(m)
         self.v_idx = np.array([m.idx_vs[i] for i in ids])
         self.n_joints = len(names)
         self.n_legs = sum(len(desc.leg_joints[leg]) for leg in desc.legs)
@@ -157,7 +158,7 @@ class RobotModel:
         quat_base_xyzw: np.ndarray | None = None,
     ) -> np.ndarray:
         """Assemble Pinocchio's ``q`` from joint angles in actuated order and a base pose."""
-        q = pin.neutral(self.model)
+        q = self._q_neutral.copy()  # pin.neutral(model), made once (joint types only)
         if self.free_flyer:
             q[:3] = 0.0 if p_base_W is None else p_base_W
             q[3:7] = (0.0, 0.0, 0.0, 1.0) if quat_base_xyzw is None else quat_base_xyzw

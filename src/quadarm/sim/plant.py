@@ -226,8 +226,11 @@ class Plant:
             mujoco.mj_step(self.model, self.data)
 
     # ------------------------------------------------------------------ ground truth
-    def ground_truth(self) -> GroundTruth:
-        """Whole-body CoM (trunk subtree: legs, arm, payload), base pose, feet, contacts."""
+    def ground_truth(self, contacts: bool = True) -> GroundTruth:
+        """Whole-body CoM (trunk subtree: legs, arm, payload), base pose, feet, contacts.
+
+        ``contacts=False`` leaves the trunk-on-ground test out (``trunk_on_ground`` is
+        ``None``): the experiment loop reads it only on its fall checks, every 20 ticks."""
         d = self.data
         tid = self.trunk_id
         return GroundTruth(
@@ -237,7 +240,7 @@ class Plant:
             R_base_to_world=d.xmat[tid].reshape(3, 3).copy(),
             feet_W=d.site_xpos[self.foot_site_ids].copy(),
             payload_kg=self.payload_kg,
-            trunk_on_ground=self._trunk_touches_floor(),
+            trunk_on_ground=self._trunk_touches_floor() if contacts else None,
         )
 
     def _trunk_touches_floor(self) -> bool:
