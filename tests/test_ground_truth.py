@@ -35,3 +35,31 @@ def test_trunk_on_ground_matches_the_contact_list() -> None:
     mujoco.mj_forward(plant.model, plant.data)
     assert plant.data.ncon > 0
     assert plant.ground_truth().trunk_on_ground is True and _reference(plant) is True
+
+
+def test_oracle_noise_is_generator_normals_stream() -> None:
+    """The oracle world's measurement noise, drawn in blocks, against rng.normal per tick as
+    the plant drew it before (the same generator, seed and order), to the bit, across a block."""
+    from quadarm.sim.plant import NOISE_BLOCK
+
+    plant = Plant(desc(), PlantConfig(meshes=False, seed=7))
+    plant.reset()
+    rng = np.random.default_rng(7)  # the plant's generator: PlantConfig.seed
+    enc_std, rate_std, gyro_std, orientation_std = plant._std
+    d, n = plant.data, plant.n
+    zero = np.zeros(n)
+    for _ in range(NOISE_BLOCK + 50):
+        plant.apply(zero)
+        plant.step()
+        m = plant.measure()
+        q = d.qpos[plant.map.mj_q_idx] + rng.normal(0.0, enc_std, n)
+        qd = d.qvel[plant.map.mj_v_idx] + rng.normal(0.0, rate_std, n)
+        tau = plant.actuator.output + rng.normal(0.0, 1.0, n) * plant._torque_std
+        a, k = plant._sens["imu_gyro"]
+        gyro = d.sensordata[a : a + k] + rng.normal(0.0, gyro_std, 3)
+        a, k = plant._sens["imu_quat"]
+        quat = d.sensordata[a : a + k].copy()
+        mujoco.mju_quatIntegrate(quat, rng.normal(0.0, orientation_std, 3), 1.0)
+        assert np.array_equal(m.q, q) and np.array_equal(m.qd, qd)
+        assert np.array_equal(m.tau, tau) and np.array_equal(m.w_base_B, gyro)
+        assert np.array_equal(m.quat_base_xyzw, np.r_[quat[1:], quat[0]])

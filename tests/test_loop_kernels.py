@@ -33,3 +33,18 @@ def test_torque_ratios_are_the_maxima_of_abs_tau_over_effort() -> None:
     assert np.isnan(top) and legs == 0.0
     tau[3] = np.nan
     assert all(np.isnan(v) for v in torque_ratios(tau, effort, 12))
+
+
+def test_crawl_reference_rows_are_np_where() -> None:
+    """The crawl's stance/swing row selection against np.where, to the bit, every stance set."""
+    from quadarm.planning.crawl import _select_rows
+
+    rng = np.random.default_rng(2)
+    for code in range(16):
+        stance = np.array([(code >> i) & 1 == 1 for i in range(4)])
+        feet, swing_feet, swing_vel, swing_acc = rng.standard_normal((4, 4, 3))
+        out = np.full((3, 4, 3), np.nan)
+        _select_rows(stance, feet, swing_feet, swing_vel, swing_acc, *out)
+        assert np.array_equal(out[0], np.where(stance[:, None], feet, swing_feet))
+        assert np.array_equal(out[1], np.where(stance[:, None], 0.0, swing_vel))
+        assert np.array_equal(out[2], np.where(stance[:, None], 0.0, swing_acc))

@@ -38,6 +38,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from quadarm.errors import ConfigError, check_range
@@ -154,6 +155,31 @@ def swing_point(
     vel[2] += clearance * 64 * (3 * t**2 * u**3 - 3 * t**3 * u**2) / duration
     acc[2] += clearance * 64 * (6 * t * u**3 - 18 * t**2 * u**2 + 6 * t**3 * u) / duration**2
     return pos, vel, acc
+
+
+@nb.njit(cache=True)
+def _select_rows(
+    stance: np.ndarray,
+    feet: np.ndarray,
+    swing_feet: np.ndarray,
+    swing_vel: np.ndarray,
+    swing_acc: np.ndarray,
+    p_out: np.ndarray,
+    v_out: np.ndarray,
+    a_out: np.ndarray,
+) -> None:
+    """Per foot: ``feet`` and zero velocity and acceleration in stance, else the swing
+    path's row (``np.where(stance[:, None], …)`` for the three, in one call)."""
+    for k in range(stance.shape[0]):
+        for j in range(feet.shape[1]):
+            if stance[k]:
+                p_out[k, j] = feet[k, j]
+                v_out[k, j] = 0.0
+                a_out[k, j] = 0.0
+            else:
+                p_out[k, j] = swing_feet[k, j]
+                v_out[k, j] = swing_vel[k, j]
+                a_out[k, j] = swing_acc[k, j]
 
 
 def _rz(yaw: float) -> np.ndarray:
@@ -429,9 +455,12 @@ class CrawlPlanner:
                 self._next_phase(t)
         elif elapsed >= ph.duration:
             self._next_phase(t)
-        feet_ref = np.where(self.stance[:, None], self.feet, self.swing_feet)
-        vel_ref = np.where(self.stance[:, None], 0.0, self.swing_vel)
-        acc_ref = np.where(self.stance[:, None], 0.0, self.swing_acc)
+        # stance feet where they stand, at rest; swing feet on their paths (np.where's rows)
+        feet_ref, vel_ref, acc_ref = np.empty((3, *self.feet.shape))
+        _select_rows(
+            self.stance, self.feet, self.swing_feet, self.swing_vel, self.swing_acc, feet_ref,
+            vel_ref, acc_ref,
+        )  # fmt: skip
         yaw = self._heading()
         yaw_rate = c.yaw_rate_rps if ph.kind != "stand" else 0.0
         arm_q, arm_qd, arm_qdd = self.arm(t)

@@ -11,6 +11,7 @@ sensors give) and torque commands in actuated order; it never reads MuJoCo's str
 from __future__ import annotations
 
 import mujoco
+import numba as nb
 import numpy as np
 
 from quadarm.errors import check_range
@@ -42,6 +43,37 @@ from quadarm.sim.visuals import add_visuals
 #: The HyArm's rated payload [kg] (paper, Section III-B). The plant refuses more than the
 #: rating of its robot's arm (:attr:`RobotDescription.rated_payload_kg`).
 RATED_PAYLOAD_KG = 10.0
+
+
+#: Ticks of the oracle world's measurement noise drawn per call of the generator.
+NOISE_BLOCK = 1000
+
+
+@nb.njit(cache=True)
+def _add_noise(
+    z: np.ndarray,
+    enc_std: float,
+    rate_std: float,
+    gyro_std: float,
+    orientation_std: float,
+    torque_std: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    tau: np.ndarray,
+    gyro: np.ndarray,
+    rv: np.ndarray,
+) -> None:
+    """The oracle world's white noise on one reading, in place, from the tick's standard
+    normals ``z`` (3n + 6): ``x += loc + σ z`` as ``Generator.normal(0, σ)`` computes it (the
+    torques: ``normal(0, 1) · σ_τ``), and the orientation's rotation vector into ``rv``."""
+    n = q.shape[0]
+    for i in range(n):
+        q[i] = q[i] + (0.0 + enc_std * z[i])
+        qd[i] = qd[i] + (0.0 + rate_std * z[n + i])
+        tau[i] = tau[i] + (0.0 + 1.0 * z[2 * n + i]) * torque_std[i]
+    for j in range(3):
+        gyro[j] = gyro[j] + (0.0 + gyro_std * z[3 * n + j])
+        rv[j] = 0.0 + orientation_std * z[3 * n + 3 + j]
 
 
 class Plant:
@@ -115,6 +147,8 @@ class Plant:
             sc.orientation_std_rad * k,
         )
         self._noise = sc.enabled
+        self._z_block = np.empty((0, 3 * self.n + 6))  # the noise's standard normals, in blocks
+        self._k_noise = 0
         # faults (quadarm.sim.fault_runtime): none by default, then nothing below runs per tick
         set_foot_friction(m, dict(self.desc.foot_frames), faults.foot_friction)
         pushed = body_id(m, faults.push_body, self.trunk_id)
@@ -174,13 +208,15 @@ class Plant:
         a, n = self._sens["imu_gyro"]
         gyro = d.sensordata[a : a + n].copy()
         if self._noise:
-            enc_std, rate_std, gyro_std, orientation_std = self._std
-            rng = self._rng
-            q += rng.normal(0.0, enc_std, self.n)
-            qd += rng.normal(0.0, rate_std, self.n)
-            tau += rng.normal(0.0, 1.0, self.n) * self._torque_std
-            gyro += rng.normal(0.0, gyro_std, 3)
-            rv = rng.normal(0.0, orientation_std, 3)
+            # this tick's standard normals: the stream of rng.normal(0, σ, n) for the
+            # encoders, rates, torques (n each), gyro and orientation (3 each), drawn in blocks
+            if self._k_noise >= len(self._z_block):
+                self._z_block = self._rng.standard_normal((NOISE_BLOCK, 3 * self.n + 6))
+                self._k_noise = 0
+            z = self._z_block[self._k_noise]
+            self._k_noise += 1
+            rv = np.empty(3)
+            _add_noise(z, *self._std, self._torque_std, q, qd, tau, gyro, rv)
             mujoco.mju_quatIntegrate(quat_wxyz, rv, 1.0)
         p, v = d.qpos[:3].copy(), d.qvel[:3].copy()
         if self._sensor_faults is not None:  # delayed or held readings (faults)
