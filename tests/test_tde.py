@@ -325,3 +325,43 @@ def test_m_bar_length_must_match_the_arm() -> None:
     arm = TimeDelayController(TdeConfig(m_bar=(1.0,) * 5))
     with pytest.raises(ConfigError, match="m_bar"):
         WholeBodyController(robot, PlatformController(robot), arm)
+
+
+@pytest.mark.parametrize("pd_only", [False, True])
+@pytest.mark.parametrize("limited", [False, True])
+def test_compiled_law_gives_the_numpy_expressions_bits(pd_only: bool, limited: bool) -> None:
+    """Eqs. (17)–(19) of one compiled call against the NumPy expressions they replaced (the
+    differentiator and torque filter as the controller runs them), to the bit."""
+    from dataclasses import replace
+
+    from quadarm.estimation.filters import FilteredDifferentiator, make_lowpass
+
+    base = TdeConfig()
+    cfg = replace(base, pd_only=pd_only, tau_limit=tuple(np.full(6, 20.0)) if limited else None)
+    c = TimeDelayController(cfg)
+    diff = FilteredDifferentiator(cfg.differentiator(), 6)
+    lp = cfg.differentiator().lowpass()
+    tau_filter = make_lowpass(cfg.accel_filter_order, lp, 6) if lp and cfg.filter_torque else None
+    rng = np.random.default_rng(6)
+    q0, tau0 = rng.standard_normal(6), rng.standard_normal(6) * 10.0
+    c.reset(q0, tau0)
+    diff.reset(q0)
+    if tau_filter is not None:
+        tau_filter.reset(tau0)
+    m_bar = np.array(cfg.m_bar)
+    q = q0.copy()
+    for _ in range(500):
+        q = q + rng.standard_normal(6) * 1e-3
+        qd, tau_prev, q_d, qd_d, qdd_d = rng.standard_normal((5, 6)) * [[1], [30], [1], [1], [10]]
+        out = c.compute(q, qd, tau_prev, q_d, qd_d, qdd_d)
+        _, qdd_prev = diff.update(q)
+        if pd_only:
+            h = np.zeros(6)
+        else:
+            tau_f = tau_prev if tau_filter is None else tau_filter.update(tau_prev)
+            h = tau_f - m_bar * qdd_prev
+        v = qdd_d + c._kd * (qd_d - qd) + c._kp * (q_d - q)
+        tau = m_bar * v + h
+        if limited:
+            tau = np.clip(tau, -20.0, 20.0)
+        assert np.array_equal(out, tau) and np.array_equal(c.h_hat, h)

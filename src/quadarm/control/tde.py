@@ -40,6 +40,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -201,17 +202,20 @@ class TimeDelayController:
         if not self._started:
             self.reset(qv, tau_prev)
         _, qdd_prev = self._diff.update(qv)  # estimate of q̈(t − T_s)
-        if self.config.pd_only:
-            self._h_hat[:] = 0.0
+        pd_only = self.config.pd_only
+        if pd_only or self._tau_filter is None:
+            tau_f = tau_prev
         else:
-            tau_f = tau_prev if self._tau_filter is None else self._tau_filter.update(tau_prev)
-            self._h_hat[:] = tau_f - self.m_bar * qdd_prev  # eq. (19)
-        e = np.asarray(q_des, dtype=float) - qv
-        ed = np.asarray(qd_des, dtype=float) - np.asarray(qd, dtype=float)
-        v = np.asarray(qdd_des, dtype=float) + self._kd * ed + self._kp * e  # eq. (18)
-        tau = self.m_bar * v + self._h_hat  # eq. (17)
-        if self._limit is not None:
-            np.clip(tau, -self._limit, self._limit, out=tau)
+            tau_f = self._tau_filter.update(tau_prev)
+        n = self.n
+        tau = np.empty(n)
+        limit = self._limit
+        _tde_law(
+            _f64(tau_f, n), qdd_prev, self.m_bar, _f64(q_des, n), _f64(qv, n), _f64(qd_des, n),
+            _f64(qd, n), _f64(qdd_des, n), self._kp, self._kd, pd_only,
+            _NO_LIMIT if limit is None else limit,
+            limit is not None, self._h_hat, tau,
+        )  # fmt: skip
         return tau
 
     @property
@@ -223,6 +227,49 @@ class TimeDelayController:
     def qdd_estimate(self) -> FloatArray:
         """Last acceleration estimate ``q̈(t − T_s)`` [rad/s²] (copy)."""
         return self._diff.acceleration
+
+
+_NO_LIMIT = np.zeros(0)  # no torque limit (not read)
+
+
+def _f64(x: ArrayLike, n: int) -> FloatArray:
+    """``x`` as a float64 array of shape (n,) (itself when it is one; broadcast otherwise)."""
+    if type(x) is np.ndarray and x.dtype == np.float64 and x.shape == (n,):
+        return x
+    return np.broadcast_to(np.asarray(x, dtype=float), (n,))
+
+
+@nb.njit(cache=True)
+def _tde_law(
+    tau_f: np.ndarray,
+    qdd_prev: np.ndarray,
+    m_bar: np.ndarray,
+    q_des: np.ndarray,
+    q: np.ndarray,
+    qd_des: np.ndarray,
+    qd: np.ndarray,
+    qdd_des: np.ndarray,
+    kp: float,
+    kd: float,
+    pd_only: bool,
+    limit: np.ndarray,
+    has_limit: bool,
+    h_hat: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """Eqs. (17)–(19) per joint, NumPy's element-wise expressions in their order:
+    ``Ĥ = τ_f − M̄ q̈(t − T)`` (0 with ``pd_only``), ``v = q̈_d + K_d ė + K_p e``,
+    ``τ = M̄ v + Ĥ``, clipped to ``±limit`` as ``np.clip`` does."""
+    for i in range(out.shape[0]):
+        h = 0.0 if pd_only else tau_f[i] - m_bar[i] * qdd_prev[i]  # eq. (19)
+        h_hat[i] = h
+        v = qdd_des[i] + kd * (qd_des[i] - qd[i]) + kp * (q_des[i] - q[i])  # eq. (18)
+        t = m_bar[i] * v + h  # eq. (17)
+        if has_limit:
+            lo, hi = -limit[i], limit[i]
+            t = t if (t != t or t > lo) else lo
+            t = t if (t != t or t < hi) else hi
+        out[i] = t
 
 
 def _as_batch(m22: ArrayLike) -> FloatArray:
