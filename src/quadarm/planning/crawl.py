@@ -456,7 +456,8 @@ class CrawlPlanner:
         elif elapsed >= ph.duration:
             self._next_phase(t)
         # stance feet where they stand, at rest; swing feet on their paths (np.where's rows)
-        feet_ref, vel_ref, acc_ref = np.empty((3, *self.feet.shape))
+        shape = self.feet.shape
+        feet_ref, vel_ref, acc_ref = np.empty(shape), np.empty(shape), np.empty(shape)
         _select_rows(
             self.stance, self.feet, self.swing_feet, self.swing_vel, self.swing_acc, feet_ref,
             vel_ref, acc_ref,
