@@ -40,3 +40,35 @@ def test_failure_midway_leaves_a_readable_log(tmp_path) -> None:
         assert int(f.attrs["rows"]) == 250
     log = read_log(path)
     assert log["t"].shape == (250,) and np.all(np.isfinite(log["com_W"]))
+
+
+def test_whole_chunks_written_directly_equal_the_selection_writes(tmp_path) -> None:
+    """Full aligned chunks go through write_direct_chunk: the file reads back exactly the
+    recorded values (scalars, vectors, matrices, a zero-length signal, a partial last chunk),
+    as the same file written row range by row range does, with the same chunk layout."""
+    signals = {"t": (), "q": (18,), "m": (3, 4), "none": (0,)}
+    rng = np.random.default_rng(3)
+
+    def draw(shape: tuple[int, ...]) -> object:
+        return rng.standard_normal(shape) if shape else float(rng.standard_normal())
+
+    rows = [{k: draw(s) for k, s in signals.items()} for _ in range(1037)]
+    paths = tmp_path / "direct.h5", tmp_path / "rows.h5"
+    with Recorder(paths[0], signals, chunk=100) as rec:
+        for r in rows:
+            rec.record(**r)
+    assert rec.direct_chunks == 10 * 3  # ten whole chunks of t, q and m; 37 rows the usual way
+    with Recorder(paths[1], signals, chunk=100) as rec:
+        for i, r in enumerate(rows):
+            rec.record(**r)
+            if i == 0:
+                rec.flush()  # a partial chunk first: every later chunk is off the boundary
+    assert rec.direct_chunks == 0
+    with h5py.File(paths[0]) as a, h5py.File(paths[1]) as b:
+        assert a.attrs["rows"] == b.attrs["rows"] == len(rows)
+        for k, shape in signals.items():
+            expected = np.array([r[k] for r in rows]).reshape(len(rows), *shape)
+            np.testing.assert_array_equal(a[k][()], expected)
+            np.testing.assert_array_equal(b[k][()], expected)
+            if all(shape):
+                assert a[k].chunks == b[k].chunks == (100, *shape)

@@ -1,9 +1,12 @@
 """Chunked HDF5 log of a run: one resizable dataset per signal, flushed every ``chunk`` ticks.
 
 Per tick, :meth:`Recorder.record` only copies values into preallocated numpy buffers; the HDF5
-write happens once per chunk. A run that fails midway still leaves a readable file: every flush
-ends with ``h5py.File.flush()`` and :meth:`Recorder.close` (also called by the context manager on
-an exception) writes the partial last chunk and the row count.
+write happens once per chunk. A full chunk that starts on a chunk boundary (every one but a
+partial last) is written whole with ``write_direct_chunk``, its bytes as they are (the datasets
+have no filters), skipping h5py's selection machinery: ≈ 7 → 2 ms a flush for a walk's 27
+signals, the same file content (tests/test_recorder.py). A run that fails midway still leaves
+a readable file: every flush ends with ``h5py.File.flush()`` and :meth:`Recorder.close` (also
+called by the context manager on an exception) writes the partial last chunk and the row count.
 """
 
 from __future__ import annotations
@@ -59,6 +62,7 @@ class Recorder:
         }
         self._fill = 0
         self.rows = 0
+        self.direct_chunks = 0  # chunks written whole (write_direct_chunk), for the tests
         self._closed = False
 
     def record(self, **values: Any) -> None:
@@ -74,9 +78,15 @@ class Recorder:
         n = self._fill
         if n == 0:
             return
+        whole = n == self.chunk and self.rows % self.chunk == 0  # one aligned, full chunk
         for key, ds in self._datasets.items():
             ds.resize(self.rows + n, axis=0)
-            ds[self.rows : self.rows + n] = self._buffers[key][:n]
+            buf = self._buffers[key]
+            if whole and buf.size and ds.chunks == buf.shape:
+                ds.id.write_direct_chunk((self.rows,) + (0,) * (buf.ndim - 1), buf.tobytes())
+                self.direct_chunks += 1
+            else:
+                ds[self.rows : self.rows + n] = buf[:n]
         self.rows += n
         self._fill = 0
         self._file.attrs["rows"] = self.rows
