@@ -3,7 +3,8 @@
 Per tick, :meth:`Recorder.record` only copies values into preallocated numpy buffers; the HDF5
 write happens once per chunk. A full chunk that starts on a chunk boundary (every one but a
 partial last) is written whole with ``write_direct_chunk``, its bytes as they are (the datasets
-have no filters), skipping h5py's selection machinery: ≈ 7 → 2 ms a flush for a walk's 27
+have no filters), skipping h5py's selection machinery, and the datasets are extended with
+``set_extent``, the call ``Dataset.resize`` makes: ≈ 7 → 0.7 ms a flush for a walk's 27
 signals, the same file content (tests/test_recorder.py). A run that fails midway still leaves
 a readable file: every flush ends with ``h5py.File.flush()`` and :meth:`Recorder.close` (also
 called by the context manager on an exception) writes the partial last chunk and the row count.
@@ -80,8 +81,9 @@ class Recorder:
             return
         whole = n == self.chunk and self.rows % self.chunk == 0  # one aligned, full chunk
         for key, ds in self._datasets.items():
-            ds.resize(self.rows + n, axis=0)
             buf = self._buffers[key]
+            # Dataset.resize's own call, without its Python checks (≈ 50 → 6 µs a dataset)
+            ds.id.set_extent((self.rows + n, *buf.shape[1:]))
             if whole and buf.size and ds.chunks == buf.shape:
                 ds.id.write_direct_chunk((self.rows,) + (0,) * (buf.ndim - 1), buf.tobytes())
                 self.direct_chunks += 1
