@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -151,10 +153,43 @@ def test_bad_shapes() -> None:
         skew([1.0, 2.0])
 
 
+def _float_log_map(R: np.ndarray) -> np.ndarray:
+    """The log map on Python floats (quadarm's earlier single-matrix path): the reference."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    d21, d02, d10 = r21 - r12, r02 - r20, r10 - r01
+    s01, s02, s12 = r01 + r10, r02 + r20, r12 + r21
+    m00 = 1.0 + r00 + r11 + r22
+    m11 = 1.0 + r00 - r11 - r22
+    m22 = 1.0 - r00 + r11 - r22
+    m33 = 1.0 - r00 - r11 + r22
+    # Shepperd: the column of M = 4 q qᵀ with the largest diagonal entry (see log_map).
+    mx = max(m00, m11, m22, m33)
+    if mx == m00:
+        qw, qx, qy, qz = m00, d21, d02, d10
+    elif mx == m11:
+        qw, qx, qy, qz = d21, m11, s01, s02
+    elif mx == m22:
+        qw, qx, qy, qz = d02, s01, m22, s12
+    else:
+        qw, qx, qy, qz = d10, s02, s12, m33
+    if qw < 0.0:
+        qw, qx, qy, qz = -qw, -qx, -qy, -qz
+    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
+    s = math.sqrt(qx * qx + qy * qy + qz * qz)
+    if s < 1e-8:
+        w_ = max(qw, 0.5)
+        factor = 2.0 / w_ * (1.0 - s * s / (3.0 * w_ * w_))
+    else:
+        factor = 2.0 * math.atan2(s, qw) / s
+    return np.array([factor * qx, factor * qy, factor * qz])
+
+
 def test_compiled_log_map_gives_the_float_paths_bits() -> None:
-    """log_map_into (compiled) against _log_map_single (Python floats) to the last bit: random
-    rotations, angles near 0 (the series branch) and near π (every Shepperd column)."""
-    from quadarm.control.so3 import _log_map_single, exp_map, log_map_into
+    """log_map_into (compiled; what log_map runs on one matrix) against the Python-float path
+    to the last bit: random rotations, angles near 0 (the series branch) and near π (every
+    Shepperd column)."""
+    from quadarm.control.so3 import exp_map, log_map_into
 
     rng = np.random.default_rng(8)
     axes = rng.standard_normal((3000, 3))
@@ -167,4 +202,5 @@ def test_compiled_log_map_gives_the_float_paths_bits() -> None:
     for R in exp_map(axes * angles[:, None]):
         R = R + rng.standard_normal((3, 3)) * 1e-12  # slightly non-orthonormal, as measured
         log_map_into(R, out)
-        assert np.array_equal(out, _log_map_single(R))
+        assert np.array_equal(out, _float_log_map(R))
+        assert np.array_equal(log_map(R), out)

@@ -210,7 +210,7 @@ class PlatformController:
             self._names = tuple(self._leg_names[i] for i in self._legs)
         # the joint PD does not depend on the forces: computed first, so that the torque-limit
         # rows can bound the whole command (torque_limits_include_pd)
-        tau_pd, q_des = self._joint_pd(s, ref, stance, feet_ref, q_legs, qd_legs)
+        tau_pd, q_des = self._joint_pd(s, ref, stance, key, feet_ref, q_legs, qd_legs)
         bias = g_legs + tau_pd if cfg.torque_limits_include_pd else g_legs
         if hand or not self.fast_grf or self.slip is not None:
             J_legs, blocks = self._leg_blocks(s, bias)
@@ -304,11 +304,13 @@ class PlatformController:
         s: ModelState,
         ref: Reference,
         stance: np.ndarray,
+        stance_key: bytes,
         feet_ref: np.ndarray,
         q_legs: np.ndarray,
         qd_legs: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """The legs' low-gain joint PD (higher on swing legs) and its references."""
+        """The legs' low-gain joint PD (higher on swing legs) and its references
+        (``stance_key``: ``stance.tobytes()``, the key of its gains)."""
         cfg = self.config
 
         # joint PD references: IK of the desired trunk pose with the feet at their targets
@@ -319,7 +321,7 @@ class PlatformController:
             com_B = self._com_B0
         p_base_des = ref.com_W - ref.R_base_W @ com_B
         feet_B_des = (feet_ref - p_base_des) @ ref.R_base_W  # rows: R_desᵀ (p − p_base)
-        stance3, kp, kd, all_stance = self._pd_gains(stance)
+        stance3, kp, kd, all_stance = self._pd_gains(stance, stance_key)
         swing = ~stance
         if cfg.swing_in_measured_trunk and not all_stance:
             # a swing foot's target is a point in the world: seen from the trunk as it is, so
@@ -339,15 +341,17 @@ class PlatformController:
             tau_pd += np.einsum("kij,kj->ki", self.swing_inertia, qdd_des).ravel()
         return tau_pd, q_des
 
-    def _pd_gains(self, stance: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    def _pd_gains(
+        self, stance: np.ndarray, key: bytes
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
         """The joints' stance mask (``repeat(stance, 3)``), the joint PD's ``kp`` and ``kd``
         per leg joint (stance or swing gains) and whether every foot is in stance: made once
-        per stance set and configuration (a crawl has five sets), not every tick."""
+        per stance set (``key``: ``stance.tobytes()``) and configuration (a crawl has five
+        sets), not every tick."""
         cfg = self.config
         if cfg is not self._pd_config:
             self._pd_cache.clear()
             self._pd_config = cfg
-        key = stance.tobytes()
         hit = self._pd_cache.get(key)
         if hit is None:
             stance3 = np.repeat(stance, 3)

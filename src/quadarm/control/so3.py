@@ -185,41 +185,17 @@ def _exp_map_single(x: float, y: float, z: float) -> FloatArray:
 
 
 def _log_map_single(R: FloatArray) -> FloatArray:
-    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
-    d21, d02, d10 = r21 - r12, r02 - r20, r10 - r01
-    s01, s02, s12 = r01 + r10, r02 + r20, r12 + r21
-    m00 = 1.0 + r00 + r11 + r22
-    m11 = 1.0 + r00 - r11 - r22
-    m22 = 1.0 - r00 + r11 - r22
-    m33 = 1.0 - r00 - r11 + r22
-    # Shepperd: the column of M = 4 q qᵀ with the largest diagonal entry (see log_map).
-    mx = max(m00, m11, m22, m33)
-    if mx == m00:
-        qw, qx, qy, qz = m00, d21, d02, d10
-    elif mx == m11:
-        qw, qx, qy, qz = d21, m11, s01, s02
-    elif mx == m22:
-        qw, qx, qy, qz = d02, s01, m22, s12
-    else:
-        qw, qx, qy, qz = d10, s02, s12, m33
-    if qw < 0.0:
-        qw, qx, qy, qz = -qw, -qx, -qy, -qz
-    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
-    s = math.sqrt(qx * qx + qy * qy + qz * qz)
-    if s < _LOG_SERIES_NORM:
-        w_ = max(qw, 0.5)
-        factor = 2.0 / w_ * (1.0 - s * s / (3.0 * w_ * w_))
-    else:
-        factor = 2.0 * math.atan2(s, qw) / s
-    return np.array([factor * qx, factor * qy, factor * qz])
+    """:func:`log_map` of one (3, 3) matrix: :func:`log_map_into` into a new (3,) array."""
+    out = np.empty(3)
+    log_map_into(R, out)
+    return out
 
 
 @nb.njit(cache=True)
 def log_map_into(R: np.ndarray, out: np.ndarray) -> None:
-    """:func:`_log_map_single` compiled, into ``out`` (3,): the same operations in the same
-    order (libm's ``atan2`` and IEEE ``sqrt``, as Python's ``math``), so the same bits
-    (tests/test_so3.py)."""
+    """:func:`log_map` of one (3, 3) matrix into ``out`` (3,), compiled: Shepperd's quaternion,
+    then ``θ/s`` (its series below ``_LOG_SERIES_NORM``); the operations of the earlier Python
+    float path in its order (libm's ``atan2``, IEEE ``sqrt``), so its bits (tests/test_so3.py)."""
     r00, r01, r02 = R[0, 0], R[0, 1], R[0, 2]
     r10, r11, r12 = R[1, 0], R[1, 1], R[1, 2]
     r20, r21, r22 = R[2, 0], R[2, 1], R[2, 2]
@@ -243,7 +219,7 @@ def log_map_into(R: np.ndarray, out: np.ndarray) -> None:
     n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
     qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
     s = math.sqrt(qx * qx + qy * qy + qz * qz)
-    if s < 1e-8:  # _LOG_SERIES_NORM
+    if s < _LOG_SERIES_NORM:
         w_ = max(qw, 0.5)
         factor = 2.0 / w_ * (1.0 - s * s / (3.0 * w_ * w_))
     else:

@@ -292,8 +292,7 @@ class DifferentiatorConfig:
         return LowPassConfig(cutoff_hz=self.cutoff_hz, fs_hz=self.fs_hz)
 
 
-_NO_COEF = np.zeros(4)  # the unfiltered differentiator's placeholders (not read)
-_NO_STATE = np.zeros((1, 1))
+_UNFILTERED = ButterworthLowPass1(n=1)  # the unfiltered differentiator's placeholder (not read)
 
 
 class FilteredDifferentiator:
@@ -367,16 +366,13 @@ class FilteredDifferentiator:
             qv = np.broadcast_to(qv, self._q1.shape)
         inv_dt = 1.0 / self.dt
         fv, fa = self._vel_filter, self._acc_filter
-        if fv is not None and fa is not None:
-            _diff_step(
-                qv, self._q1, self._q2, inv_dt, inv_dt * inv_dt, fv._c, fv._z, fv._y, fa._c,
-                fa._z, fa._y, True, self._vel, self._acc,
-            )  # fmt: skip
-        else:
-            _diff_step(
-                qv, self._q1, self._q2, inv_dt, inv_dt * inv_dt, _NO_COEF, _NO_STATE, _NO_STATE[0],
-                _NO_COEF, _NO_STATE, _NO_STATE[0], False, self._vel, self._acc,
-            )  # fmt: skip
+        filtered = fv is not None and fa is not None
+        v = _UNFILTERED if fv is None else fv
+        a = _UNFILTERED if fa is None else fa
+        _diff_step(
+            qv, self._q1, self._q2, inv_dt, inv_dt * inv_dt, v._c, v._z, v._y, a._c, a._z, a._y,
+            filtered, self._vel, self._acc,
+        )  # fmt: skip
         return self._vel.copy(), self._acc.copy()
 
     @property

@@ -57,7 +57,7 @@ import numba as nb
 import numpy as np
 
 from quadarm.errors import ConfigError, check_range
-from quadarm.estimation.filters import LowPassConfig, _iir_channel, make_lowpass
+from quadarm.estimation.filters import _UNFILTERED, LowPassConfig, _iir_channel, make_lowpass
 from quadarm.interfaces import ImuMeasurement, ImuSample
 from quadarm.sim.fault_runtime import sensor_stage
 from quadarm.sim.imu import ImuModel, ImuSpec, default_imu, imu_spec
@@ -272,9 +272,6 @@ def _joint_readings(
         ring_tau[h, i] = tau_out[i] + offset[i] + tau_noise[i]
 
 
-_NO_LP = np.zeros(4), np.zeros((1, 1)), np.zeros(1)  # an unfiltered reading's placeholders
-
-
 class RealSensors:
     """What a real robot's sensors read from one :class:`Plant` (see the module docstring).
 
@@ -374,11 +371,11 @@ class RealSensors:
         self._head = (self._head + 1) % depth
         h = self._head
         lp = self._lp
-        c, z, y = _NO_LP if lp is None else (lp._c, lp._z, lp._y)
+        f = _UNFILTERED if lp is None else lp  # the placeholder is not read
         # encoders, their rates and the torque sensors, into the delay line's row h
         _joint_readings(
             d.qpos, self._q_idx, enc_noise, self._enc_std, self._step, self._q_prev,
-            1.0 / self.dt, lp is not None, c, z, y, plant.actuator.output, self._offset_n,
+            1.0 / self.dt, lp is not None, f._c, f._z, f._y, plant.actuator.output, self._offset_n,
             tau_noise, self._ring_q, self._ring_qd, self._ring_tau, h,
         )  # fmt: skip
         a = self._acc_adr
