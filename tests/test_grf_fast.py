@@ -3,8 +3,11 @@
 The reference is the definition: on random problems (stance subsets, torque-limit rows on and
 off, active friction and torque rows) and on the problems of a recorded walk, the fast path's
 problem data are the same bits and its solution the same forces (1e-9 N asked, equality found),
-with every diagnostic equal; its fallbacks are the reference's; a closed loop on the fast path
-moves the robot exactly as one on the reference path.
+with every diagnostic equal; eqs. (3)–(4) computed in the same compiled call
+(``GrfWorkspace.build_pd``) give desired_accelerations' bits; its fallbacks are the
+reference's; a closed loop on the fast path moves the robot exactly as one on the reference
+path. The compiled products are ``np.dot`` calls on SciPy's BLAS where NumPy calls its own:
+checked to 1e-13 (relative) on random shapes, equal to the bit on the machines measured.
 """
 
 from __future__ import annotations
@@ -13,11 +16,14 @@ import numpy as np
 import pytest
 
 from grf_checks import check_kkt, solve_quadprog
+from quadarm.control.centroidal import CentroidalGains, desired_accelerations
 from quadarm.control.contacts import flat_ground_contacts
 from quadarm.control.grf import GrfConfig, GrfSolution, build_grf_qp, solve_grf
 from quadarm.control.grf_constraints import LegTorqueLimits
 from quadarm.control.grf_fast import GrfWorkspace
+from quadarm.control.platform import _grf_leg_torques
 from quadarm.errors import ConfigError
+from quadarm.interfaces import Reference
 
 LEGS = ("LF", "RF", "LH", "RH")
 NV = 18
@@ -146,18 +152,18 @@ def test_recorded_walk_problems_equal_the_reference() -> None:
     platform = sc.controller.platform
     ws = platform.grf
     seen: list[tuple] = []
-    build, solve = ws.build, ws.solve
+    build, solve = ws.build_pd, ws.solve
 
-    def record_build(stance, *args):  # type: ignore[no-untyped-def]
-        seen.append((stance.copy(), *(np.array(a, copy=True) for a in args)))
-        return build(stance, *args)
+    def record_build(stance, gains, ref, *args):  # type: ignore[no-untyped-def]
+        seen.append((stance.copy(), gains, ref, *(np.array(a, copy=True) for a in args)))
+        return build(stance, gains, ref, *args)
 
     def record_solve(buf, previous=None):  # type: ignore[no-untyped-def]
         sol = solve(buf, previous)
         seen[-1] = (*seen[-1], sol)
         return sol
 
-    ws.build, ws.solve = record_build, record_solve  # type: ignore[method-assign]
+    ws.build_pd, ws.solve = record_build, record_solve  # type: ignore[method-assign]
     plant, ctrl = sc.plant, sc.controller
     ctrl.reset(plant.measure())
     swing_ticks = 0
@@ -170,7 +176,10 @@ def test_recorded_walk_problems_equal_the_reference() -> None:
     cfg = platform.config
     tau_max = cfg.torque_limit_ratio * platform.effort_legs
     swing = 0
-    for stance, feet, com, mass, I_G, xdd, wd, Jc, g_legs, sol in seen[sc.start :: 2]:
+    for stance, gains, r, feet, com, vel, R, w, mass, I_G, Jc, g_legs, sol in seen[sc.start :: 2]:
+        xdd, wd = desired_accelerations(
+            gains, r.com_W, com, r.com_vel_W, vel, r.R_base_W, R, r.w_base_W, w
+        )
         x = {
             "feet_W": feet, "com_W": com, "mass": float(mass), "I_G_W": I_G, "xdd_com_des": xdd,
             "wd_base_des": wd, "Jc": Jc, "g_legs": g_legs,
@@ -197,3 +206,108 @@ def test_closed_loop_on_either_path_is_the_same() -> None:
             plant.step()
         runs.append(plant.data.qpos.copy())
     np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def _pd_reference(rng: np.random.Generator) -> tuple[Reference, dict]:
+    """A random reference and model state for eqs. (3)–(4)."""
+    Qd, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    ref = Reference(
+        com_W=rng.normal(0.0, 0.3, 3), com_vel_W=rng.normal(0.0, 0.2, 3), R_base_W=Qd * np.sign(
+            np.linalg.det(Qd)), w_base_W=rng.normal(0.0, 0.5, 3), arm_q=np.zeros(6),
+        arm_qd=np.zeros(6), arm_qdd=np.zeros(6),
+    )  # fmt: skip
+    state = {
+        "com_vel_W": rng.normal(0.0, 0.2, 3),
+        "R": Q * np.sign(np.linalg.det(Q)),
+        "w_W": rng.normal(0.0, 0.5, 3),
+    }
+    return ref, state
+
+
+def test_build_with_the_pd_law_equals_the_reference() -> None:
+    """build_pd (eqs. 3–6 in one compiled call) against desired_accelerations + build_grf_qp:
+    the accelerations and every problem matrix to the bit, the solution the reference's."""
+    rng = np.random.default_rng(11)
+    cfg = GrfConfig(mu=0.6, f_min=10.0, f_max=1000.0)
+    effort = np.full((4, 3), 150.0)
+    ws = GrfWorkspace(cfg, LEGS, LEG_V, 0.9 * effort)
+    gains = CentroidalGains(kp_com=(90.0, 110.0, 100.0), kd_com=19.0, kp_base=80.0, kd_base=21.0)
+    for _ in range(60):
+        stance = rng.random(4) < 0.75
+        stance[rng.integers(4)] = True
+        x = _inputs(rng)
+        ref, st = _pd_reference(rng)
+        xdd, wd = desired_accelerations(
+            gains, ref.com_W, x["com_W"], ref.com_vel_W, st["com_vel_W"], ref.R_base_W, st["R"],
+            ref.w_base_W, st["w_W"],
+        )  # fmt: skip
+        buf = ws.build_pd(
+            stance, gains, ref, x["feet_W"], x["com_W"], st["com_vel_W"], st["R"], st["w_W"],
+            x["mass"], x["I_G_W"], x["Jc"], x["g_legs"],
+        )  # fmt: skip
+        np.testing.assert_array_equal(ws.acc, np.concatenate([xdd, wd]))
+        x.update(xdd_com_des=xdd, wd_base_des=wd)
+        problem = _reference(cfg, 0.9 * effort, stance, x)
+        for name in ("A", "b", "H", "g", "C", "lower", "upper"):
+            np.testing.assert_array_equal(getattr(buf, name), getattr(problem, name), err_msg=name)
+        _same_solution(ws.solve(buf), solve_grf(problem))
+
+
+def test_build_with_a_reference_of_other_shapes_takes_numpys_law() -> None:
+    """A reference whose vectors are not (3,) (here a custom planner's 6-vector): the compiled
+    law refuses it and NumPy's desired_accelerations decides (here it raises, as on the
+    reference path)."""
+    rng = np.random.default_rng(5)
+    ws = GrfWorkspace(GrfConfig(), LEGS, LEG_V, None)
+    gains = CentroidalGains()
+    x = _inputs(rng)
+    ref, st = _pd_reference(rng)
+    ref.com_vel_W = np.zeros(6)  # wrong length
+    stance = np.ones(4, dtype=bool)
+    with pytest.raises(ValueError):
+        desired_accelerations(
+            gains, ref.com_W, x["com_W"], ref.com_vel_W, st["com_vel_W"], ref.R_base_W, st["R"],
+            ref.w_base_W, st["w_W"],
+        )  # fmt: skip
+    with pytest.raises(ValueError):
+        ws.build_pd(
+            stance, gains, ref, x["feet_W"], x["com_W"], st["com_vel_W"], st["R"], st["w_W"],
+            x["mass"], x["I_G_W"],
+        )  # fmt: skip
+
+
+def test_compiled_products_match_numpys() -> None:
+    """The products the compiled calls make with np.dot (SciPy's BLAS) against NumPy's matmul
+    (its own BLAS), on the shapes of the tick: to 1e-13 relative (equal here; another pair of
+    BLAS builds may pick other kernels), and the leg torques of eq. (7)."""
+    import numba as nb
+
+    @nb.njit(cache=False)
+    def products(A, SA, b, C, x, Jc, f, Rd, R):  # type: ignore[no-untyped-def]
+        return np.dot(A.T, SA), np.dot(SA.T, b), np.dot(C, x), np.dot(Jc.T, f), np.dot(Rd, R.T)
+
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        k = 3 * int(rng.integers(1, 5))
+        A, SA = rng.normal(size=(6, k)), rng.normal(size=(6, k))
+        b, C, x = rng.normal(size=6), rng.normal(size=(32, k)), rng.normal(size=k)
+        Jc, f = rng.normal(size=(12, 24)), rng.normal(size=12)
+        Rd, R = rng.normal(size=(3, 3)), rng.normal(size=(3, 3))
+        got = products(A, SA, b, C, x, Jc, f, Rd, R)
+        want = (A.T @ SA, SA.T @ b, C @ x, Jc.T @ f, Rd @ R.T)
+        for g_, w_ in zip(got, want, strict=True):
+            np.testing.assert_allclose(g_, w_, rtol=1e-13, atol=1e-13)
+    # eq. (7) with the joint PD: the platform's compiled sum against NumPy's expression
+    legs = np.array([0, 2, 3])
+    fc = rng.normal(0.0, 100.0, (3, 3))
+    Jc = rng.normal(size=(12, 24))
+    g, tau_pd = rng.normal(size=12), rng.normal(size=12)
+    forces, tau = np.zeros((4, 3)), np.empty(12)
+    _grf_leg_torques(fc, legs, Jc, LEG_V, g, tau_pd, forces, tau)
+    want_f = np.zeros((4, 3))
+    want_f[legs] = fc
+    np.testing.assert_array_equal(forces, want_f)
+    np.testing.assert_allclose(
+        tau, (-(Jc.T @ want_f.ravel())[LEG_V] + g) + tau_pd, rtol=1e-13, atol=1e-12
+    )

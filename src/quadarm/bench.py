@@ -19,8 +19,9 @@ reference, payload estimator, model state, platform controller, arm controller, 
 apply, loop statistics, ground truth, stability margin, recorder (the real
 :class:`~quadarm.io.recorder.Recorder` writing to a temporary file, the estimate's columns
 included in the realistic world) and plant step.
-Inside the platform controller the GRF build, the GRF solve and the leg IK are timed by
-wrapping those calls for the run (restored afterwards).
+Inside the platform controller the GRF build (on the in-place path with the centroidal PD of
+eqs. 3–4, computed in the same call), the GRF solve and the leg IK are timed by wrapping those
+calls for the run (restored afterwards).
 
 Physics alone is measured on a second ``MjData`` of the same model from the same states, under
 the same machine load: after each tick the plant's state is saved (``mj_getState``, not timed),
@@ -61,7 +62,7 @@ from quadarm.control.centroidal import desired_accelerations
 from quadarm.control.contacts import flat_ground_contacts
 from quadarm.control.grf import GrfProblem, GrfSolution, build_grf_qp, solve_grf
 from quadarm.control.grf_constraints import ConstraintBlock, LegTorqueLimits
-from quadarm.control.platform import PlatformController
+from quadarm.control.platform import PlatformController, _grf_leg_torques
 from quadarm.control.state import ModelState, model_state
 from quadarm.control.wholebody import WholeBodyController
 from quadarm.errors import ConfigError, check_range
@@ -151,6 +152,7 @@ def _timed_platform_parts(controller: WholeBodyController, acc: np.ndarray) -> I
     ws = getattr(platform, "grf", None)  # the in-place path (the calls above: the hand's)
     if ws is not None:
         ws.build = wrap(0, ws.build)
+        ws.build_pd = wrap(0, ws.build_pd)  # the controller's call: eqs. (3)–(4) included
         ws.solve = wrap(1, ws.solve)
     platform.ik.solve = wrap(2, platform.ik.solve)  # type: ignore[method-assign]
     try:
@@ -159,7 +161,7 @@ def _timed_platform_parts(controller: WholeBodyController, acc: np.ndarray) -> I
         platform_mod.build_grf_qp = build
         platform_mod.solve_grf = solve
         if ws is not None:
-            del ws.build, ws.solve  # the instance attributes; the methods show again
+            del ws.build, ws.build_pd, ws.solve  # the instance attributes; the methods show again
         del platform.ik.solve
 
 
@@ -387,14 +389,16 @@ def grf_step(
 def _grf_step(
     platform: PlatformController, s: ModelState, ref: Reference, g_legs: np.ndarray
 ) -> tuple[Any, GrfSolution, np.ndarray]:
-    stance = ref.stance
-    xdd_d, wd_d = _accelerations(platform, s, ref)
     ws = platform.grf
-    buf = ws.build(stance, s.feet_W, s.com_W, s.mass, s.I_G, xdd_d, wd_d, s.Jc, g_legs)
+    buf = ws.build_pd(
+        ref.stance, platform.config.gains, ref, s.feet_W, s.com_W, s.com_vel_W, s.R, s.w_W,
+        s.mass, s.I_G, s.Jc, g_legs,
+    )  # fmt: skip
     sol = ws.solve(buf)
     forces = np.zeros((platform.n_feet, 3))
-    forces[stance] = sol.forces
-    tau_ff = -(s.Jc.T @ forces.ravel())[platform.leg_v] + g_legs
+    tau_ff = np.empty(platform.n_leg_joints)
+    no_pd = np.zeros(platform.n_leg_joints)  # the joint PD is not part of this step
+    _grf_leg_torques(sol.forces, buf.legs, s.Jc, platform.leg_v, g_legs, no_pd, forces, tau_ff)
     return buf, sol, tau_ff
 
 

@@ -4,9 +4,11 @@
 with the configuration's μ and bounds and, optionally, the legs' torque-limit rows
 (:class:`~quadarm.control.grf_constraints.LegTorqueLimits`). It computes exactly what
 :func:`~quadarm.control.grf.build_grf_qp` and :func:`~quadarm.control.grf.solve_grf` compute
-(the same BLAS products, and element-wise steps that round as NumPy's in one compiled call,
-:mod:`quadarm.control.grf_kernel`: the same bits; tests/test_grf_fast.py checks it on recorded
-and random problems), without their per-tick allocations and checks:
+(the same BLAS products, called from compiled code, and element-wise steps that round as
+NumPy's, :mod:`quadarm.control.grf_kernel`: the same bits; tests/test_grf_fast.py checks it on
+recorded and random problems), without their per-tick allocations and checks. The problem is
+one compiled call (:meth:`GrfWorkspace.build`, or :meth:`GrfWorkspace.build_pd` with the
+centroidal PD of eqs. 3–4 in it, the controller's call), its solution's diagnostics another:
 
 * one set of buffers per stance set (at most ``2^n_feet``), made at its first use: ``A`` with
   its ``[I … I]`` rows, ``b``, ``SA``, ``H`` (with a view on its diagonal), ``g``, ``C`` with
@@ -16,7 +18,7 @@ and random problems), without their per-tick allocations and checks:
   gravity torques into their bounds (no Python loop over legs or joints);
 * the solution's diagnostics (every one :class:`~quadarm.control.grf.GrfSolution` has: the
   per-block margins, of which ``cone_margin_N`` is logged, the wrench error and residual, the
-  duals, the solve time) from ``C f`` into a preallocated row buffer and one compiled pass, and
+  duals, the solve time) from ``C f`` into a preallocated row buffer in one compiled pass, and
   the solution object made without the frozen dataclass's per-field ``__setattr__``.
 
 The reference path stays the definition: a fallback (DAQP failed, non-finite data) builds a
@@ -29,11 +31,13 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import daqp
 import numpy as np
 from numpy.typing import NDArray
 
+from quadarm.control.centroidal import CentroidalGains, desired_accelerations
 from quadarm.control.contacts import flat_ground_contacts
 from quadarm.control.grf import (
     _DAQP_STATUS,
@@ -54,18 +58,20 @@ from quadarm.control.grf_constraints import (
     _uniform_eq6_rows,
 )
 from quadarm.control.grf_kernel import (
-    block_margins,
-    fill_before_products,
-    finish_cost,
-    finite_sum,
+    BUILD_BAD_SHAPES,
+    BUILD_OK,
+    build_problem,
+    solution_diagnostics,
 )
 from quadarm.errors import ConfigError
+from quadarm.interfaces import Reference
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
 
 _MESSAGES = {1: _DAQP_STATUS[1], 2: _DAQP_STATUS[2]}
 _EMPTY = np.zeros(0)
+_EYE3 = np.eye(3)
 
 
 @dataclass(eq=False)
@@ -100,7 +106,25 @@ class _Buffers:
     row_block: IntArray  # (p,) the block of each row
     block_min: FloatArray  # (n_blocks,) each block's margin
     block_names: tuple[str, ...]
+    acc: FloatArray  # the workspace's [ẍ_com^d, ω̇_b^d]
+    grav: FloatArray
+    s: FloatArray  # the wrench weights
     finite: bool = True  # H and g finite (set by build)
+    #: the compiled calls' arguments that are these buffers, in their order (made once)
+    build_args: tuple[Any, ...] = ()
+    diagnostics_args: tuple[Any, ...] = ()
+
+    def __post_init__(self) -> None:
+        self.build_args = (
+            self.acc, self.legs, self.a_dst, self.a_src, self.a_sign, self.A_flat, self.pos,
+            self.grav, self.b, self.s, self.A, self.SA, self.H, self.reg, self.g, self.jac_src,
+            self.jac_dst, self.C_flat, self.bias_idx, self.neg_tau_max, self.tau_max,
+            self.lower, self.upper, self.n0,
+        )  # fmt: skip
+        self.diagnostics_args = (
+            self.C, self.A, self.b, self.lower, self.upper, self.row_block, self.block_min,
+            self.r,
+        )  # fmt: skip
 
 
 class GrfWorkspace:
@@ -129,6 +153,8 @@ class GrfWorkspace:
         self._buffers: dict[bytes, _Buffers] = {}
         self._s = config._s
         self.last: _Buffers | None = None
+        #: this tick's [ẍ_com^d, ω̇_b^d] (eqs. 3–4): built by :meth:`build_pd`, or copied in
+        self.acc = np.zeros(6)
 
     # ------------------------------------------------------------------ buffers
 
@@ -185,7 +211,7 @@ class GrfWorkspace:
             upper=upper, layout=layout, n0=n0, jac_src=jac_src, jac_dst=jac_dst,
             bias_idx=bias_idx, neg_tau_max=neg_tau_max, tau_max=tau_max, r=np.empty(p),
             row_block=row_block, block_min=np.empty(len(layout.names)),
-            block_names=layout.names,
+            block_names=layout.names, acc=self.acc, grav=_GRAVITY_W, s=self._s,
         )  # fmt: skip
 
     # ------------------------------------------------------------------ one tick
@@ -217,24 +243,66 @@ class GrfWorkspace:
         nv = 0 if Jc is None else Jc.shape[1]
         buf = self.buffers(stance, nv)
         self.last = buf
-        jac, bias = _EMPTY, _EMPTY
-        if buf.jac_src.size:
-            if Jc is None or g_legs is None:
-                raise ConfigError("torque-limit rows need the foot Jacobian Jc and g_legs")
-            jac, bias = Jc.reshape(-1), g_legs
-        with np.errstate(invalid="ignore", over="ignore"):
-            fill_before_products(
-                feet_W, buf.legs, com_W, buf.a_dst, buf.a_src, buf.a_sign, buf.A_flat, buf.pos,
-                xdd_com_des, _GRAVITY_W, float(mass), buf.b, self._s, buf.A, buf.SA,
-                jac, buf.jac_src, buf.jac_dst, buf.C_flat, bias, buf.bias_idx, buf.neg_tau_max,
-                buf.tau_max, buf.lower, buf.upper, buf.n0,
-            )  # fmt: skip
-            np.matmul(I_G_W, wd_base_des, out=buf.b[3:])
-            np.matmul(buf.A.T, buf.SA, out=buf.H)
-            np.matmul(buf.SA.T, buf.b, out=buf.g)
-            buf.finite = finish_cost(buf.H, buf.reg, buf.g)
+        jac, bias = self._torque_inputs(buf, Jc, g_legs)
+        self.acc[:3] = xdd_com_des
+        self.acc[3:] = wd_base_des
+        code = build_problem(
+            False, _EMPTY, _EMPTY, _EMPTY, _EYE3, _EYE3, _EMPTY, _EMPTY, _EMPTY, _EMPTY, _EMPTY,
+            _EMPTY, feet_W, com_W, float(mass), I_G_W, jac, bias, *buf.build_args,
+        )  # fmt: skip
+        buf.finite = code == BUILD_OK
         self._mass = float(mass)
         return buf
+
+    def build_pd(
+        self,
+        stance: NDArray[np.bool_],
+        gains: CentroidalGains,
+        ref: Reference,
+        feet_W: FloatArray,
+        com_W: FloatArray,
+        com_vel_W: FloatArray,
+        R: FloatArray,
+        w_W: FloatArray,
+        mass: float,
+        I_G_W: FloatArray,
+        Jc: FloatArray | None = None,
+        g_legs: FloatArray | None = None,
+    ) -> _Buffers:
+        """:meth:`build` with the desired accelerations of eqs. (3)–(4) computed in the same
+        compiled call (:func:`~quadarm.control.centroidal.desired_accelerations`' arithmetic;
+        into :attr:`acc`) from the reference and the model state (CoM, its velocity, trunk
+        rotation, angular velocity)."""
+        nv = 0 if Jc is None else Jc.shape[1]
+        buf = self.buffers(stance, nv)
+        self.last = buf
+        jac, bias = self._torque_inputs(buf, Jc, g_legs)
+        code = build_problem(
+            True, ref.com_W, ref.com_vel_W, com_vel_W, ref.R_base_W, R, ref.w_base_W, w_W,
+            gains._kp_com, gains._kd_com, gains._kp_base, gains._kd_base, feet_W, com_W,
+            float(mass), I_G_W, jac, bias, *buf.build_args,
+        )  # fmt: skip
+        if code == BUILD_BAD_SHAPES:  # a reference of other shapes: NumPy's law, then build
+            xdd, wd = desired_accelerations(
+                gains, ref.com_W, com_W, ref.com_vel_W, com_vel_W, ref.R_base_W, R,
+                ref.w_base_W, w_W,
+            )  # fmt: skip
+            return self.build(stance, feet_W, com_W, mass, I_G_W, xdd, wd, Jc, g_legs)
+        buf.finite = code == BUILD_OK
+        self._mass = float(mass)
+        return buf
+
+    @staticmethod
+    def _torque_inputs(
+        buf: _Buffers, Jc: FloatArray | None, g_legs: FloatArray | None
+    ) -> tuple[FloatArray, FloatArray]:
+        """The flat foot Jacobian and the torque bias the torque-limit rows read (empty
+        without them)."""
+        if not buf.jac_src.size:
+            return _EMPTY, _EMPTY
+        if Jc is None or g_legs is None:
+            raise ConfigError("torque-limit rows need the foot Jacobian Jc and g_legs")
+        return Jc.reshape(-1), g_legs
 
     def solve(self, buf: _Buffers, previous: GrfSolution | None = None) -> GrfSolution:
         """:func:`~quadarm.control.grf.solve_grf` of the problem in ``buf`` (never raises)."""
@@ -246,18 +314,16 @@ class GrfWorkspace:
             try:
                 x_raw, _fval, exitflag, info = daqp.solve(buf.H, buf.g, buf.C, buf.upper, buf.lower)
                 status = int(exitflag)
-                if (status == 1 or status == 2) and finite_sum(x_raw):
-                    x = x_raw
+                if status == 1 or status == 2:
+                    wrench_error = np.empty(6)
+                    residual = solution_diagnostics(x_raw, wrench_error, *buf.diagnostics_args)
+                    if residual != -1.0:  # finite
+                        x = x_raw
             except Exception:  # a 1 kHz loop must never die in the solver
                 status = STATUS_EXCEPTION
         if x is None:
             with np.errstate(all="ignore"):
                 return _fallback(self.problem(buf), previous, status, t0)
-        np.matmul(buf.C, x, out=buf.r)
-        wrench_error = buf.A @ x
-        residual = block_margins(
-            buf.r, buf.lower, buf.upper, buf.row_block, buf.block_min, wrench_error, buf.b
-        )
         sol = object.__new__(GrfSolution)  # the frozen dataclass's fields, set at once
         sol.__dict__.update(
             forces=x.reshape(-1, 3),

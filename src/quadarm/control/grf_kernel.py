@@ -1,14 +1,22 @@
-"""Compiled (Numba) element-wise parts of the in-place GRF QP (:mod:`quadarm.control.grf_fast`).
+"""Compiled (Numba) parts of the in-place GRF QP (:mod:`quadarm.control.grf_fast`).
 
-Only operations whose result does not depend on an order of summation run here: copies,
-negations, one subtraction or multiplication per entry, the symmetrisation ``H + Hᵀ``, the
-diagonal's regulariser, minima and the finite checks. The products that sum (``I_G ω̇``,
-``AᵀSA``, ``(SA)ᵀb``, ``C f``, ``A f``) stay NumPy's BLAS calls, as in
-:func:`~quadarm.control.grf.build_grf_qp`, so the problem and its solution are the reference's
-bits. One sum is made here: the residual ``‖A f − b‖₂`` (a diagnostic nobody logs), its six
-squares added in order where ``solve_grf``'s ``ddot`` may pair them (≤ 1 ulp apart, the
-test's 1e-14). Numba compiles without fast-math (no reassociation, no fused multiply-add), so each
-entry below is the one IEEE operation NumPy does.
+The element-wise work runs as loops: copies, negations, one subtraction or multiplication per
+entry, the symmetrisation ``H + Hᵀ``, the diagonal's regulariser, minima and the finite checks.
+Numba compiles without fast-math (no reassociation, no fused multiply-add), so each entry is
+the one IEEE operation NumPy does. The products that sum (``R_d Rᵀ``, ``I_G ω̇``, ``AᵀSA``,
+``(SA)ᵀb``, ``C f``, ``A f``) are ``np.dot`` calls, which Numba hands to BLAS (SciPy's
+OpenBLAS, through ``scipy.linalg.cython_blas``) with the shapes and transpose flags NumPy's
+``matmul`` gives its own OpenBLAS: on the machine measured (docs/architecture.md) the two
+builds return the same bits
+(tests/test_grf_fast.py checks the products on random shapes to 1e-13 and the whole problem
+against :func:`~quadarm.control.grf.build_grf_qp`); a machine whose two BLAS builds pick
+different kernels would differ in last bits only. One sum is made in a loop: the residual
+``‖A f − b‖₂`` (a diagnostic nobody logs), its six squares added in order where
+``solve_grf``'s ``ddot`` may pair them (≤ 1 ulp apart, the test's 1e-14).
+
+:func:`build_problem` is one tick's QP in one call (eqs. 3–4's PD law, eqs. 5–6's matrices);
+:func:`solution_diagnostics` everything :class:`~quadarm.control.grf.GrfSolution` reports
+about a solution in one call after DAQP's.
 """
 
 from __future__ import annotations
@@ -17,6 +25,8 @@ import math
 
 import numba as nb
 import numpy as np
+
+from quadarm.control.centroidal import _pd_law
 
 
 @nb.njit(cache=True)
@@ -130,3 +140,129 @@ def block_margins(
         Ax[i] = e
         ss += e * e
     return math.sqrt(ss)
+
+
+@nb.njit(cache=True)
+def problem_products(
+    A: np.ndarray,
+    SA: np.ndarray,
+    I_G: np.ndarray,
+    wd: np.ndarray,
+    b: np.ndarray,
+    H: np.ndarray,
+    reg: np.ndarray,
+    g: np.ndarray,
+) -> bool:
+    """``b[3:] = I_G ω̇_d``, ``H = AᵀSA``, ``g = (SA)ᵀb``, then :func:`finish_cost`."""
+    b[3:] = np.dot(I_G, wd)
+    H[:, :] = np.dot(A.T, SA)
+    g[:] = np.dot(SA.T, b)
+    return finish_cost(H, reg, g)
+
+
+#: :func:`build_problem`'s results: the problem is finite / not finite / the PD law's inputs
+#: have other shapes than (3,) and (3, 3) (nothing written: the caller takes the NumPy path).
+BUILD_OK, BUILD_NOT_FINITE, BUILD_BAD_SHAPES = 0, 1, 2
+
+
+@nb.njit(cache=True)
+def build_problem(
+    pd: bool,
+    com_des: np.ndarray,
+    vel_des: np.ndarray,
+    vel: np.ndarray,
+    R_des: np.ndarray,
+    R: np.ndarray,
+    w_des: np.ndarray,
+    w: np.ndarray,
+    kp_com: np.ndarray,
+    kd_com: np.ndarray,
+    kp_base: np.ndarray,
+    kd_base: np.ndarray,
+    feet_W: np.ndarray,
+    com_W: np.ndarray,
+    mass: float,
+    I_G: np.ndarray,
+    Jc_flat: np.ndarray,
+    g_legs: np.ndarray,
+    # the stance set's buffers (grf_fast._Buffers.build_args, in this order):
+    acc: np.ndarray,  # (6,): [ẍ_com^d, ω̇_b^d], out when pd, else in
+    legs: np.ndarray,
+    a_dst: np.ndarray,
+    a_src: np.ndarray,
+    a_sign: np.ndarray,
+    A_flat: np.ndarray,
+    pos: np.ndarray,
+    grav: np.ndarray,
+    b: np.ndarray,
+    s: np.ndarray,
+    A: np.ndarray,
+    SA: np.ndarray,
+    H: np.ndarray,
+    reg: np.ndarray,
+    g: np.ndarray,
+    jac_src: np.ndarray,
+    jac_dst: np.ndarray,
+    C_flat: np.ndarray,
+    bias_idx: np.ndarray,
+    neg_tau_max: np.ndarray,
+    tau_max: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    n0: int,
+) -> int:
+    """One tick's QP: with ``pd`` the desired accelerations of eqs. (3)–(4) first (the CoM's
+    at ``com_W``; :func:`~quadarm.control.centroidal.desired_accelerations`' arithmetic, its
+    ``R_d Rᵀ`` included) into ``acc``, then eq. (5)'s ``A``, ``b`` and the cost, eq. (6)'s
+    torque rows and bounds (:func:`fill_before_products`, :func:`problem_products`). Returns
+    ``BUILD_OK``, ``BUILD_NOT_FINITE`` or ``BUILD_BAD_SHAPES``."""
+    if pd:
+        n = com_des.size + vel_des.size + vel.size + w_des.size + w.size + com_W.size
+        if (
+            n != 18
+            or com_des.shape[0] != 3
+            or vel_des.shape[0] != 3
+            or vel.shape[0] != 3
+            or w_des.shape[0] != 3
+            or w.shape[0] != 3
+            or com_W.shape[0] != 3
+            or R_des.shape != (3, 3)
+            or R.shape != (3, 3)
+        ):
+            return BUILD_BAD_SHAPES
+        _pd_law(
+            com_des, com_W, vel_des, vel, np.dot(R_des, R.T), w_des, w, kp_com, kd_com,
+            kp_base, kd_base, acc[:3], acc[3:],
+        )  # fmt: skip
+    fill_before_products(
+        feet_W, legs, com_W, a_dst, a_src, a_sign, A_flat, pos, acc[:3], grav, mass, b, s, A,
+        SA, Jc_flat, jac_src, jac_dst, C_flat, g_legs, bias_idx, neg_tau_max, tau_max, lower,
+        upper, n0,
+    )  # fmt: skip
+    if problem_products(A, SA, I_G, acc[3:], b, H, reg, g):
+        return BUILD_OK
+    return BUILD_NOT_FINITE
+
+
+@nb.njit(cache=True)
+def solution_diagnostics(
+    x: np.ndarray,
+    Ax: np.ndarray,
+    # the stance set's buffers (grf_fast._Buffers.diagnostics_args, in this order):
+    C: np.ndarray,
+    A: np.ndarray,
+    b: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    block: np.ndarray,
+    out: np.ndarray,
+    r: np.ndarray,
+) -> float:
+    """For DAQP's ``x``: ``r = C x``, each block's margin into ``out``, ``Ax = A x − b``
+    (:func:`block_margins`); returns ``‖A x − b‖₂``, or −1 when ``x`` is not finite (nothing
+    else computed)."""
+    if not finite_sum(x):
+        return -1.0
+    r[:] = np.dot(C, x)
+    Ax[:] = np.dot(A, x)
+    return block_margins(r, lower, upper, block, out, Ax, b)

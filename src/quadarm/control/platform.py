@@ -188,10 +188,6 @@ class PlatformController:
     def compute(self, s: ModelState, ref: Reference, q_legs: np.ndarray, qd_legs: np.ndarray):
         cfg = self.config
         stance = ref.stance
-        xdd_d, wd_d = desired_accelerations(
-            cfg.gains, ref.com_W, s.com_W, ref.com_vel_W, s.com_vel_W, ref.R_base_W, s.R,
-            ref.w_base_W, s.w_W,
-        )  # fmt: skip
         feet_ref = s.feet_W if ref.feet_W is None else ref.feet_W
         hand = ref.hand_contact
         g_full = (
@@ -213,6 +209,10 @@ class PlatformController:
         tau_pd, q_des = self._joint_pd(s, ref, stance, key, feet_ref, q_legs, qd_legs)
         bias = g_legs + tau_pd if cfg.torque_limits_include_pd else g_legs
         if hand or not self.fast_grf or self.slip is not None:
+            xdd_d, wd_d = desired_accelerations(
+                cfg.gains, ref.com_W, s.com_W, ref.com_vel_W, s.com_vel_W, ref.R_base_W, s.R,
+                ref.w_base_W, s.w_W,
+            )  # fmt: skip
             J_legs, blocks = self._leg_blocks(s, bias)
             if hand:
                 g_arm = g_full[self.arm_v]
@@ -223,19 +223,21 @@ class PlatformController:
             feet = flat_ground_contacts(self._names, s.feet_W[self._legs], grf, J_legs)
             problem = build_grf_qp(feet, s.com_W, s.mass, s.I_G, xdd_d, wd_d, grf, blocks=blocks)
             sol = solve_grf(problem, self._previous)  # fallbacks are counted by the loop
-        else:  # the same QP and solution, built in place (grf_fast.py)
-            buf = self.grf.build(stance, s.feet_W, s.com_W, s.mass, s.I_G, xdd_d, wd_d, s.Jc, bias)
+        else:  # the same QP and solution, built in place with eqs. (3)–(4) (grf_fast.py)
+            buf = self.grf.build_pd(
+                stance, cfg.gains, ref, s.feet_W, s.com_W, s.com_vel_W, s.R, s.w_W, s.mass,
+                s.I_G, s.Jc, bias,
+            )  # fmt: skip
             sol = self.grf.solve(buf, self._previous)
         self._previous = sol
+        # the stance legs' forces (ascending: as forces[stance]) and eq. (7) (+ leg weight)
+        # plus the joint PD, −(Jcᵀ f)[legs] + g + τ_pd, in one compiled call; swing legs carry
+        # no force, so their feed-forward is zero by construction (forces = 0)
         forces = np.zeros((self.n_feet, 3))
-        forces[self._legs] = sol.forces  # the stance legs, ascending: as forces[stance]
+        tau = np.empty(self.n_leg_joints)
+        _grf_leg_torques(sol.forces, self._legs, s.Jc, self.leg_v, g_legs, tau_pd, forces, tau)
         if self.slip is not None:  # a loaded stance foot that moves: lower μ (control/slip.py)
             self.slip.update(stance, self.slip.feet_velocities(s.Jc, s.v), forces[:, 2])
-        # eq. (7) (+ leg weight) plus the joint PD: −(Jcᵀ f)[legs] + g + τ_pd, the sum in
-        # one compiled call after NumPy's product; swing legs carry no force, so their
-        # feed-forward is zero by construction (forces = 0)
-        tau = np.empty(self.n_leg_joints)
-        _leg_torques(s.Jc.T @ forces.ravel(), self.leg_v, g_legs, tau_pd, tau)
         return PlatformOutput(tau, forces, sol, q_des.copy())
 
     def _leg_blocks(
@@ -393,6 +395,25 @@ def _leg_torques(
     """``(−JTf[leg_v] + g) + τ_pd`` into ``out``: eq. (7)'s feed-forward and the joint PD."""
     for i in range(out.shape[0]):
         out[i] = (-JTf[leg_v[i]] + g[i]) + tau_pd[i]
+
+
+@nb.njit(cache=True)
+def _grf_leg_torques(
+    f: np.ndarray,  # (c, 3) the stance legs' forces
+    legs: np.ndarray,  # (c,) their legs, ascending
+    Jc: np.ndarray,  # (3 n_feet, nv)
+    leg_v: np.ndarray,
+    g: np.ndarray,
+    tau_pd: np.ndarray,
+    forces: np.ndarray,  # (n_feet, 3) zeros, out
+    out: np.ndarray,
+) -> None:
+    """``forces[legs] = f``, then :func:`_leg_torques` of ``Jcᵀ forces`` (``np.dot``: the
+    BLAS call of NumPy's ``Jc.T @ forces.ravel()``, see :mod:`quadarm.control.grf_kernel`)."""
+    for i in range(legs.shape[0]):
+        for a in range(3):
+            forces[legs[i], a] = f[i, a]
+    _leg_torques(np.dot(Jc.T, forces.reshape(-1)), leg_v, g, tau_pd, out)
 
 
 def swing_leg_inertia(robot: RobotModel) -> np.ndarray:
