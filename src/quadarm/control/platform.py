@@ -24,6 +24,7 @@ from quadarm.control.grf_constraints import ArmTorqueLimits, ConstraintBlock, Le
 from quadarm.control.grf_fast import GrfWorkspace
 from quadarm.control.hand_contact import HandContactConfig, hand_jacobian
 from quadarm.control.leg_ik import LegIK
+from quadarm.control.platform_kernel import swing_feedforward, swing_rates, trunk_frame_targets
 from quadarm.control.slip import SlipConfig, SlipDetector
 from quadarm.control.state import ModelState
 from quadarm.errors import ConfigError, check_range
@@ -157,6 +158,7 @@ class PlatformController:
         self._pd_config: PlatformConfig | None = None
         self._hand = False  # whether the hand was a contact at the last tick
         self._com_B0: np.ndarray | None = None  # CoM offset at the first tick (uncompensated)
+        self._com_B = np.zeros(3)  # this tick's CoM offset in the trunk frame
         #: each leg's joint-space inertia at home (n_legs, 3, 3), reflected rotor inertia
         #: included: the swing feed-forward's constant mass matrix
         self.swing_inertia = swing_leg_inertia(robot)
@@ -315,32 +317,42 @@ class PlatformController:
         (``stance_key``: ``stance.tobytes()``, the key of its gains)."""
         cfg = self.config
 
-        # joint PD references: IK of the desired trunk pose with the feet at their targets
-        com_B = s.R.T @ (s.com_W - s.q[:3])
-        if not cfg.stance_ik_compensation:
-            if self._com_B0 is None:
-                self._com_B0 = com_B
-            com_B = self._com_B0
-        p_base_des = ref.com_W - ref.R_base_W @ com_B
-        feet_B_des = (feet_ref - p_base_des) @ ref.R_base_W  # rows: R_desᵀ (p − p_base)
+        # joint PD references: IK of the desired trunk pose with the feet at their targets;
+        # with swing_in_measured_trunk a swing foot's target is a point in the world, seen
+        # from the trunk as it is, so the trunk's own tracking error does not move the
+        # foothold (one compiled call: control/platform_kernel.py)
         stance3, kp, kd, all_stance = self._pd_gains(stance, stance_key)
-        swing = ~stance
-        if cfg.swing_in_measured_trunk and not all_stance:
-            # a swing foot's target is a point in the world: seen from the trunk as it is, so
-            # the trunk's own tracking error does not move the foothold
-            feet_B_des[swing] = (feet_ref[swing] - s.q[:3]) @ s.R
+        com_B0 = None if cfg.stance_ik_compensation else self._com_B0  # held: not recomputed
+        com_B = self._com_B if com_B0 is None else com_B0
+        feet_B_des = np.empty((self.n_feet, 3))
+        trunk_frame_targets(
+            s.R, s.com_W, s.q[:3], com_B, com_B0 is not None, ref.com_W, ref.R_base_W,
+            feet_ref, stance, cfg.swing_in_measured_trunk and not all_stance, feet_B_des,
+        )  # fmt: skip
+        if not cfg.stance_ik_compensation and self._com_B0 is None:
+            self._com_B0 = com_B.copy()  # the offset of the first tick after a reset
         self._q_des, _ = self.ik.solve(feet_B_des, self._q_des)
         q_des = self._q_des.ravel()
         tau_pd = np.empty(self.n_leg_joints)
         if ref.feet_vel_W is None or all_stance:
             _joint_pd_torques(q_des, q_legs, _ZERO_RATES, qd_legs, kp, kd, stance3, False, tau_pd)
         else:  # swing feet: joint rates of their trajectory (trunk assumed still)
-            qd_des = self.ik.joint_rates(ref.feet_vel_W @ ref.R_base_W).ravel()
+            if self.ik.chain is not None:  # four 3-joint legs: one compiled call
+                qd_des = np.empty(self.n_leg_joints)
+                swing_rates(self.ik._J, ref.feet_vel_W, ref.R_base_W, self.ik.damping, qd_des)
+            else:
+                qd_des = self.ik.joint_rates(ref.feet_vel_W @ ref.R_base_W).ravel()
             _joint_pd_torques(q_des, q_legs, qd_des, qd_legs, kp, kd, stance3, True, tau_pd)
         if cfg.swing_feedforward and ref.feet_acc_W is not None and not all_stance:
-            qdd_des = self.ik.joint_rates(ref.feet_acc_W @ ref.R_base_W)  # J⁻¹ a (no J̇ q̇)
-            qdd_des[stance] = 0.0
-            tau_pd += np.einsum("kij,kj->ki", self.swing_inertia, qdd_des).ravel()
+            if self.ik.chain is not None:  # four 3-joint legs: one compiled call
+                swing_feedforward(
+                    self.ik._J, ref.feet_acc_W, ref.R_base_W, self.ik.damping,
+                    self.swing_inertia, stance, tau_pd,
+                )  # fmt: skip
+            else:
+                qdd_des = self.ik.joint_rates(ref.feet_acc_W @ ref.R_base_W)  # J⁻¹ a (no J̇ q̇)
+                qdd_des[stance] = 0.0
+                tau_pd += np.einsum("kij,kj->ki", self.swing_inertia, qdd_des).ravel()
         return tau_pd, q_des
 
     def _pd_gains(

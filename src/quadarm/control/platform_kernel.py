@@ -1,0 +1,102 @@
+"""Compiled (Numba) parts of the platform controller's joint PD (:mod:`quadarm.control.platform`).
+
+Each computes what the NumPy lines it replaced computed, in their order: the element-wise steps
+are one IEEE operation per entry (Numba without fast-math), the products are ``np.dot`` calls,
+which hand the same BLAS routines the shapes NumPy's ``matmul`` gives them (see
+:mod:`quadarm.control.grf_kernel`), and the swing inertia's three-term sums are added in
+``np.einsum``'s order for ``"kij,kj->ki"`` (the first and third products, then the second:
+its inner loop's two accumulators, measured). tests/test_platform_kernel.py checks each
+against the NumPy expression.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from quadarm.control.leg_ik_kernel import rates
+
+
+@nb.njit(cache=True)
+def trunk_frame_targets(
+    R: np.ndarray,  # (3, 3) the measured trunk rotation
+    com_W: np.ndarray,  # (3,) the model's CoM
+    base_W: np.ndarray,  # (3,) the measured trunk position
+    com_B: np.ndarray,  # (3,) the CoM offset in the trunk frame: out, or in when ``fixed``
+    fixed: bool,
+    ref_com: np.ndarray,  # (3,) the desired CoM
+    R_des: np.ndarray,  # (3, 3) the desired trunk rotation
+    feet_ref: np.ndarray,  # (n, 3) the feet's targets, W
+    stance: np.ndarray,  # (n,) bool
+    measured: bool,  # swing feet seen from the measured trunk
+    out: np.ndarray,  # (n, 3) the feet's targets in the trunk frame
+) -> None:
+    """The joint PD's IK targets: ``com_B = Rᵀ(c − p)``, the desired trunk position
+    ``p_d = c_d − R_d com_B``, each foot's ``R_dᵀ(f − p_d)``, and with ``measured`` the swing
+    feet's ``Rᵀ(f − p)`` instead."""
+    if not fixed:
+        com_B[:] = np.dot(R.T, com_W - base_W)
+    p_des = ref_com - np.dot(R_des, com_B)
+    out[:, :] = np.dot(feet_ref - p_des, R_des)
+    if measured:
+        m = 0
+        for leg in range(stance.shape[0]):
+            if not stance[leg]:
+                m += 1
+        if m > 0:
+            rows = np.empty((m, 3))
+            r = 0
+            for leg in range(stance.shape[0]):
+                if not stance[leg]:
+                    for a in range(3):
+                        rows[r, a] = feet_ref[leg, a] - base_W[a]
+                    r += 1
+            seen = np.dot(rows, R)
+            r = 0
+            for leg in range(stance.shape[0]):
+                if not stance[leg]:
+                    for a in range(3):
+                        out[leg, a] = seen[r, a]
+                    r += 1
+
+
+@nb.njit(cache=True)
+def swing_rates(
+    J: np.ndarray,  # (4, 3, 3) the legs' Jacobians of the last IK step
+    feet_vel: np.ndarray,  # (4, 3) the feet's reference velocities, W
+    R_des: np.ndarray,
+    damping: float,
+    out: np.ndarray,  # (12,)
+) -> None:
+    """The damped IK rates (``J⁻¹ v``) of the feet's velocities in the desired trunk frame,
+    leg-major into ``out`` (the swing legs' joint-rate references; trunk assumed still)."""
+    qd = np.empty((4, 3))
+    rates(J, np.dot(feet_vel, R_des), damping, qd)
+    for leg in range(4):
+        for j in range(3):
+            out[3 * leg + j] = qd[leg, j]
+
+
+@nb.njit(cache=True)
+def swing_feedforward(
+    J: np.ndarray,  # (4, 3, 3) the legs' Jacobians of the last IK step
+    feet_acc: np.ndarray,  # (4, 3) the feet's reference accelerations, W
+    R_des: np.ndarray,
+    damping: float,
+    M: np.ndarray,  # (4, 3, 3) the legs' joint-space inertia
+    stance: np.ndarray,  # (4,) bool
+    tau_pd: np.ndarray,  # (12,) in place
+) -> None:
+    """``τ_pd += M q̈_d`` with ``q̈_d`` the damped IK rates of the feet's accelerations in the
+    desired trunk frame (``J⁻¹ a``, no ``J̇ q̇``), zero on stance legs."""
+    a = np.dot(feet_acc, R_des)
+    qdd = np.empty((4, 3))
+    rates(J, a, damping, qdd)
+    for leg in range(4):
+        if stance[leg]:
+            for j in range(3):
+                qdd[leg, j] = 0.0
+    for k in range(4):
+        for i in range(3):
+            s = M[k, i, 0] * qdd[k, 0] + M[k, i, 2] * qdd[k, 2]
+            tau_pd[3 * k + i] = tau_pd[3 * k + i] + (s + M[k, i, 1] * qdd[k, 1])
