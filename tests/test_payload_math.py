@@ -250,3 +250,38 @@ def test_compiled_wrench_matches_numpy(base_model: pin.Model, pose: str) -> None
         assert a.sigma_min == pytest.approx(b.sigma_min, rel=1e-9, abs=1e-12)
         assert a.near_singular == b.near_singular
         assert a.mass_kg == pytest.approx(b.mass_kg, rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.parametrize("pose", [*POSES_REGULAR, *POSES_SINGULAR])
+def test_world_jacobian_path_matches_update(base_model: pin.Model, pose: str) -> None:
+    """update_world (the running robot's call: world-aligned Jacobian rows, the frame change,
+    eq. 20 and the wrench's rotation in one compiled call) against update on the arm-base
+    Jacobian computed with NumPy: the same Jacobian, wrench, σ_min, flag and filtered mass,
+    tilted trunk, regular and singular poses."""
+    q = {**POSES_REGULAR, **POSES_SINGULAR}[pose]
+    c, s_ = math.cos(0.3), math.sin(0.3)
+    R = ROTATIONS["upside_down"] @ np.array([[c, 0.0, s_], [0.0, 1.0, 0.0], [-s_, 0.0, c]])
+    arm = StaticArm(base_model, 5.0, R)
+    J_B, tau_id, tau_meas = arm.signals(q)
+    J_W = np.ascontiguousarray(np.vstack([R @ J_B[:3], R @ J_B[3:]]))
+    fast, ref = PayloadEstimator(), PayloadEstimator()
+    rng = np.random.default_rng(4)
+    J_out = np.empty((6, 6))
+    for _ in range(20):
+        tm = tau_meas + 0.5 * rng.standard_normal(6)
+        a = fast.update_world(J_W[:3], J_W[3:], R, tau_id, tm, J_out)
+        J_np = np.vstack([R.T @ J_W[:3], R.T @ J_W[3:]])
+        b = ref.update(J_np, tau_id, tm, R)
+        np.testing.assert_allclose(J_out, J_np, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(a.wrench_W, b.wrench_W, rtol=1e-12, atol=1e-12)
+        assert a.sigma_min == pytest.approx(b.sigma_min, rel=1e-12, abs=1e-14)
+        assert a.near_singular == b.near_singular
+        assert a.mass_kg == pytest.approx(b.mass_kg, rel=1e-12, abs=1e-13)
+        assert a.raw_mass_kg == pytest.approx(b.raw_mass_kg, rel=1e-12, abs=1e-13)
+    # another mode takes update's own path, with the same Jacobian handed back
+    force = PayloadEstimator(PayloadConfig(mode="force"))
+    est = force.update_world(J_W[:3], J_W[3:], R, tau_id, tau_meas, J_out)
+    np.testing.assert_allclose(J_out, np.vstack([R.T @ J_W[:3], R.T @ J_W[3:]]), rtol=1e-13)
+    assert est.mass_kg == pytest.approx(
+        PayloadEstimator(PayloadConfig(mode="force")).update(J_out, tau_id, tau_meas, R).mass_kg
+    )

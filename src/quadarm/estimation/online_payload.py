@@ -69,9 +69,10 @@ class OnlinePayloadEstimator:
         pin.computeJointJacobians(r.model, r.data, q)
         pin.updateFramePlacements(r.model, r.data)
         J_W = pin.getFrameJacobian(r.model, r.data, r.ee_frame_id, LWA)[:, self.arm_v]
-        self._J_B[:3] = R.T @ J_W[:3]
-        self._J_B[3:] = R.T @ J_W[3:]
-        self.last = self.estimator.update(self._J_B, tau_id, meas.tau[self.arm], R)
+        # the arm-base-frame Jacobian (into _J_B), eq. (20) and its filter
+        self.last = self.estimator.update_world(
+            J_W[:3], J_W[3:], R, tau_id, meas.tau[self.arm], self._J_B
+        )
         mass = float(self.last.mass_kg)
         if self.tare is not None and not self._tared:
             if meas.t >= self.tare[1] and self._tare_n > 0:

@@ -128,6 +128,23 @@ def _wrench6(J, dtau, sigma_threshold, damping_max, out):
     return sigma_min
 
 
+@nb.njit(cache=True)
+def _arm_wrench6(
+    J_lin_W, J_ang_W, R, tau_id, tau_meas, sigma_threshold, damping_max, J_B, w_B, w_W
+):
+    """:meth:`PayloadEstimator.update_world`'s arithmetic in one call: the 6×6 end-effector
+    Jacobian's rows turned into the arm-base frame (``J_B = [Rᵀ J_lin; Rᵀ J_ang]``), ``Δτ``,
+    :func:`_wrench6` into ``w_B`` and ``_W X_B*`` into ``w_W``; returns ``σ_min``. The
+    products are ``np.dot`` on the BLAS routines NumPy's ``matmul`` calls
+    (:mod:`quadarm.control.grf_kernel`)."""
+    J_B[:3] = np.dot(R.T, J_lin_W)
+    J_B[3:] = np.dot(R.T, J_ang_W)
+    sigma_min = _wrench6(J_B, tau_id - tau_meas, sigma_threshold, damping_max, w_B)
+    w_W[:3] = np.dot(R, w_B[:3])
+    w_W[3:] = np.dot(R, w_B[3:])
+    return sigma_min
+
+
 @dataclass(frozen=True)
 class PayloadEstimate:
     """One tick's payload estimate.
@@ -235,13 +252,45 @@ class PayloadEstimator:
             # least squares f = argmin ‖Jvᵀ f − Δτ‖² + λ²‖f‖² (moment of a point mass is 0)
             self._wrench_B[:3] = np.linalg.solve(Jv @ Jv.T + lam2 * self._eye3, Jv @ dtau)
             self._wrench_B[3:] = 0.0
-        near_singular = sigma_min < c.sigma_threshold
-
         # _W X_B*: a pure rotation of force and moment
         self._wrench_W[:3] = R @ self._wrench_B[:3]
         self._wrench_W[3:] = R @ self._wrench_B[3:]
-        raw = -float(self._wrench_W[2]) / g  # eq. (20), sign: see module docstring
+        return self._estimate(sigma_min, g)
 
+    def update_world(
+        self,
+        J_lin_W: np.ndarray,
+        J_ang_W: np.ndarray,
+        R_base_to_world: np.ndarray,
+        tau_id: np.ndarray,
+        tau_measured: np.ndarray,
+        J_B_out: np.ndarray,
+    ) -> PayloadEstimate:
+        """:meth:`update` for a 6-joint arm in ``"wrench"`` mode, compiled, from the
+        end-effector Jacobian's world-aligned linear and angular rows (each (3, 6), C order)
+        [m/rad; rad/rad]; ``J_B_out`` (6, 6) receives the arm-base-frame Jacobian. The same
+        values as ``update(J_B, …)`` (tests/test_payload_math.py); other arms and modes, or
+        ``compiled=False``, take :meth:`update`."""
+        c = self.config
+        if c.mode != "wrench" or not self.compiled or J_lin_W.shape != (3, 6):
+            R = np.asarray(R_base_to_world, dtype=float)
+            J_B_out[:3] = R.T @ J_lin_W
+            J_B_out[3:] = R.T @ J_ang_W
+            return self.update(J_B_out, tau_id, tau_measured, R)
+        sigma_min = float(
+            _arm_wrench6(
+                J_lin_W, J_ang_W, R_base_to_world, tau_id, tau_measured, c.sigma_threshold,
+                c.damping_max, J_B_out, self._wrench_B, self._wrench_W,
+            )
+        )  # fmt: skip
+        return self._estimate(sigma_min, c.gravity)
+
+    def _estimate(self, sigma_min: float, g: float) -> PayloadEstimate:
+        """Eq. (20)'s mass from the world wrench, through the 1 Hz filter (held near a
+        singularity when configured so)."""
+        c = self.config
+        near_singular = sigma_min < c.sigma_threshold
+        raw = -float(self._wrench_W[2]) / g  # eq. (20), sign: see module docstring
         if near_singular and c.hold_when_singular:
             mass = float(self._filter.output[0])
         else:
