@@ -311,3 +311,33 @@ def test_compiled_products_match_numpys() -> None:
     np.testing.assert_allclose(
         tau, (-(Jc.T @ want_f.ravel())[LEG_V] + g) + tau_pd, rtol=1e-13, atol=1e-12
     )
+
+
+def test_buffers_are_views_into_the_packed_arrays() -> None:
+    """Every buffer the compiled calls write is a view into the stance set's two packed
+    arrays, at the segment the layout names (what the kernel writes, DAQP and the reference's
+    copies read)."""
+    from quadarm.control import grf_kernel as K
+
+    ws = GrfWorkspace(GrfConfig(), LEGS, LEG_V, np.full((4, 3), 100.0))
+    for stance in (np.ones(4, dtype=bool), np.array([True, False, True, True])):
+        buf = ws.buffers(stance, NV)
+        floats = {
+            K.F_ACC: buf.acc, K.F_B: buf.b, K.F_A: buf.A, K.F_SA: buf.SA, K.F_H: buf.H,
+            K.F_REG: buf.reg, K.F_G: buf.g, K.F_POS: buf.pos, K.F_C: buf.C, K.F_LO: buf.lower,
+            K.F_UP: buf.upper, K.F_R: buf.r, K.F_BMIN: buf.block_min, K.F_ASIGN: buf.a_sign,
+            K.F_NTM: buf.neg_tau_max, K.F_TM: buf.tau_max,
+        }  # fmt: skip
+        for seg, arr in floats.items():
+            lo, hi = buf.lay[K.L_FO + seg], buf.lay[K.L_FO + seg + 1]
+            assert arr.size == hi - lo and np.shares_memory(arr, buf.fa[lo:hi]), seg
+            assert arr.flags.c_contiguous
+        ints = {
+            K.I_LEGS: buf.legs, K.I_ADST: buf.a_dst, K.I_ASRC: buf.a_src, K.I_JSRC: buf.jac_src,
+            K.I_JDST: buf.jac_dst, K.I_BIAS: buf.bias_idx, K.I_BLOCK: buf.row_block,
+        }  # fmt: skip
+        for seg, arr in ints.items():
+            lo, hi = buf.lay[K.L_IO + seg], buf.lay[K.L_IO + seg + 1]
+            assert arr.size == hi - lo and (arr.size == 0 or np.shares_memory(arr, buf.ia)), seg
+        np.testing.assert_array_equal(buf.legs, np.flatnonzero(stance))
+        assert tuple(buf.lay[:4]) == (stance.sum(), 3 * stance.sum(), buf.C.shape[0], buf.n0)

@@ -386,6 +386,9 @@ def grf_step(
     return platform.grf.problem(), sol, tau_ff
 
 
+_NO_PD: dict[int, np.ndarray] = {}  # zero joint-PD torques per number of leg joints
+
+
 def _grf_step(
     platform: PlatformController, s: ModelState, ref: Reference, g_legs: np.ndarray
 ) -> tuple[Any, GrfSolution, np.ndarray]:
@@ -397,7 +400,9 @@ def _grf_step(
     sol = ws.solve(buf)
     forces = np.zeros((platform.n_feet, 3))
     tau_ff = np.empty(platform.n_leg_joints)
-    no_pd = np.zeros(platform.n_leg_joints)  # the joint PD is not part of this step
+    no_pd = _NO_PD.get(platform.n_leg_joints)  # the joint PD is not part of this step
+    if no_pd is None:
+        no_pd = _NO_PD[platform.n_leg_joints] = np.zeros(platform.n_leg_joints)
     _grf_leg_torques(sol.forces, buf.legs, s.Jc, platform.leg_v, g_legs, no_pd, forces, tau_ff)
     return buf, sol, tau_ff
 

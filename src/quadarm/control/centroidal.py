@@ -62,6 +62,8 @@ class CentroidalGains:
     _kd_com: FloatArray = field(init=False, repr=False, compare=False)
     _kp_base: FloatArray = field(init=False, repr=False, compare=False)
     _kd_base: FloatArray = field(init=False, repr=False, compare=False)
+    #: the four diagonals as rows (kp_com, kd_com, kp_base, kd_base): one compiled argument
+    _rows: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name, unit in (
@@ -75,6 +77,9 @@ class CentroidalGains:
             arr = np.array(diag)
             arr.flags.writeable = False
             object.__setattr__(self, "_" + name, arr)
+        rows = np.array([self._kp_com, self._kd_com, self._kp_base, self._kd_base])
+        rows.flags.writeable = False
+        object.__setattr__(self, "_rows", rows)
 
     @classmethod
     def from_frequency(

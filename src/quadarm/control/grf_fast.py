@@ -10,7 +10,8 @@ recorded and random problems), without their per-tick allocations and checks. Th
 one compiled call (:meth:`GrfWorkspace.build`, or :meth:`GrfWorkspace.build_pd` with the
 centroidal PD of eqs. 3–4 in it, the controller's call), its solution's diagnostics another:
 
-* one set of buffers per stance set (at most ``2^n_feet``), made at its first use: ``A`` with
+* one set of buffers per stance set (at most ``2^n_feet``), made at its first use, as views
+  into one float and one index array that the compiled calls take whole: ``A`` with
   its ``[I … I]`` rows, ``b``, ``SA``, ``H`` (with a view on its diagonal), ``g``, ``C`` with
   eq. (6)'s rows already in place, ``lower``/``upper`` with eq. (6)'s bounds, and the index
   maps that scatter the lever arms ``[p_i×]`` into ``A``, the stance legs' Jacobian entries
@@ -30,13 +31,14 @@ gives the current problem the same way (tests, benchmarks).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import daqp
 import numpy as np
 from numpy.typing import NDArray
 
+from quadarm.control import grf_kernel as K
 from quadarm.control.centroidal import CentroidalGains, desired_accelerations
 from quadarm.control.contacts import flat_ground_contacts
 from quadarm.control.grf import (
@@ -72,6 +74,7 @@ IntArray = NDArray[np.intp]
 _MESSAGES = {1: _DAQP_STATUS[1], 2: _DAQP_STATUS[2]}
 _EMPTY = np.zeros(0)
 _EYE3 = np.eye(3)
+_NO_GAINS = np.zeros((4, 3))  # build()'s: the PD law is not run
 
 
 @dataclass(eq=False)
@@ -106,25 +109,53 @@ class _Buffers:
     row_block: IntArray  # (p,) the block of each row
     block_min: FloatArray  # (n_blocks,) each block's margin
     block_names: tuple[str, ...]
-    acc: FloatArray  # the workspace's [ẍ_com^d, ω̇_b^d]
+    acc: FloatArray  # this stance set's [ẍ_com^d, ω̇_b^d] (eqs. 3–4)
     grav: FloatArray
     s: FloatArray  # the wrench weights
+    #: every array above is a view into one of these two (grf_kernel's segments), which the
+    #: compiled calls take with ``lay`` (three arguments instead of thirty)
+    fa: FloatArray
+    ia: IntArray
+    lay: IntArray
+    #: ``block_min.tolist()`` → the solution's margins by block name
+    margins_of: Callable[[list[float]], dict[str, float]]
     finite: bool = True  # H and g finite (set by build)
-    #: the compiled calls' arguments that are these buffers, in their order (made once)
-    build_args: tuple[Any, ...] = ()
-    diagnostics_args: tuple[Any, ...] = ()
 
-    def __post_init__(self) -> None:
-        self.build_args = (
-            self.acc, self.legs, self.a_dst, self.a_src, self.a_sign, self.A_flat, self.pos,
-            self.grav, self.b, self.s, self.A, self.SA, self.H, self.reg, self.g, self.jac_src,
-            self.jac_dst, self.C_flat, self.bias_idx, self.neg_tau_max, self.tau_max,
-            self.lower, self.upper, self.n0,
-        )  # fmt: skip
-        self.diagnostics_args = (
-            self.C, self.A, self.b, self.lower, self.upper, self.row_block, self.block_min,
-            self.r,
-        )  # fmt: skip
+
+def _margins_maker(names: tuple[str, ...]) -> Callable[[list[float]], dict[str, float]]:
+    """The margins dictionary of a stance set's blocks from their values, as a dict display
+    for two or three blocks (the fast path's: ≈ 0.3 µs where ``dict(zip(…, strict=True))``
+    takes 0.85, measured)."""
+    if len(names) == 2:
+        n0, n1 = names
+        return lambda v: {n0: v[0], n1: v[1]}
+    if len(names) == 3:
+        n0, n1, n2 = names
+        return lambda v: {n0: v[0], n1: v[1], n2: v[2]}
+    return lambda v: dict(zip(names, v, strict=True))
+
+
+def _pack(
+    floats: list[FloatArray], ints: list[IntArray], head: tuple[int, ...]
+) -> tuple[FloatArray, IntArray, IntArray, list[FloatArray], list[IntArray]]:
+    """The arrays (in grf_kernel's segment order) copied into one float and one index array;
+    the layout ``lay`` (``head`` = c, k, p, n0, then the segments' starts) and each array's
+    view there, in its own shape."""
+    fo = np.cumsum([0] + [a.size for a in floats])
+    io = np.cumsum([0] + [a.size for a in ints])
+    fa = np.zeros(int(fo[-1]))
+    ia = np.zeros(int(io[-1]), dtype=np.intp)
+    fviews: list[FloatArray] = []
+    for a, lo, hi in zip(floats, fo[:-1], fo[1:], strict=True):
+        fa[lo:hi] = a.ravel()
+        fviews.append(fa[lo:hi].reshape(a.shape))
+    iviews: list[IntArray] = []
+    for b, lo, hi in zip(ints, io[:-1], io[1:], strict=True):
+        ia[lo:hi] = b.ravel()
+        iviews.append(ia[lo:hi].reshape(b.shape))
+    lay = np.array([*head, *fo, *io], dtype=np.intp)
+    assert lay.size == K.L_IO + K.N_I + 1
+    return fa, ia, lay, fviews, iviews
 
 
 class GrfWorkspace:
@@ -150,21 +181,28 @@ class GrfWorkspace:
         self.n_feet = len(self.leg_names)
         self.leg_v = np.asarray(leg_v, dtype=np.intp).reshape(self.n_feet, 3)
         self.tau_max = None if tau_max is None else np.array(tau_max, dtype=np.float64)
-        self._buffers: dict[bytes, _Buffers] = {}
+        #: per Jacobian width, per stance set (its bytes): the buffers
+        self._buffers: dict[int, dict[bytes, _Buffers]] = {}
         self._s = config._s
         self.last: _Buffers | None = None
-        #: this tick's [ẍ_com^d, ω̇_b^d] (eqs. 3–4): built by :meth:`build_pd`, or copied in
-        self.acc = np.zeros(6)
+
+    @property
+    def acc(self) -> FloatArray:
+        """The last build's ``[ẍ_com^d, ω̇_b^d]`` (eqs. 3–4; :meth:`build_pd` computes them,
+        :meth:`build` copies them in)."""
+        return np.zeros(6) if self.last is None else self.last.acc
 
     # ------------------------------------------------------------------ buffers
 
     def buffers(self, stance: NDArray[np.bool_], nv: int) -> _Buffers:
         """The buffers of ``stance`` (made at its first use) for a Jacobian of ``nv`` columns."""
-        key = stance.tobytes() + nv.to_bytes(4, "little")
-        buf = self._buffers.get(key)
+        sets = self._buffers.get(nv)
+        if sets is None:
+            sets = self._buffers[nv] = {}
+        key = stance.tobytes()
+        buf = sets.get(key)
         if buf is None:
-            buf = self._make(np.flatnonzero(stance), nv)
-            self._buffers[key] = buf
+            buf = sets[key] = self._make(np.flatnonzero(stance), nv)
         return buf
 
     def _make(self, legs: IntArray, nv: int) -> _Buffers:
@@ -203,15 +241,23 @@ class GrfWorkspace:
         row_block = np.empty(p, dtype=np.intp)
         for q, rows in enumerate(layout.rows):  # once per stance set
             row_block[rows] = q
-        H = np.empty((k, k))
+        floats = [np.zeros(6), _GRAVITY_W, self._s, np.zeros(6), A, np.zeros((6, k)),
+                  np.zeros((k, k)), cfg._reg_diag(c), np.zeros(k), np.zeros((c, 3)), C, lower,
+                  upper, np.zeros(p), np.zeros(len(layout.names)), a_sign, neg_tau_max,
+                  tau_max]  # fmt: skip
+        ints = [legs, a_dst, a_src, jac_src, jac_dst, bias_idx, row_block]
+        assert len(floats) == K.N_F and len(ints) == K.N_I
+        fa, ia, lay, fv, iv = _pack(floats, ints, (c, k, p, n0))
         return _Buffers(
-            legs=legs, names=names, A=A, A_flat=A.reshape(-1), a_dst=a_dst, a_src=a_src,
-            a_sign=a_sign, pos=np.empty((c, 3)), b=np.empty(6), SA=np.empty((6, k)), H=H,
-            reg=cfg._reg_diag(c), g=np.empty(k), C=C, C_flat=C.reshape(-1), lower=lower,
-            upper=upper, layout=layout, n0=n0, jac_src=jac_src, jac_dst=jac_dst,
-            bias_idx=bias_idx, neg_tau_max=neg_tau_max, tau_max=tau_max, r=np.empty(p),
-            row_block=row_block, block_min=np.empty(len(layout.names)),
-            block_names=layout.names, acc=self.acc, grav=_GRAVITY_W, s=self._s,
+            legs=iv[K.I_LEGS], names=names, A=fv[K.F_A], A_flat=fv[K.F_A].reshape(-1),
+            a_dst=iv[K.I_ADST], a_src=iv[K.I_ASRC], a_sign=fv[K.F_ASIGN], pos=fv[K.F_POS],
+            b=fv[K.F_B], SA=fv[K.F_SA], H=fv[K.F_H], reg=fv[K.F_REG], g=fv[K.F_G], C=fv[K.F_C],
+            C_flat=fv[K.F_C].reshape(-1), lower=fv[K.F_LO], upper=fv[K.F_UP], layout=layout,
+            n0=n0, jac_src=iv[K.I_JSRC], jac_dst=iv[K.I_JDST], bias_idx=iv[K.I_BIAS],
+            neg_tau_max=fv[K.F_NTM], tau_max=fv[K.F_TM], r=fv[K.F_R], row_block=iv[K.I_BLOCK],
+            block_min=fv[K.F_BMIN], block_names=layout.names, acc=fv[K.F_ACC],
+            grav=fv[K.F_GRAV], s=fv[K.F_S], fa=fa, ia=ia, lay=lay,
+            margins_of=_margins_maker(layout.names),
         )  # fmt: skip
 
     # ------------------------------------------------------------------ one tick
@@ -244,11 +290,11 @@ class GrfWorkspace:
         buf = self.buffers(stance, nv)
         self.last = buf
         jac, bias = self._torque_inputs(buf, Jc, g_legs)
-        self.acc[:3] = xdd_com_des
-        self.acc[3:] = wd_base_des
+        buf.acc[:3] = xdd_com_des
+        buf.acc[3:] = wd_base_des
         code = build_problem(
-            False, _EMPTY, _EMPTY, _EMPTY, _EYE3, _EYE3, _EMPTY, _EMPTY, _EMPTY, _EMPTY, _EMPTY,
-            _EMPTY, feet_W, com_W, float(mass), I_G_W, jac, bias, *buf.build_args,
+            False, _EMPTY, _EMPTY, _EMPTY, _EYE3, _EYE3, _EMPTY, _EMPTY, _NO_GAINS, feet_W,
+            com_W, float(mass), I_G_W, jac, bias, buf.fa, buf.ia, buf.lay,
         )  # fmt: skip
         buf.finite = code == BUILD_OK
         self._mass = float(mass)
@@ -279,8 +325,7 @@ class GrfWorkspace:
         jac, bias = self._torque_inputs(buf, Jc, g_legs)
         code = build_problem(
             True, ref.com_W, ref.com_vel_W, com_vel_W, ref.R_base_W, R, ref.w_base_W, w_W,
-            gains._kp_com, gains._kd_com, gains._kp_base, gains._kd_base, feet_W, com_W,
-            float(mass), I_G_W, jac, bias, *buf.build_args,
+            gains._rows, feet_W, com_W, float(mass), I_G_W, jac, bias, buf.fa, buf.ia, buf.lay,
         )  # fmt: skip
         if code == BUILD_BAD_SHAPES:  # a reference of other shapes: NumPy's law, then build
             xdd, wd = desired_accelerations(
@@ -316,7 +361,7 @@ class GrfWorkspace:
                 status = int(exitflag)
                 if status == 1 or status == 2:
                     wrench_error = np.empty(6)
-                    residual = solution_diagnostics(x_raw, wrench_error, *buf.diagnostics_args)
+                    residual = solution_diagnostics(x_raw, wrench_error, buf.fa, buf.ia, buf.lay)
                     if residual != -1.0:  # finite
                         x = x_raw
             except Exception:  # a 1 kHz loop must never die in the solver
@@ -330,7 +375,7 @@ class GrfWorkspace:
             status=status,
             ok=True,
             solve_time_s=time.perf_counter() - t0,
-            margins=dict(zip(buf.block_names, buf.block_min.tolist(), strict=True)),
+            margins=buf.margins_of(buf.block_min.tolist()),
             fallback_used=False,
             residual=residual,
             wrench_error=wrench_error,

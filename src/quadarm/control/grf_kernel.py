@@ -164,6 +164,27 @@ def problem_products(
 #: have other shapes than (3,) and (3, 3) (nothing written: the caller takes the NumPy path).
 BUILD_OK, BUILD_NOT_FINITE, BUILD_BAD_SHAPES = 0, 1, 2
 
+# A stance set's buffers live in two arrays, one of floats and one of indices
+# (grf_fast._Buffers.pack); ``lay`` holds c, k, p, n0, then each float segment's start (and
+# the end), then each index segment's start (and the end). The segments, in order:
+F_ACC, F_GRAV, F_S, F_B, F_A, F_SA, F_H, F_REG, F_G, F_POS, F_C, F_LO, F_UP, F_R, F_BMIN = range(15)
+F_ASIGN, F_NTM, F_TM = 15, 16, 17
+N_F = 18
+I_LEGS, I_ADST, I_ASRC, I_JSRC, I_JDST, I_BIAS, I_BLOCK = range(7)
+N_I = 7
+L_FO = 4  # lay[L_FO + i]: float segment i's start
+L_IO = L_FO + N_F + 1  # lay[L_IO + i]: index segment i's start
+
+
+@nb.njit(cache=True)
+def _fseg(fa: np.ndarray, lay: np.ndarray, i: int) -> np.ndarray:
+    return fa[lay[L_FO + i] : lay[L_FO + i + 1]]
+
+
+@nb.njit(cache=True)
+def _iseg(ia: np.ndarray, lay: np.ndarray, i: int) -> np.ndarray:
+    return ia[lay[L_IO + i] : lay[L_IO + i + 1]]
+
 
 @nb.njit(cache=True)
 def build_problem(
@@ -175,47 +196,25 @@ def build_problem(
     R: np.ndarray,
     w_des: np.ndarray,
     w: np.ndarray,
-    kp_com: np.ndarray,
-    kd_com: np.ndarray,
-    kp_base: np.ndarray,
-    kd_base: np.ndarray,
+    gains: np.ndarray,  # (4, 3): kp_com, kd_com, kp_base, kd_base (CentroidalGains._rows)
     feet_W: np.ndarray,
     com_W: np.ndarray,
     mass: float,
     I_G: np.ndarray,
     Jc_flat: np.ndarray,
     g_legs: np.ndarray,
-    # the stance set's buffers (grf_fast._Buffers.build_args, in this order):
-    acc: np.ndarray,  # (6,): [ẍ_com^d, ω̇_b^d], out when pd, else in
-    legs: np.ndarray,
-    a_dst: np.ndarray,
-    a_src: np.ndarray,
-    a_sign: np.ndarray,
-    A_flat: np.ndarray,
-    pos: np.ndarray,
-    grav: np.ndarray,
-    b: np.ndarray,
-    s: np.ndarray,
-    A: np.ndarray,
-    SA: np.ndarray,
-    H: np.ndarray,
-    reg: np.ndarray,
-    g: np.ndarray,
-    jac_src: np.ndarray,
-    jac_dst: np.ndarray,
-    C_flat: np.ndarray,
-    bias_idx: np.ndarray,
-    neg_tau_max: np.ndarray,
-    tau_max: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    n0: int,
+    fa: np.ndarray,  # the stance set's buffers (see the segments above)
+    ia: np.ndarray,
+    lay: np.ndarray,
 ) -> int:
     """One tick's QP: with ``pd`` the desired accelerations of eqs. (3)–(4) first (the CoM's
     at ``com_W``; :func:`~quadarm.control.centroidal.desired_accelerations`' arithmetic, its
-    ``R_d Rᵀ`` included) into ``acc``, then eq. (5)'s ``A``, ``b`` and the cost, eq. (6)'s
-    torque rows and bounds (:func:`fill_before_products`, :func:`problem_products`). Returns
-    ``BUILD_OK``, ``BUILD_NOT_FINITE`` or ``BUILD_BAD_SHAPES``."""
+    ``R_d Rᵀ`` included) into the ``acc`` segment (else they are read from it), then eq. (5)'s
+    ``A``, ``b`` and the cost, eq. (6)'s torque rows and bounds (:func:`fill_before_products`,
+    :func:`problem_products`). Returns ``BUILD_OK``, ``BUILD_NOT_FINITE`` or
+    ``BUILD_BAD_SHAPES``."""
+    c, k, n0 = lay[0], lay[1], lay[3]
+    acc = _fseg(fa, lay, F_ACC)
     if pd:
         n = com_des.size + vel_des.size + vel.size + w_des.size + w.size + com_W.size
         if (
@@ -231,38 +230,41 @@ def build_problem(
         ):
             return BUILD_BAD_SHAPES
         _pd_law(
-            com_des, com_W, vel_des, vel, np.dot(R_des, R.T), w_des, w, kp_com, kd_com,
-            kp_base, kd_base, acc[:3], acc[3:],
+            com_des, com_W, vel_des, vel, np.dot(R_des, R.T), w_des, w, gains[0], gains[1],
+            gains[2], gains[3], acc[:3], acc[3:],
         )  # fmt: skip
+    A_flat = _fseg(fa, lay, F_A)
+    A = A_flat.reshape((6, k))
+    SA = _fseg(fa, lay, F_SA).reshape((6, k))
+    b = _fseg(fa, lay, F_B)
     fill_before_products(
-        feet_W, legs, com_W, a_dst, a_src, a_sign, A_flat, pos, acc[:3], grav, mass, b, s, A,
-        SA, Jc_flat, jac_src, jac_dst, C_flat, g_legs, bias_idx, neg_tau_max, tau_max, lower,
-        upper, n0,
+        feet_W, _iseg(ia, lay, I_LEGS), com_W, _iseg(ia, lay, I_ADST), _iseg(ia, lay, I_ASRC),
+        _fseg(fa, lay, F_ASIGN), A_flat, _fseg(fa, lay, F_POS).reshape((c, 3)), acc[:3],
+        _fseg(fa, lay, F_GRAV), mass, b, _fseg(fa, lay, F_S), A, SA, Jc_flat,
+        _iseg(ia, lay, I_JSRC), _iseg(ia, lay, I_JDST), _fseg(fa, lay, F_C), g_legs,
+        _iseg(ia, lay, I_BIAS), _fseg(fa, lay, F_NTM), _fseg(fa, lay, F_TM),
+        _fseg(fa, lay, F_LO), _fseg(fa, lay, F_UP), n0,
     )  # fmt: skip
-    if problem_products(A, SA, I_G, acc[3:], b, H, reg, g):
+    H = _fseg(fa, lay, F_H).reshape((k, k))
+    if problem_products(A, SA, I_G, acc[3:], b, H, _fseg(fa, lay, F_REG), _fseg(fa, lay, F_G)):
         return BUILD_OK
     return BUILD_NOT_FINITE
 
 
 @nb.njit(cache=True)
 def solution_diagnostics(
-    x: np.ndarray,
-    Ax: np.ndarray,
-    # the stance set's buffers (grf_fast._Buffers.diagnostics_args, in this order):
-    C: np.ndarray,
-    A: np.ndarray,
-    b: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    block: np.ndarray,
-    out: np.ndarray,
-    r: np.ndarray,
+    x: np.ndarray, Ax: np.ndarray, fa: np.ndarray, ia: np.ndarray, lay: np.ndarray
 ) -> float:
-    """For DAQP's ``x``: ``r = C x``, each block's margin into ``out``, ``Ax = A x − b``
-    (:func:`block_margins`); returns ``‖A x − b‖₂``, or −1 when ``x`` is not finite (nothing
-    else computed)."""
+    """For DAQP's ``x``: ``r = C x``, each block's margin into the ``block_min`` segment,
+    ``Ax = A x − b`` (:func:`block_margins`); returns ``‖A x − b‖₂``, or −1 when ``x`` is not
+    finite (nothing else computed)."""
     if not finite_sum(x):
         return -1.0
-    r[:] = np.dot(C, x)
-    Ax[:] = np.dot(A, x)
-    return block_margins(r, lower, upper, block, out, Ax, b)
+    k, p = lay[1], lay[2]
+    r = _fseg(fa, lay, F_R)
+    r[:] = np.dot(_fseg(fa, lay, F_C).reshape((p, k)), x)
+    Ax[:] = np.dot(_fseg(fa, lay, F_A).reshape((6, k)), x)
+    return block_margins(
+        r, _fseg(fa, lay, F_LO), _fseg(fa, lay, F_UP), _iseg(ia, lay, I_BLOCK),
+        _fseg(fa, lay, F_BMIN), Ax, _fseg(fa, lay, F_B),
+    )  # fmt: skip
