@@ -68,7 +68,9 @@ class OnlinePayloadEstimator:
         tau_id = pin.rnea(r.model, r.data, q, v, self._zero_a)[self.arm_v]
         pin.computeJointJacobians(r.model, r.data, q)
         pin.updateFramePlacements(r.model, r.data)
-        J_W = pin.getFrameJacobian(r.model, r.data, r.ee_frame_id, LWA)[:, self.arm_v]
+        # the arm's columns, C-ordered (take: a third of fancy indexing's cost, whose result is
+        # F-ordered and would make the compiled products copy their rows first)
+        J_W = pin.getFrameJacobian(r.model, r.data, r.ee_frame_id, LWA).take(self.arm_v, axis=1)
         # the arm-base-frame Jacobian (into _J_B), eq. (20) and its filter
         self.last = self.estimator.update_world(
             J_W[:3], J_W[3:], R, tau_id, meas.tau[self.arm], self._J_B
