@@ -37,6 +37,13 @@ def test_compiled_steps_match_pinocchio(robot: str) -> None:
         np.testing.assert_allclose(fast._J, ref._J, atol=1e-12)  # the last step's Jacobians
         v = rng.normal(size=feet.shape)  # a leg near its singularity amplifies the last bits
         np.testing.assert_allclose(fast.joint_rates(v), ref.joint_rates(v), rtol=1e-6)
+        # the feet in the world: the compiled call against NumPy's p + feet_B Rᵀ on the same
+        # chain (1e-13), and the Pinocchio path's
+        Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+        R, p = Q * np.sign(np.linalg.det(Q)), rng.normal(size=3)
+        want = p + fast.foot_positions_B(q) @ R.T
+        np.testing.assert_allclose(fast.foot_positions_W(q, R, p), want, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(ref.foot_positions_W(q, R, p), want, atol=1e-12)
 
 
 def test_steps_reach_the_target_and_respect_the_limits() -> None:

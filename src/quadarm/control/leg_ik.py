@@ -76,6 +76,21 @@ class LegIK:
         self._kg = np.zeros(3 * n)
         self._kg0 = np.zeros(3)
         self._kJ2 = np.zeros((n, 3, 3))  # foot_positions_B's, so that joint_rates keeps _J
+        self._kfeet_B = np.zeros((n, 3))  # foot_positions_W's trunk-frame feet
+
+    def foot_positions_W(self, leg_q: np.ndarray, R: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """Foot positions (4, 3) in the world frame for leg angles (4, 3) and the trunk pose
+        (``R`` trunk to world, ``p`` its origin): ``p + feet_B Rᵀ``, in one compiled call on
+        the compiled chain (the same bits as the NumPy expression on
+        :meth:`foot_positions_B`, tests/test_leg_ik.py)."""
+        if self.chain is None:
+            return p + self.foot_positions_B(leg_q) @ R.T
+        out = np.empty((len(self.legs), 3))
+        self._kernel.feet_world(
+            self.chain, leg_q, R, p, self._kq, self._kfeet_B, self._kJ2, self._kJw, self._kg,
+            self._kg0, out,
+        )  # fmt: skip
+        return out
 
     def foot_positions_B(self, leg_q: np.ndarray) -> np.ndarray:
         """Foot positions (4, 3) in the trunk frame for leg angles (4, 3)."""

@@ -105,4 +105,13 @@ def feet(chain, leg_q, q, feet_out, J, Jw, g_leg, g0):
     _legs(chain, q, g0, feet_out, J, Jw, g_leg)
 
 
-__all__ = ["feet", "rates", "solve"]
+@nb.njit(cache=True)
+def feet_world(chain, leg_q, R, p, q, feet_B, J, Jw, g_leg, g0, out):
+    """:func:`feet`, then the feet in the world frame ``p + feet_B Rᵀ`` (4, 3) into ``out``
+    (``np.dot``: the BLAS call of NumPy's ``feet_B @ R.T``, see
+    :mod:`quadarm.control.grf_kernel`)."""
+    feet(chain, leg_q, q, feet_B, J, Jw, g_leg, g0)
+    out[:, :] = p + np.dot(feet_B, R.T)
+
+
+__all__ = ["feet", "feet_world", "rates", "solve"]

@@ -103,8 +103,8 @@ class WalkReference:
         self.n_leg_joints = ik.q_idx.size
 
     def __call__(self, t: float, meas: Measurement) -> Reference:
-        feet_B = self.ik.foot_positions_B(meas.q[: self.n_leg_joints].reshape(self.leg_shape))
-        feet_W = meas.p_base_W + feet_B @ meas.R_base_to_world.T
+        leg_q = meas.q[: self.n_leg_joints].reshape(self.leg_shape)
+        feet_W = self.ik.foot_positions_W(leg_q, meas.R_base_to_world, meas.p_base_W)
         return self.planner.reference(t, feet_W, self.dt)
 
 
