@@ -38,26 +38,16 @@ def trunk_frame_targets(
         com_B[:] = np.dot(R.T, com_W - base_W)
     p_des = ref_com - np.dot(R_des, com_B)
     out[:, :] = np.dot(feet_ref - p_des, R_des)
-    if measured:
-        m = 0
-        for leg in range(stance.shape[0]):
-            if not stance[leg]:
-                m += 1
-        if m > 0:
-            rows = np.empty((m, 3))
-            r = 0
-            for leg in range(stance.shape[0]):
-                if not stance[leg]:
-                    for a in range(3):
-                        rows[r, a] = feet_ref[leg, a] - base_W[a]
-                    r += 1
-            seen = np.dot(rows, R)
-            r = 0
-            for leg in range(stance.shape[0]):
-                if not stance[leg]:
-                    for a in range(3):
-                        out[leg, a] = seen[r, a]
-                    r += 1
+    if not measured:
+        return
+    swing = np.flatnonzero(~stance)
+    if swing.size > 0:
+        rows = np.empty((swing.size, 3))
+        for r in range(swing.size):
+            rows[r] = feet_ref[swing[r]] - base_W
+        seen = np.dot(rows, R)
+        for r in range(swing.size):
+            out[swing[r]] = seen[r]
 
 
 @nb.njit(cache=True)
@@ -70,11 +60,7 @@ def swing_rates(
 ) -> None:
     """The damped IK rates (``J⁻¹ v``) of the feet's velocities in the desired trunk frame,
     leg-major into ``out`` (the swing legs' joint-rate references; trunk assumed still)."""
-    qd = np.empty((4, 3))
-    rates(J, np.dot(feet_vel, R_des), damping, qd)
-    for leg in range(4):
-        for j in range(3):
-            out[3 * leg + j] = qd[leg, j]
+    rates(J, np.dot(feet_vel, R_des), damping, out.reshape((J.shape[0], 3)))
 
 
 @nb.njit(cache=True)
@@ -89,14 +75,13 @@ def swing_feedforward(
 ) -> None:
     """``τ_pd += M q̈_d`` with ``q̈_d`` the damped IK rates of the feet's accelerations in the
     desired trunk frame (``J⁻¹ a``, no ``J̇ q̇``), zero on stance legs."""
-    a = np.dot(feet_acc, R_des)
-    qdd = np.empty((4, 3))
-    rates(J, a, damping, qdd)
-    for leg in range(4):
+    n = J.shape[0]
+    qdd = np.empty((n, 3))
+    rates(J, np.dot(feet_acc, R_des), damping, qdd)
+    for leg in range(n):
         if stance[leg]:
-            for j in range(3):
-                qdd[leg, j] = 0.0
-    for k in range(4):
+            qdd[leg] = 0.0
+    for k in range(n):
         for i in range(3):
             s = M[k, i, 0] * qdd[k, 0] + M[k, i, 2] * qdd[k, 2]
             tau_pd[3 * k + i] = tau_pd[3 * k + i] + (s + M[k, i, 1] * qdd[k, 1])
