@@ -60,9 +60,14 @@ class ArmTrajectory:
         self.q_hold = np.asarray(q_hold, dtype=float).copy()
         self.sines = sines
         n = len(q_hold)
-        self._q = np.zeros(n)
-        self._qd = np.zeros(n)
-        self._qdd = np.zeros(n)
+        # per sinusoid: joint, start, A, ω, A ω, A ω ω (the products in the order they are
+        # applied, computed once)
+        self._terms = []
+        for s in sines:
+            w = 2 * np.pi * s.freq_hz
+            self._terms.append(
+                (s.joint, s.t0, s.amplitude, w, s.amplitude * w, s.amplitude * w * w)
+            )
         self.approach = approach
         if approach is not None:
             if len(approach.q_start) != n or not approach.t_end > 0:
@@ -75,10 +80,9 @@ class ArmTrajectory:
             self._dq = self.q_hold - np.asarray(approach.q_start, dtype=float)
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        q, qd, qdd = self._q, self._qd, self._qdd
-        q[:] = self.q_hold
-        qd[:] = 0.0
-        qdd[:] = 0.0
+        """Position, velocity and acceleration at ``t`` [s] (new arrays, n_arm each)."""
+        q = self.q_hold.copy()
+        n = q.shape[0]
         a = self.approach
         if a is not None and t < a.t_end:
             tau = max(t, 0.0) / a.t_end
@@ -86,18 +90,19 @@ class ArmTrajectory:
             ds = 30 * tau**2 * (1 - tau) ** 2 / a.t_end
             dds = 60 * tau * (1 - tau) * (1 - 2 * tau) / a.t_end**2
             q -= (1 - p) * self._dq
-            qd[:] = ds * self._dq
-            qdd[:] = dds * self._dq
-        for s in self.sines:
-            if t < s.t0:
+            qd = ds * self._dq
+            qdd = dds * self._dq
+        else:
+            qd, qdd = np.zeros(n), np.zeros(n)
+        for j, t0, amp, w, amp_w, amp_ww in self._terms:
+            if t < t0:
                 continue
-            w = 2 * np.pi * s.freq_hz
-            tt = t - s.t0
-            c = np.cos(w * tt)  # once for q and q̈
-            q[s.joint] += s.amplitude * (1 - c)
-            qd[s.joint] += s.amplitude * w * np.sin(w * tt)
-            qdd[s.joint] += s.amplitude * w * w * c
-        return q.copy(), qd.copy(), qdd.copy()
+            wt = w * (t - t0)
+            c = float(np.cos(wt))  # once for q and q̈
+            q[j] += amp * (1 - c)
+            qd[j] += amp_w * float(np.sin(wt))
+            qdd[j] += amp_ww * c
+        return q, qd, qdd
 
 
 #: :func:`fit_sine` keeps this distance from a joint limit [rad] …

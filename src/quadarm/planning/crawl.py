@@ -147,9 +147,10 @@ def swing_point(
     of ``duration`` [s]: min-jerk from p0 to p1 plus the bump ``64 h τ³ (1 − τ)³`` in z."""
     t = min(max(tau, 0.0), 1.0)
     s, ds, dds = min_jerk(t)
-    pos = p0 + (p1 - p0) * s
-    vel = (p1 - p0) * ds / duration
-    acc = (p1 - p0) * dds / duration**2
+    d = p1 - p0
+    pos = p0 + d * s
+    vel = d * ds / duration
+    acc = d * dds / duration**2
     u = 1 - t
     pos[2] += clearance * 64 * t**3 * u**3
     vel[2] += clearance * 64 * (3 * t**2 * u**3 - 3 * t**3 * u**2) / duration
@@ -189,9 +190,18 @@ def _rz(yaw: float) -> np.ndarray:
 
 def attitude(yaw: float, pitch: float, roll: float) -> np.ndarray:
     """Rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` (trunk to world)."""
-    cy, sy = np.cos(yaw), np.sin(yaw)
-    cp, sp = np.cos(pitch), np.sin(pitch)
-    cr, sr = np.cos(roll), np.sin(roll)
+    # one cos and one sin call on the three angles (NumPy's loop gives each element the bits
+    # of the scalar call), then Python floats: the same IEEE products, without NumPy scalars
+    angles = np.array((yaw, pitch, roll))
+    cy, cp, cr = np.cos(angles).tolist()
+    sy, sp, sr = np.sin(angles).tolist()
+    return _attitude_matrix(cy, sy, cp, sp, cr, sr)
+
+
+def _attitude_matrix(
+    cy: float, sy: float, cp: float, sp: float, cr: float, sr: float
+) -> np.ndarray:
+    """``Rz Ry Rx`` from the angles' cosines and sines."""
     return np.array([
         [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
@@ -225,9 +235,32 @@ class GroundPlane:
         self.g = g
         self.h = float(centre[2] - g @ centre[:2])
 
+    @property
+    def g(self) -> np.ndarray:
+        """The plane's gradient ``(∂z/∂x, ∂z/∂y)`` (2,)."""
+        return self._g_array
+
+    @g.setter
+    def g(self, value: np.ndarray) -> None:
+        self._g_array = np.array(value, dtype=float).reshape(2)
+        self._g = tuple(self._g_array.tolist())  # as Python floats, for the per-tick products
+
     def height(self, xy: np.ndarray) -> float:
         """The plane's height at the horizontal point ``xy`` [m]."""
-        return self.h + float(self.g[0] * xy[0] + self.g[1] * xy[1])
+        g0, g1 = self._g
+        x, y = xy[0], xy[1]
+        return self.h + (g0 * float(x) + g1 * float(y))
+
+    @property
+    def gradient(self) -> tuple[float, float]:
+        """:attr:`g` as two Python floats."""
+        return self._g
+
+    def rate(self, vxy: np.ndarray) -> float:
+        """The plane's height rate under a horizontal velocity ``vxy`` [m/s]: ``g · vxy``,
+        accumulated from 0.0 as BLAS's ``ddot`` does (the bits of ``g @ vxy[:2]``)."""
+        g0, g1 = self._g
+        return 0.0 + g0 * float(vxy[0]) + g1 * float(vxy[1])
 
     def slope_deg(self) -> float:
         """The plane's inclination [deg]."""
@@ -277,6 +310,7 @@ class CrawlPlanner:
         self.com_vel = np.zeros(3)
         self._shift_from = self.com.copy()
         self._shift_to = self.com.copy()
+        self._shift_d = self._shift_to - self._shift_from
         self._footholds = self.feet.copy()
         self._swing_from = self.feet.copy()
         self.swing_feet = self.feet.copy()
@@ -292,7 +326,7 @@ class CrawlPlanner:
         self.ground = GroundPlane(foot_radius, config.max_terrain_deg)
         self._com_height = float(self.com[2] - foot_radius)
         # filtered CoM height, pitch, roll (rows) and their rates
-        self._filt = np.array([[self.com[2], 0.0], [0.0, 0.0], [0.0, 0.0]])
+        self._filt = [(float(self.com[2]), 0.0), (0.0, 0.0), (0.0, 0.0)]
         self._meas = self.feet.copy()  # the latest measured feet
         self._pending: list[int] = []  # legs of the current pair not yet landed
         self.terrain_log: list[tuple[float, float, float]] = []  # (t, h, slope°) per fit
@@ -348,6 +382,7 @@ class CrawlPlanner:
         target_xy = project_into(nominal[:2], [tri1[:, :2], tri2[:, :2]], c.margin_m)
         self._shift_from = self.com.copy()
         self._shift_to = np.array([target_xy[0], target_xy[1], self.com[2]])
+        self._shift_d = self._shift_to - self._shift_from
 
     def _next_phase(self, t: float) -> None:
         self._phase = next(self._phases)
@@ -390,10 +425,10 @@ class CrawlPlanner:
         moves the target, and a target moving steadily (the CoM walking up a plane) is
         followed without lag."""
         w = 1.0 / self.config.terrain_filter_s
-        x, v = self._filt[i].tolist()  # Python floats: the same IEEE operations, no wrapping
+        x, v = self._filt[i]  # Python floats: the same IEEE operations, no wrapping
         v += (w * w * (float(target) - x) + 2.0 * w * (float(target_rate) - v)) * dt
         x += v * dt
-        self._filt[i] = x, v
+        self._filt[i] = (x, v)
         return x, v
 
     def _fit_ground(self, t: float | None = None) -> None:
@@ -414,13 +449,13 @@ class CrawlPlanner:
             self._walk_t += dt
         if ph.kind == "shift":
             s, ds, _ = min_jerk(elapsed / ph.duration)
-            self.com = self._shift_from + (self._shift_to - self._shift_from) * s
-            self.com_vel = (self._shift_to - self._shift_from) * ds / ph.duration
+            self.com = self._shift_from + self._shift_d * s
+            self.com_vel = self._shift_d * ds / ph.duration
         else:
             self.com_vel = np.zeros(3)
         if follow:  # height above the plane under the CoM, through the filter
             target = self.ground.height(self.com[:2]) + self._com_height
-            rate = float(self.ground.g @ self.com_vel[:2])  # the target moves with the CoM
+            rate = self.ground.rate(self.com_vel)  # the target moves with the CoM
             self.com[2], self.com_vel[2] = self._follow(0, target, dt, rate)
         if ph.kind == "swing":
             leg = ph.leg
@@ -439,7 +474,7 @@ class CrawlPlanner:
             self.swing_acc[leg] = a
             foot = feet_meas_W[leg]
             if follow:
-                ground, ground_ref = self.ground.height(foot[:2]), self.ground.height(p[:2])
+                ground, ground_ref = self.ground.height(foot), self.ground.height(p)
             else:
                 ground = ground_ref = self.ground_z
             contact = foot[2] - ground <= c.touchdown_threshold_m
@@ -466,11 +501,14 @@ class CrawlPlanner:
         yaw_rate = c.yaw_rate_rps if ph.kind != "stand" else 0.0
         arm_q, arm_qd, arm_qdd = self.arm(t)
         if follow:  # the trunk turned to the plane's pitch and roll along the heading
-            cy, sy = np.cos(yaw), np.sin(yaw)
-            g = self.ground.g
-            pitch, pitch_rate = self._follow(1, -np.arctan(g[0] * cy + g[1] * sy), dt)
-            roll, roll_rate = self._follow(2, np.arctan(-g[0] * sy + g[1] * cy), dt)
-            R_ref = attitude(yaw, pitch, roll)
+            cy, sy = float(np.cos(yaw)), float(np.sin(yaw))
+            g0, g1 = self.ground.gradient
+            slopes = np.arctan(np.array((g0 * cy + g1 * sy, -g0 * sy + g1 * cy))).tolist()
+            pitch, pitch_rate = self._follow(1, -slopes[0], dt)
+            roll, roll_rate = self._follow(2, slopes[1], dt)
+            pr = np.array((pitch, roll))
+            (cp, cr), (sp, sr) = np.cos(pr).tolist(), np.sin(pr).tolist()
+            R_ref = _attitude_matrix(cy, sy, cp, sp, cr, sr)  # attitude(yaw, pitch, roll)
             w_ref = np.array([cy * roll_rate - sy * pitch_rate,
                               sy * roll_rate + cy * pitch_rate, yaw_rate])  # fmt: skip
         else:
