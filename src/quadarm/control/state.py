@@ -41,8 +41,7 @@ class ModelState:
 def model_state(robot: RobotModel, meas: Measurement) -> ModelState:
     """Compute every model quantity of the tick with one kinematics pass (``ccrba``'s)."""
     R = meas.R_base_to_world
-    q = robot.q_from(meas.q, meas.p_base_W, meas.quat_base_xyzw)
-    v = robot.v_from(meas.qd, R.T @ meas.v_base_W, meas.w_base_B)
+    q, v = robot.qv_from(meas)  # q_from and v_from (with Rᵀ v_W) in one call
     m, d = robot.model, robot.data
     pin.ccrba(m, d, q, v)  # the tick's forward kinematics, CoM and the centroidal inertia
     com = d.com[0].copy()

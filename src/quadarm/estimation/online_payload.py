@@ -63,8 +63,7 @@ class OnlinePayloadEstimator:
         """New filtered estimate [kg] (the controller's model is updated by the caller)."""
         r = self.model
         R = meas.R_base_to_world
-        q = r.q_from(meas.q, meas.p_base_W, meas.quat_base_xyzw)
-        v = r.v_from(meas.qd, R.T @ meas.v_base_W, meas.w_base_B)
+        q, v = r.qv_from(meas)  # q_from and v_from (with Rᵀ v_W) in one call
         tau_id = pin.rnea(r.model, r.data, q, v, self._zero_a)[self.arm_v]
         pin.computeJointJacobians(r.model, r.data, q)
         pin.updateFramePlacements(r.model, r.data)

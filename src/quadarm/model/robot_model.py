@@ -10,13 +10,18 @@ once from joint names, so nothing assumes Pinocchio's ordering (which is alphabe
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
 from quadarm.errors import check_range
 from quadarm.model.frame_jacobian import support_columns
+from quadarm.model.state_vectors import assemble_qv
 from quadarm.robots.description import RobotDescription
+
+if TYPE_CHECKING:
+    from quadarm.interfaces import Measurement
 
 #: The model accepts payloads up to this multiple of the arm's rating (HyArm: 10 kg → 20 kg):
 #: a margin for estimator overshoot.
@@ -130,6 +135,8 @@ class RobotModel:
         frame = m.frames[self.ee_frame_id]
         #: End-effector placement in the WFE joint frame (where the payload point mass sits).
         self.ee_in_wfe = frame.placement.copy()
+        # the payload's point inertia, made once; set_payload changes its mass
+        self._payload_point = pin.Inertia(0.0, self.ee_in_wfe.translation, np.zeros((3, 3)))
         self.base_mass = float(sum(inertia.mass for inertia in m.inertias))
         #: Largest payload the model accepts [kg].
         self.max_payload_kg = MODEL_PAYLOAD_FACTOR * desc.rated_payload_kg
@@ -141,10 +148,12 @@ class RobotModel:
     # ------------------------------------------------------------------ configuration
     def set_payload(self, mass_kg: float) -> None:
         """Put a point mass [kg] at the end effector (0 removes it). Changes CoM and dynamics."""
-        check_range("payload mass", float(mass_kg), 0.0, self.max_payload_kg, "kg")
-        point = pin.Inertia(float(mass_kg), self.ee_in_wfe.translation, np.zeros((3, 3)))
+        mass = float(mass_kg)
+        check_range("payload mass", mass, 0.0, self.max_payload_kg, "kg")
+        point = self._payload_point  # Inertia(mass, the end effector's position, 0)
+        point.mass = mass
         self.model.inertias[self._wfe_joint_id] = self._wfe_inertia0 + point
-        self.payload_kg = float(mass_kg)
+        self.payload_kg = mass
 
     @property
     def total_mass(self) -> float:
@@ -180,6 +189,20 @@ class RobotModel:
                 v[3:6] = w_base_B
         v[self.v_idx] = joint_rates
         return v
+
+    def qv_from(self, meas: Measurement) -> tuple[np.ndarray, np.ndarray]:
+        """``q`` and ``v`` of a measurement: ``q_from(meas.q, meas.p_base_W,
+        meas.quat_base_xyzw)`` and ``v_from(meas.qd, Rᵀ meas.v_base_W, meas.w_base_B)``
+        (the trunk's velocity in its own frame), one compiled call for a free-flyer model."""
+        R = meas.R_base_to_world
+        if not self.free_flyer:
+            return self.q_from(meas.q), self.v_from(meas.qd)
+        q, v = np.empty(self.nq), np.empty(self.nv)
+        assemble_qv(
+            self._q_neutral, self.q_idx, self.v_idx, meas.q, meas.p_base_W,
+            meas.quat_base_xyzw, meas.qd, R, meas.v_base_W, meas.w_base_B, q, v,
+        )  # fmt: skip
+        return q, v
 
     def joints_of(self, q: np.ndarray) -> np.ndarray:
         """Joint angles in actuated order from a Pinocchio ``q``."""

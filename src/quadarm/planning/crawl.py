@@ -147,14 +147,22 @@ def swing_point(
     of ``duration`` [s]: min-jerk from p0 to p1 plus the bump ``64 h τ³ (1 − τ)³`` in z."""
     t = min(max(tau, 0.0), 1.0)
     s, ds, dds = min_jerk(t)
-    d = p1 - p0
-    pos = p0 + d * s
-    vel = d * ds / duration
-    acc = d * dds / duration**2
+    # per coordinate in Python floats: the IEEE operations NumPy's element-wise ones perform,
+    # in the same order, without a NumPy call per operation (three to four times cheaper)
+    d2 = duration**2
+    (ax, ay, az), (bx, by, bz) = p0.tolist(), p1.tolist()
+    dx, dy, dz = bx - ax, by - ay, bz - az
     u = 1 - t
-    pos[2] += clearance * 64 * t**3 * u**3
-    vel[2] += clearance * 64 * (3 * t**2 * u**3 - 3 * t**3 * u**2) / duration
-    acc[2] += clearance * 64 * (6 * t * u**3 - 18 * t**2 * u**2 + 6 * t**3 * u) / duration**2
+    h = clearance * 64
+    pos = np.array((ax + dx * s, ay + dy * s, az + dz * s + h * t**3 * u**3))
+    vel = np.array((
+        dx * ds / duration, dy * ds / duration,
+        dz * ds / duration + h * (3 * t**2 * u**3 - 3 * t**3 * u**2) / duration,
+    ))  # fmt: skip
+    acc = np.array((
+        dx * dds / d2, dy * dds / d2,
+        dz * dds / d2 + h * (6 * t * u**3 - 18 * t**2 * u**2 + 6 * t**3 * u) / d2,
+    ))  # fmt: skip
     return pos, vel, acc
 
 
