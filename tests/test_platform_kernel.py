@@ -82,3 +82,40 @@ def test_a_reference_of_other_shapes_is_an_error() -> None:
             _rotation(rng), np.zeros(3), np.zeros(3), np.empty(3), False, np.zeros(6),
             _rotation(rng), np.zeros((4, 3)), np.ones(4, dtype=bool), False, out,
         )  # fmt: skip
+
+
+@pytest.mark.parametrize("world", ["realistic", "oracle"])
+def test_fused_joint_pd_equals_call_by_call(world: str) -> None:
+    """PlatformController._joint_pd as one compiled call (platform_kernel.joint_pd) against the
+    same controller's call-by-call path, to the bit, on a walk's ticks (stance, swing, the
+    swing rates and feed-forward, the IK's guess carried from tick to tick)."""
+    from quadarm.bench import walk_scenario
+
+    sc = walk_scenario("hyq-hyarm", world)
+    pc = sc.controller.platform
+    assert pc.ik.chain is not None and pc.fused_joint_pd
+    captured = []
+    original = pc._joint_pd
+
+    def both(*args):  # type: ignore[no-untyped-def]
+        q_guess = pc._q_des.copy()
+        com_B0 = None if pc._com_B0 is None else pc._com_B0.copy()
+        pc.fused_joint_pd = False
+        ref_out = original(*args)
+        ref_state = (pc._q_des.copy(), pc._com_B.copy(), pc.ik._J.copy())
+        pc._q_des, pc._com_B0 = q_guess, com_B0
+        pc.fused_joint_pd = True
+        out = original(*args)
+        state = (pc._q_des.copy(), pc._com_B.copy(), pc.ik._J.copy())
+        captured.append((out, ref_out, state, ref_state, bool(args[2].all())))
+        return out
+
+    pc._joint_pd = both
+    from quadarm.bench import run_scenario
+
+    run_scenario(sc, 900, 100)  # the scenario's own wait for the crawl, then its ticks
+    for out, ref_out, state, ref_state, _ in captured:
+        for a, b in zip((*out, *state), (*ref_out, *ref_state), strict=True):
+            np.testing.assert_array_equal(a, b)
+    swing_ticks = sum(not all_stance for *_, all_stance in captured)
+    assert 250 < swing_ticks < len(captured) - 250  # both kinds of tick were compared

@@ -24,7 +24,13 @@ from quadarm.control.grf_constraints import ArmTorqueLimits, ConstraintBlock, Le
 from quadarm.control.grf_fast import GrfWorkspace
 from quadarm.control.hand_contact import HandContactConfig, hand_jacobian
 from quadarm.control.leg_ik import LegIK
-from quadarm.control.platform_kernel import swing_feedforward, swing_rates, trunk_frame_targets
+from quadarm.control.platform_kernel import (
+    joint_pd,
+    joint_pd_torques,
+    swing_feedforward,
+    swing_rates,
+    trunk_frame_targets,
+)
 from quadarm.control.slip import SlipConfig, SlipDetector
 from quadarm.control.state import ModelState
 from quadarm.errors import ConfigError, check_range
@@ -162,6 +168,10 @@ class PlatformController:
         #: each leg's joint-space inertia at home (n_legs, 3, 3), reflected rotor inertia
         #: included: the swing feed-forward's constant mass matrix
         self.swing_inertia = swing_leg_inertia(robot)
+        self._no_feet = np.zeros((self.n_feet, 3))  # joint_pd's unread feet velocities
+        #: the joint PD as one compiled call (platform_kernel.joint_pd) where the legs allow;
+        #: False: call by call, its reference
+        self.fused_joint_pd = True
         self.arm_v = robot.v_idx[robot.arm_slice]
         self.effort_arm = robot.effort[robot.arm_slice]
         ratio = self.config.torque_limit_ratio
@@ -325,6 +335,27 @@ class PlatformController:
         com_B0 = None if cfg.stance_ik_compensation else self._com_B0  # held: not recomputed
         com_B = self._com_B if com_B0 is None else com_B0
         feet_B_des = np.empty((self.n_feet, 3))
+        ik = self.ik
+        if ik.chain is not None and self.fused_joint_pd:  # four 3-joint legs: one call
+            use_rates = ref.feet_vel_W is not None and not all_stance
+            use_ff = cfg.swing_feedforward and ref.feet_acc_W is not None and not all_stance
+            q_des3 = self._q_des.copy()  # the IK's guess, stepped in place
+            tau_pd = np.empty(self.n_leg_joints)
+            joint_pd(
+                s.R, s.com_W, s.q[:3], com_B, com_B0 is not None, ref.com_W, ref.R_base_W,
+                feet_ref, stance, cfg.swing_in_measured_trunk and not all_stance, ik.chain,
+                q_des3, ik.lower, ik.upper, ik.damping, ik.iterations, ik._kq, ik._kfeet, ik._J,
+                ik._kJw, ik._kg, ik._kg0, q_legs, qd_legs, kp, kd, stance3,
+                ref.feet_vel_W if use_rates else self._no_feet, use_rates,
+                ref.feet_acc_W if use_ff else self._no_feet, use_ff, self.swing_inertia,
+                feet_B_des, tau_pd,
+            )  # fmt: skip
+            if not cfg.stance_ik_compensation and self._com_B0 is None:
+                self._com_B0 = com_B.copy()  # the offset of the first tick after a reset
+            self._q_des = q_des3
+            return tau_pd, q_des3.ravel()
+        # the same, call by call (legs the compiled chain does not cover, or fused_joint_pd off:
+        # the reference tests/test_platform_kernel.py holds the fused call to)
         trunk_frame_targets(
             s.R, s.com_W, s.q[:3], com_B, com_B0 is not None, ref.com_W, ref.R_base_W,
             feet_ref, stance, cfg.swing_in_measured_trunk and not all_stance, feet_B_des,
@@ -335,14 +366,14 @@ class PlatformController:
         q_des = self._q_des.ravel()
         tau_pd = np.empty(self.n_leg_joints)
         if ref.feet_vel_W is None or all_stance:
-            _joint_pd_torques(q_des, q_legs, _ZERO_RATES, qd_legs, kp, kd, stance3, False, tau_pd)
+            joint_pd_torques(q_des, q_legs, _ZERO_RATES, qd_legs, kp, kd, stance3, False, tau_pd)
         else:  # swing feet: joint rates of their trajectory (trunk assumed still)
             if self.ik.chain is not None:  # four 3-joint legs: one compiled call
                 qd_des = np.empty(self.n_leg_joints)
                 swing_rates(self.ik._J, ref.feet_vel_W, ref.R_base_W, self.ik.damping, qd_des)
             else:
                 qd_des = self.ik.joint_rates(ref.feet_vel_W @ ref.R_base_W).ravel()
-            _joint_pd_torques(q_des, q_legs, qd_des, qd_legs, kp, kd, stance3, True, tau_pd)
+            joint_pd_torques(q_des, q_legs, qd_des, qd_legs, kp, kd, stance3, True, tau_pd)
         if cfg.swing_feedforward and ref.feet_acc_W is not None and not all_stance:
             if self.ik.chain is not None:  # four 3-joint legs: one compiled call
                 swing_feedforward(
@@ -379,25 +410,6 @@ class PlatformController:
 
 
 _ZERO_RATES = np.zeros(0)  # the all-stance PD's joint-rate reference (not read: zero)
-
-
-@nb.njit(cache=True)
-def _joint_pd_torques(
-    q_des: np.ndarray,
-    q: np.ndarray,
-    qd_des: np.ndarray,
-    qd: np.ndarray,
-    kp: np.ndarray,
-    kd: np.ndarray,
-    stance3: np.ndarray,
-    swing_rates: bool,
-    out: np.ndarray,
-) -> None:
-    """``kp (q_des − q) + kd (q̇_des − q̇)`` per leg joint, with ``q̇_des`` the swing legs'
-    rates (``swing_rates``; zero on stance joints) or zero: NumPy's element-wise expression."""
-    for i in range(out.shape[0]):
-        rate = qd_des[i] if swing_rates and not stance3[i] else 0.0
-        out[i] = kp[i] * (q_des[i] - q[i]) + kd[i] * (rate - qd[i])
 
 
 @nb.njit(cache=True)

@@ -15,6 +15,7 @@ import numba as nb
 import numpy as np
 
 from quadarm.control.leg_ik_kernel import rates
+from quadarm.control.leg_ik_kernel import solve as leg_ik_solve
 
 
 @nb.njit(cache=True)
@@ -85,3 +86,47 @@ def swing_feedforward(
         for i in range(3):
             s = M[k, i, 0] * qdd[k, 0] + M[k, i, 2] * qdd[k, 2]
             tau_pd[3 * k + i] = tau_pd[3 * k + i] + (s + M[k, i, 1] * qdd[k, 1])
+
+
+@nb.njit(cache=True)
+def joint_pd_torques(q_des, q, qd_des, qd, kp, kd, stance3, swing_rates, out):  # type: ignore[no-untyped-def]
+    """``kp (q_des − q) + kd (q̇_des − q̇)`` per leg joint, with ``q̇_des`` the swing legs'
+    rates (``swing_rates``; zero on stance joints) or zero: NumPy's element-wise expression."""
+    for i in range(out.shape[0]):
+        rate = qd_des[i] if swing_rates and not stance3[i] else 0.0
+        out[i] = kp[i] * (q_des[i] - q[i]) + kd[i] * (rate - qd[i])
+
+
+@nb.njit(cache=True)
+def joint_pd(  # type: ignore[no-untyped-def]
+    R, com_W, base_W, com_B, fixed, ref_com, R_des, feet_ref, stance, measured,
+    chain, q_des, lower, upper, damping, iterations, q_work, feet_work, J, Jw, g_work, g0,
+    q_legs, qd_legs, kp, kd, stance3, feet_vel, use_rates, feet_acc, use_feedforward, M,
+    feet_B_des, tau_pd,
+):  # fmt: skip
+    """The platform's joint PD for four 3-joint legs in one call: :func:`trunk_frame_targets`
+    into ``feet_B_des``, the IK's Newton steps from ``q_des`` (4, 3) in place
+    (:func:`quadarm.control.leg_ik_kernel.solve`, ``J`` ending with the last step's
+    Jacobians), then ``τ_pd`` (12,): :func:`joint_pd_torques` with the swing legs' rates
+    (:func:`swing_rates` of ``feet_vel``, with ``use_rates``) and the swing inertia's
+    feed-forward (:func:`swing_feedforward` of ``feet_acc``, with ``use_feedforward``) — the
+    calls :meth:`PlatformController._joint_pd` makes one by one, in its order.
+    ``q_work``, ``feet_work``, ``Jw``, ``g_work``, ``g0``: the IK's work arrays
+    (:class:`~quadarm.control.leg_ik.LegIK`'s)."""
+    trunk_frame_targets(
+        R, com_W, base_W, com_B, fixed, ref_com, R_des, feet_ref, stance, measured, feet_B_des
+    )
+    n = q_des.shape[0]
+    leg_ik_solve(
+        chain, feet_B_des, q_des, lower, upper, damping, iterations, q_work, feet_work, J, Jw,
+        g_work, g0,
+    )
+    flat = q_des.reshape(3 * n)
+    if use_rates:
+        qd_des = np.empty(3 * n)
+        swing_rates(J, feet_vel, R_des, damping, qd_des)
+        joint_pd_torques(flat, q_legs, qd_des, qd_legs, kp, kd, stance3, True, tau_pd)
+    else:
+        joint_pd_torques(flat, q_legs, qd_legs, qd_legs, kp, kd, stance3, False, tau_pd)
+    if use_feedforward:
+        swing_feedforward(J, feet_acc, R_des, damping, M, stance, tau_pd)
