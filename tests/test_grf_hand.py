@@ -185,3 +185,24 @@ def test_support_margin_counts_the_hand() -> None:
     # a hand inside the feet's polygon adds nothing
     four = np.array([[1.0, 1.0], *feet])
     assert support_margin(com, four, np.array([0.5, 0.0])) == pytest.approx(0.8, abs=1e-12)
+
+
+def test_eq6_rows_reused_for_a_hand_are_the_built_ones() -> None:
+    """Eq. (6)'s rows of frames with a hand, reused from the cache of their coefficients while
+    the hand's bounds change, are the rows built from scratch (to the bit), and a hand normal
+    that moves gets its own rows."""
+    from quadarm.control.grf_constraints import _EQ6_C_CACHE, _eq6_rows, _eq6_rows_reused
+
+    _EQ6_C_CACHE.clear()
+    feet = flat_ground_contacts(LEGS, FEET_W, GrfConfig())
+    rng = np.random.default_rng(5)
+    for k in range(40):
+        normal = (0.0, 0.0, 1.0) if k < 20 else tuple(rng.normal(size=3))
+        hand = Contact("hand", HAND_W, normal_W=normal, mu=0.5, f_min=1.0,
+                       f_max=float(rng.uniform(20.0, 200.0)))  # fmt: skip
+        frames = append_contact(feet, hand)
+        built = _eq6_rows(frames)
+        reused = _eq6_rows_reused(frames)
+        for a, b in zip(reused, built, strict=True):
+            np.testing.assert_array_equal(a, b)
+    assert len(_EQ6_C_CACHE) == 21  # one frame for the first 20 ticks, then one per normal

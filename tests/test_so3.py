@@ -204,3 +204,16 @@ def test_compiled_log_map_gives_the_float_paths_bits() -> None:
         log_map_into(R, out)
         assert np.array_equal(out, _float_log_map(R))
         assert np.array_equal(log_map(R), out)
+
+
+def test_cross3_and_cross_rows_are_numpys_bits() -> None:
+    """cross3 and cross_rows against np.cross, to the bit, over magnitudes 1e-5 … 1e5."""
+    from quadarm.control.so3 import cross3, cross_rows
+
+    rng = np.random.default_rng(11)
+    a = rng.standard_normal((4000, 3)) * 10.0 ** rng.integers(-5, 6, (4000, 1))
+    b = rng.standard_normal((4000, 3)) * 10.0 ** rng.integers(-5, 6, (4000, 1))
+    np.testing.assert_array_equal(cross_rows(a, b), np.cross(a, b))
+    np.testing.assert_array_equal(cross_rows(a[:1], b), np.cross(a[:1], b))
+    for x, y in zip(a[:500], b[:500], strict=True):
+        np.testing.assert_array_equal(cross3(x, y), np.cross(x, y))

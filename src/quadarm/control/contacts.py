@@ -23,6 +23,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from quadarm.control.so3 import cross_rows
 from quadarm.errors import ConfigError
 
 __all__ = [
@@ -243,9 +244,9 @@ def tangent_frames(
         raise ConfigError(f"Contact {who!r}: normal_W must be a non-zero vector, got {n[bad[0]]}")
     n = n / norm
     ref = np.where(np.abs(n[:, 1:2]) < 0.9, [[0.0, 1.0, 0.0]], [[0.0, 0.0, -1.0]])
-    t1 = np.cross(ref, n)
+    t1 = cross_rows(ref, n)
     t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-    t2 = np.cross(n, t1)
+    t2 = cross_rows(n, t1)
     return n, np.stack((t1, t2), axis=1)
 
 

@@ -29,6 +29,7 @@ records which rows of ``C`` belong to which block, by name.
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -324,6 +325,36 @@ def _eq6_rows(frames: ContactFrames) -> tuple[FloatArray, FloatArray, FloatArray
     return C.reshape(c * EQ6_ROWS, 3 * c), lower.reshape(-1), upper.reshape(-1)
 
 
+#: Eq. (6)'s ``C`` of frames that are not uniform (a hand among the feet), by the bytes of
+#: their normals, tangents and μ: the per-tick hand contact keeps its frame while its bounds
+#: change, so the rows' coefficients are reused (the same arrays ``_eq6_rows`` would build,
+#: ≈ 100 µs a tick) and only the bounds are written. Bounded: a contact frame that moves every
+#: tick evicts the oldest entries.
+_EQ6_C_CACHE: OrderedDict[bytes, FloatArray] = OrderedDict()
+_EQ6_C_CACHE_SIZE = 32
+
+
+def _eq6_rows_reused(frames: ContactFrames) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`_eq6_rows` of ``frames`` with ``C`` (read-only) from :data:`_EQ6_C_CACHE`."""
+    key = b"".join((frames.normals_W.tobytes(), frames.tangents_W.tobytes(), frames.mu.tobytes()))
+    C0 = _EQ6_C_CACHE.get(key)
+    if C0 is None:
+        C0, lower, upper = _eq6_rows(frames)
+        C0.flags.writeable = False
+        _EQ6_C_CACHE[key] = C0
+        if len(_EQ6_C_CACHE) > _EQ6_C_CACHE_SIZE:
+            _EQ6_C_CACHE.popitem(last=False)
+        return C0, lower, upper
+    _EQ6_C_CACHE.move_to_end(key)
+    c = frames.n
+    lower, upper = np.empty((c, EQ6_ROWS)), np.empty((c, EQ6_ROWS))
+    lower[:, :4] = _PYRAMID_LOWER  # the values _eq6_rows concatenates, row by row
+    upper[:, :4] = _PYRAMID_UPPER
+    lower[:, 4] = frames.f_min
+    upper[:, 4] = frames.f_max
+    return C0, lower.reshape(-1), upper.reshape(-1)
+
+
 def assemble(
     frames: ContactFrames, extra: Sequence[ConstraintBlock] = ()
 ) -> tuple[FloatArray, FloatArray, FloatArray, RowLayout]:
@@ -334,10 +365,12 @@ def assemble(
     if frames.uniform:
         C0, lo0, up0 = _uniform_eq6_rows(*frames.defaults, c)
     else:
-        C0, lo0, up0 = _eq6_rows(frames)
+        C0, lo0, up0 = _eq6_rows_reused(frames)
     if not extra:
-        if frames.uniform:  # the cache is read-only; DAQP needs writeable arrays
+        if frames.uniform:  # the caches are read-only; DAQP needs writeable arrays
             C0, lo0, up0 = C0.copy(), lo0.copy(), up0.copy()
+        elif not C0.flags.writeable:
+            C0 = C0.copy()
         return C0, lo0, up0, _layout(c, ())
     parts = [blk.rows(frames) for blk in extra]  # shapes: BlockRows' contract
     layout = _layout(

@@ -70,6 +70,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from quadarm.control.so3 import cross3
 from quadarm.control.tde import TdeConfig, TimeDelayController
 from quadarm.errors import ConfigError, check_positive, check_range
 from quadarm.estimation.filters import LowPassConfig, make_lowpass
@@ -323,7 +324,7 @@ class HandImpedance:
             R = b.R_W
             w_base_W = R @ b.w_B
             x = b.p_W + R @ p_B
-            xd = b.v_W + np.cross(w_base_W, R @ p_B) + R @ xd_B
+            xd = b.v_W + cross3(w_base_W, R @ p_B) + R @ xd_B
             F = R @ F_B
             R_hand = R @ R_B
             w_hand = w_base_W + R @ w_B

@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from quadarm.control.so3 import cross3
 from quadarm.errors import check_range
 from quadarm.sim.plant import Plant
 
@@ -48,7 +49,7 @@ def contact_wrench_W(
             f = -f
         out[:3] += f
         if point_W is not None:
-            out[3:] += np.cross(data.contact.pos[i] - point_W, f)
+            out[3:] += cross3(data.contact.pos[i] - point_W, f)
     return out
 
 
@@ -133,7 +134,7 @@ class HandWrenchSensor:
         d = self.plant.data
         R = d.site_xmat[self.plant.ee_site_id].reshape(3, 3)  # ee site: the ee frame's axes
         w = self.wrench_W()
-        out = np.r_[R.T @ w[:3], R.T @ w[3:]]
+        out = np.concatenate((R.T @ w[:3], R.T @ w[3:]))
         if self.config.force_std_N or self.config.torque_std_Nm:
             out += self._rng.normal(0.0, 1.0, 6) * self._std
         return out
