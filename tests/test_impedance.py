@@ -265,3 +265,24 @@ def test_the_table_collides_from_the_contact_phase_on() -> None:
     assert (int(m.geom_contype[g]), int(m.geom_conaffinity[g])) == (0, 0)
     queue.apply_due(config.contact_start_s, setup.plant)
     assert (int(m.geom_contype[g]), int(m.geom_conaffinity[g])) == bits
+
+
+@pytest.mark.parametrize("name", ["hyq-hyarm", "b1-z1", "anymal-kinova"])
+def test_arm_kinematics_jacobian_from_one_pass(name: str) -> None:
+    """ArmKinematics.update reads the Jacobian off forwardKinematics' placements: the bits of
+    Pinocchio's computeJointJacobians(m, d, q), its own kinematics pass."""
+    from quadarm.robots.registry import load_robot
+
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+    kin = ArmKinematics.from_description(load_robot(name))
+    m = kin.model
+    ref = m.createData()
+    rng = np.random.default_rng(7)
+    for _ in range(100):
+        q, qd = rng.uniform(-2.0, 2.0, kin.n), rng.standard_normal(kin.n)
+        _, _, J, _ = kin.update(q, qd)
+        pin.computeJointJacobians(m, ref, kin._q)
+        pin.updateFramePlacements(m, ref)
+        want = pin.getFrameJacobian(m, ref, kin.ee_id, LWA)[:, kin.v_idx]
+        np.testing.assert_array_equal(J, want)

@@ -187,7 +187,9 @@ class ArmKinematics:
         self._q[self.q_idx] = q
         self._v[self.v_idx] = qd
         pin.forwardKinematics(m, d, self._q, self._v, self._a)
-        pin.computeJointJacobians(m, d, self._q)
+        # the joint Jacobians from those placements: no second kinematics pass, the same bits
+        # as computeJointJacobians(m, d, q) (tests/test_impedance.py)
+        pin.computeJointJacobians(m, d)
         pin.updateFramePlacements(m, d)
         T = d.oMf[self.ee_id]
         J = pin.getFrameJacobian(m, d, self.ee_id, LWA)[:, self.v_idx]
@@ -239,6 +241,18 @@ class HandImpedance:
         self.f_ext = np.zeros(3)
         self.contact_force_N = 0.0
         self.tau_ext = np.zeros(kin.n)
+        self._dls: tuple[tuple[int, float], FloatArray] | None = None  # (rows, λ), λ² I
+        self._eye_n = np.eye(kin.n)
+        self._eye_n.flags.writeable = False
+
+    def _damping_matrix(self, rows: int) -> FloatArray:
+        """``λ² I`` (rows × rows) of (I3)'s damped least squares, made when ``λ`` changes."""
+        lam = self.config.dls_damping
+        if self._dls is None or self._dls[0] != (rows, lam):
+            m = lam**2 * np.eye(rows)
+            m.flags.writeable = False
+            self._dls = ((rows, lam), m)
+        return self._dls[1]
 
     # ------------------------------------------------------------------ the task
     def set_target(
@@ -341,8 +355,10 @@ class HandImpedance:
             self.force_integral_N += (
                 dt * self.config.force_ki * (self.force_N - self.contact_force_N)
             )
-            self.force_integral_N = float(np.clip(self.force_integral_N, -self.force_N - 50.0,
-                                                  self.force_N + 50.0))  # fmt: skip
+            # np.clip's value on a float (NaN passes through either way), without its dispatch
+            self.force_integral_N = min(
+                max(float(self.force_integral_N), -self.force_N - 50.0), self.force_N + 50.0
+            )
             x_ref = x_ref + n * (self.force_N + self.force_integral_N) / k_n
         e = x - x_ref
         ed = xd - self.xd_ref
@@ -356,11 +372,10 @@ class HandImpedance:
         rows = self.rows
         a_task = np.concatenate([a_lin, a_rot])[:rows] - drift[:rows]
         Jt = J[:rows]
-        lam2 = self.config.dls_damping**2
-        JJt = Jt @ Jt.T + lam2 * np.eye(rows)
+        JJt = Jt @ Jt.T + self._damping_matrix(rows)
         v = Jt.T @ np.linalg.solve(JJt, a_task)  # (I3)
         if self.kin.n > rows:
-            null = np.eye(self.kin.n) - Jt.T @ np.linalg.solve(JJt, Jt)
+            null = self._eye_n - Jt.T @ np.linalg.solve(JJt, Jt)
             v = v + null @ posture
         return np.asarray(v, dtype=float)
 

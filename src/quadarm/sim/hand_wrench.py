@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from quadarm.control.so3 import cross3
+from quadarm.control.so3 import cross3, cross_rows
 from quadarm.errors import check_range
 from quadarm.sim.plant import Plant
 
@@ -126,7 +126,7 @@ class HandWrenchSensor:
         if np.any(applied):
             arm = d.xipos[self.body_ids] - point  # xfrc acts at each body's CoM
             w[:3] += applied[:, :3].sum(axis=0)
-            w[3:] += applied[:, 3:].sum(axis=0) + np.cross(arm, applied[:, :3]).sum(axis=0)
+            w[3:] += applied[:, 3:].sum(axis=0) + cross_rows(arm, applied[:, :3]).sum(axis=0)
         return w
 
     def __call__(self) -> FloatArray:
