@@ -42,14 +42,16 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
     for parent, name in both:
         r = parent[name]
         assert SCENARIO_KEYS <= r.keys() and set(r["stages"]) == set(STAGES), name
-        assert set(r["platform_parts"]) == set(PLATFORM_PARTS)
+        assert set(r["platform_parts"]) == set(PLATFORM_PARTS) | {"leg_ik"}
+        assert r["platform_parts"]["leg_ik"] == r["platform_parts"]["joint_pd"]  # the alias
         assert all(r[k] > 0 for k in SCENARIO_KEYS), r
         assert all(v >= 0 for v in r["stages"].values()), r["stages"]
         assert r["tick_median_us"] >= r["mj_step_median_us"]  # a tick contains an mj_step
         assert r["tick_p99_us"] >= r["tick_median_us"]
         assert r["ratio"] == pytest.approx(r["tick_median_us"] / r["mj_step_median_us"])
         assert sum(r["stages"].values()) <= 1.5 * r["tick_median_us"]
-        assert sum(r["platform_parts"].values()) <= 1.5 * r["stages"]["platform"]
+        assert sum(r["platform_parts"][k] for k in PLATFORM_PARTS) <= 1.5 * r["stages"]["platform"]
+        assert r["platform_parts"]["joint_pd"] > 0
         assert r["stages"]["platform"] > 0 and r["stages"]["step"] > 0
         assert r["noslip_iterations"] == PlantConfig().noslip_iterations  # the default plant
         # the estimator runs (and is timed) in the realistic world only

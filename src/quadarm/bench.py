@@ -78,7 +78,10 @@ STAGES = (
     "arm", "output", "apply", "loop_stats", "ground_truth", "stability_margin", "recorder", "step",
 )  # fmt: skip
 #: Calls inside the platform controller timed on their own (part of ``platform``).
-PLATFORM_PARTS = ("grf_build", "grf_solve", "leg_ik")
+PLATFORM_PARTS = ("grf_build", "grf_solve", "joint_pd")
+#: Former names of platform parts, reported beside the new ones: ``leg_ik`` was the IK's
+#: Newton step alone until the joint PD became one compiled call that contains it.
+PLATFORM_PART_ALIASES = {"leg_ik": "joint_pd"}
 #: Ticks run before the measured ones (stand); the walk also waits for the crawl to start.
 WARMUP_TICKS = 200
 
@@ -114,8 +117,12 @@ class TickTimes:
             "ticks": int(tick.size),
             "stages": _medians(STAGES, self.stages),
             "stages_p99": {k: float(v) for k, v in zip(STAGES, _p99(self.stages), strict=True)},
-            "platform_parts": _medians(PLATFORM_PARTS, self.parts),
+            "platform_parts": _with_aliases(_medians(PLATFORM_PARTS, self.parts)),
         }
+
+
+def _with_aliases(parts: dict[str, float]) -> dict[str, float]:
+    return {**parts, **{old: parts[new] for old, new in PLATFORM_PART_ALIASES.items()}}
 
 
 def _medians(names: tuple[str, ...], ns: np.ndarray) -> dict[str, float]:
@@ -154,7 +161,7 @@ def _timed_platform_parts(controller: WholeBodyController, acc: np.ndarray) -> I
         ws.build = wrap(0, ws.build)
         ws.build_pd = wrap(0, ws.build_pd)  # the controller's call: eqs. (3)–(4) included
         ws.solve = wrap(1, ws.solve)
-    platform.ik.solve = wrap(2, platform.ik.solve)  # type: ignore[method-assign]
+    platform._joint_pd = wrap(2, platform._joint_pd)  # type: ignore[method-assign]
     try:
         yield
     finally:
@@ -162,7 +169,7 @@ def _timed_platform_parts(controller: WholeBodyController, acc: np.ndarray) -> I
         platform_mod.solve_grf = solve
         if ws is not None:
             del ws.build, ws.build_pd, ws.solve  # the instance attributes; the methods show again
-        del platform.ik.solve
+        del platform._joint_pd
 
 
 def run_ticks(
