@@ -6,7 +6,8 @@ which hand the same BLAS routines the shapes NumPy's ``matmul`` gives them (see
 :mod:`quadarm.control.grf_kernel`), and the swing inertia's three-term sums are added in
 ``np.einsum``'s order for ``"kij,kj->ki"`` (the first and third products, then the second:
 its inner loop's two accumulators, measured). tests/test_platform_kernel.py checks each
-against the NumPy expression.
+against the NumPy expression, and :func:`joint_pd` (all of them with the leg IK's step, one
+call) against the controller's call-by-call path, to the bit.
 """
 
 from __future__ import annotations
@@ -120,7 +121,7 @@ def joint_pd(  # type: ignore[no-untyped-def]
     leg_ik_solve(
         chain, feet_B_des, q_des, lower, upper, damping, iterations, q_work, feet_work, J, Jw,
         g_work, g0,
-    )
+    )  # fmt: skip
     flat = q_des.reshape(3 * n)
     if use_rates:
         qd_des = np.empty(3 * n)

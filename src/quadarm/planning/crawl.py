@@ -251,6 +251,7 @@ class GroundPlane:
     @g.setter
     def g(self, value: np.ndarray) -> None:
         self._g_array = np.array(value, dtype=float).reshape(2)
+        self._g_array.flags.writeable = False  # set whole (fit), so that _g stays its copy
         self._g = tuple(self._g_array.tolist())  # as Python floats, for the per-tick products
 
     def height(self, xy: np.ndarray) -> float:
