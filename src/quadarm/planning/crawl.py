@@ -203,13 +203,6 @@ def attitude(yaw: float, pitch: float, roll: float) -> np.ndarray:
     angles = np.array((yaw, pitch, roll))
     cy, cp, cr = np.cos(angles).tolist()
     sy, sp, sr = np.sin(angles).tolist()
-    return _attitude_matrix(cy, sy, cp, sp, cr, sr)
-
-
-def _attitude_matrix(
-    cy: float, sy: float, cp: float, sp: float, cr: float, sr: float
-) -> np.ndarray:
-    """``Rz Ry Rx`` from the angles' cosines and sines."""
     return np.array([
         [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
@@ -515,9 +508,7 @@ class CrawlPlanner:
             slopes = np.arctan(np.array((g0 * cy + g1 * sy, -g0 * sy + g1 * cy))).tolist()
             pitch, pitch_rate = self._follow(1, -slopes[0], dt)
             roll, roll_rate = self._follow(2, slopes[1], dt)
-            pr = np.array((pitch, roll))
-            (cp, cr), (sp, sr) = np.cos(pr).tolist(), np.sin(pr).tolist()
-            R_ref = _attitude_matrix(cy, sy, cp, sp, cr, sr)  # attitude(yaw, pitch, roll)
+            R_ref = attitude(yaw, pitch, roll)
             w_ref = np.array([cy * roll_rate - sy * pitch_rate,
                               sy * roll_rate + cy * pitch_rate, yaw_rate])  # fmt: skip
         else:
