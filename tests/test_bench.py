@@ -63,7 +63,9 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
     assert GRF_KEYS <= g.keys() and all(g[k] is not None and g[k] > 0 for k in GRF_KEYS - {
         "wrapper_overhead_us"})  # fmt: skip
     assert g["wrapper_overhead_us"] == pytest.approx(g["solve_grf_us"] - g["daqp_call_us"])
-    assert g["step_median_us"] >= g["daqp_call_us"]  # the step contains the solve
+    assert g["step_median_us"] >= g["solve_grf_us"]  # the step contains the solve
+    if g["daqp_direct_call_us"] is not None:  # which calls DAQP's C solver (daqp_direct)
+        assert g["solve_grf_us"] >= g["daqp_direct_call_us"] > 0
     # quadprog, a second solver (dual active set, Goldfarb–Idnani), finds DAQP's optimum
     assert g["quadprog_max_force_diff_N"] < 1e-6
     for parent, name in both:  # the same step, right after the Python tick

@@ -8,7 +8,9 @@ One process measures, on one robot:
   built by the walk experiment itself, measured after the crawl has started;
 * **grf** — the GRF step of the platform controller alone (centroidal PD of eqs. 3–4, the QP of
   eqs. 5–6 built and solved, eq. 7's torques), the bare ``daqp.solve`` call on the same
-  problem and the same QP solved by quadprog.
+  problem, the compiled call of DAQP's C solver alone (``daqp_direct_call_us``,
+  :mod:`~quadarm.control.daqp_direct`: what the workspace's solve calls) and the same QP
+  solved by quadprog.
 
 Each tick runs the loop of :func:`quadarm.experiments.loop.run_closed_loop` stage by stage,
 with ``time.perf_counter_ns`` between the stages (the controller's own calls, not a copy of
@@ -60,6 +62,7 @@ import numpy as np
 from quadarm.control import platform as platform_mod
 from quadarm.control.centroidal import desired_accelerations
 from quadarm.control.contacts import flat_ground_contacts
+from quadarm.control.daqp_direct import quadprog as quadprog_direct
 from quadarm.control.grf import GrfProblem, GrfSolution, build_grf_qp, solve_grf
 from quadarm.control.grf_constraints import ConstraintBlock, LegTorqueLimits
 from quadarm.control.platform import PlatformController, _grf_leg_torques
@@ -490,6 +493,7 @@ def bench_grf(
         step = _median_call_us(lambda: reference_grf_step(platform, s, ref, g_legs), calls)
         solve = _median_call_us(lambda: solve_grf(problem), calls)
         qp: tuple[np.ndarray, ...] = (problem.H, problem.g, problem.C, problem.upper, problem.lower)
+        call = None
     else:
         problem, sol, _ = grf_step(platform, s, ref, g_legs)
         buf = ws.build(
@@ -499,8 +503,14 @@ def bench_grf(
         step = _median_call_us(lambda: _grf_step(platform, s, ref, g_legs), calls)
         solve = _median_call_us(lambda: ws.solve(buf), calls)
         qp = (buf.H, buf.g, buf.C, buf.upper, buf.lower)
+        call = buf.daqp_call
     H, C = problem.H, problem.C
     daqp_call = _median_call_us(lambda: daqp.solve(*qp), calls)
+    direct = (
+        None
+        if call is None
+        else _median_call_us(lambda: quadprog_direct(call.ptrs, call.words, call.sense), calls)
+    )
     ref_step = _median_call_us(lambda: reference_grf_step(platform, s, ref, g_legs), calls)
     ref_solve = _median_call_us(lambda: solve_grf(problem), calls)
     out: dict[str, Any] = {
@@ -508,6 +518,7 @@ def bench_grf(
         "solve_grf_us": solve,
         "daqp_call_us": daqp_call,
         "wrapper_overhead_us": solve - daqp_call,
+        "daqp_direct_call_us": direct,
         "reference_step_median_us": ref_step,
         "reference_solve_grf_us": ref_solve,
         "quadprog_us": None,
@@ -665,6 +676,7 @@ def print_table(result: dict[str, Any]) -> None:
         t.add_row("GrfWorkspace.solve (solve_grf's result)", _fmt(grf["solve_grf_us"]))
         t.add_row("bare daqp.solve", _fmt(grf["daqp_call_us"]))
         t.add_row("wrapper overhead (solve − daqp.solve)", _fmt(grf["wrapper_overhead_us"]))
+        t.add_row("DAQP's C solver called from compiled code", _fmt(grf["daqp_direct_call_us"]))
         t.add_row(
             "reference GRF step (build_grf_qp, solve_grf)", _fmt(grf["reference_step_median_us"])
         )

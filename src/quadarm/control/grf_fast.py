@@ -41,6 +41,7 @@ from numpy.typing import NDArray
 from quadarm.control import grf_kernel as K
 from quadarm.control.centroidal import CentroidalGains, desired_accelerations
 from quadarm.control.contacts import flat_ground_contacts
+from quadarm.control.daqp_direct import QUADPROG, DaqpCall
 from quadarm.control.grf import (
     _DAQP_STATUS,
     _GRAVITY_W,
@@ -64,6 +65,7 @@ from quadarm.control.grf_kernel import (
     BUILD_OK,
     build_problem,
     solution_diagnostics,
+    solve_direct,
 )
 from quadarm.errors import ConfigError
 from quadarm.interfaces import Reference
@@ -119,6 +121,8 @@ class _Buffers:
     lay: IntArray
     #: ``block_min.tolist()`` → the solution's margins by block name
     margins_of: Callable[[list[float]], dict[str, float]]
+    #: the compiled DAQP call's structs on these buffers (None: the installed DAQP has none)
+    daqp_call: DaqpCall | None
     finite: bool = True  # H and g finite (set by build)
 
 
@@ -168,6 +172,11 @@ class GrfWorkspace:
         tau_max: the legs' torque limits of the QP rows, (n_feet, 3) [N·m]; ``None``: no
             torque-limit rows (the paper's QP).
     """
+
+    #: solve through DAQP's C function from compiled code where the installed DAQP allows it
+    #: (:mod:`~quadarm.control.daqp_direct`; the same bits as ``daqp.solve``, which False
+    #: calls instead)
+    direct_daqp: bool = True
 
     def __init__(
         self,
@@ -258,6 +267,8 @@ class GrfWorkspace:
             block_min=fv[K.F_BMIN], block_names=layout.names, acc=fv[K.F_ACC],
             grav=fv[K.F_GRAV], s=fv[K.F_S], fa=fa, ia=ia, lay=lay,
             margins_of=_margins_maker(layout.names),
+            daqp_call=(None if QUADPROG is None
+                       else DaqpCall(fv[K.F_H], fv[K.F_G], fv[K.F_C], fv[K.F_UP], fv[K.F_LO])),
         )  # fmt: skip
 
     # ------------------------------------------------------------------ one tick
@@ -353,8 +364,18 @@ class GrfWorkspace:
         """:func:`~quadarm.control.grf.solve_grf` of the problem in ``buf`` (never raises)."""
         t0 = time.perf_counter()
         x: FloatArray | None = None
+        call = buf.daqp_call
         if not buf.finite:
             status = STATUS_INVALID_INPUT
+        elif call is not None and self.direct_daqp:
+            # daqp_quadprog and the diagnostics in one compiled call (daqp_direct's module doc)
+            wrench_error = np.empty(6)
+            status, residual = solve_direct(
+                call.ptrs, call.words, call.sense, call.x, wrench_error, buf.fa, buf.ia, buf.lay
+            )
+            if residual != -1.0:  # a finite solution
+                x = call.x.copy()
+                duals = call.lam.copy()
         else:
             try:
                 x_raw, _fval, exitflag, info = daqp.solve(buf.H, buf.g, buf.C, buf.upper, buf.lower)
@@ -364,6 +385,7 @@ class GrfWorkspace:
                     residual = solution_diagnostics(x_raw, wrench_error, buf.fa, buf.ia, buf.lay)
                     if residual != -1.0:  # finite
                         x = x_raw
+                        duals = info["lam"]
             except Exception:  # a 1 kHz loop must never die in the solver
                 status = STATUS_EXCEPTION
         if x is None:
@@ -379,7 +401,7 @@ class GrfWorkspace:
             fallback_used=False,
             residual=residual,
             wrench_error=wrench_error,
-            duals=info["lam"],
+            duals=duals,
             message=_MESSAGES.get(status) or _DAQP_STATUS[status],
         )
         return sol

@@ -16,7 +16,8 @@ different kernels would differ in last bits only. One sum is made in a loop: the
 
 :func:`build_problem` is one tick's QP in one call (eqs. 3–4's PD law, eqs. 5–6's matrices);
 :func:`solution_diagnostics` everything :class:`~quadarm.control.grf.GrfSolution` reports
-about a solution in one call after DAQP's.
+about a solution in one call after DAQP's; :func:`solve_direct` DAQP's C solver and those
+diagnostics in one call (:mod:`quadarm.control.daqp_direct`).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numba as nb
 import numpy as np
 
 from quadarm.control.centroidal import _pd_law
+from quadarm.control.daqp_direct import quadprog
 
 
 @nb.njit(cache=True)
@@ -268,3 +270,24 @@ def solution_diagnostics(
         r, _fseg(fa, lay, F_LO), _fseg(fa, lay, F_UP), _iseg(ia, lay, I_BLOCK),
         _fseg(fa, lay, F_BMIN), Ax, _fseg(fa, lay, F_B),
     )  # fmt: skip
+
+
+@nb.njit(cache=True)
+def solve_direct(
+    ptrs: np.ndarray,
+    words: np.ndarray,
+    sense: np.ndarray,
+    x: np.ndarray,
+    Ax: np.ndarray,
+    fa: np.ndarray,
+    ia: np.ndarray,
+    lay: np.ndarray,
+) -> tuple[int, float]:
+    """DAQP's ``daqp_quadprog`` on the QP of a :class:`~quadarm.control.daqp_direct.DaqpCall`
+    (:func:`~quadarm.control.daqp_direct.quadprog`), then, for a solution (exit flag 1 or 2),
+    :func:`solution_diagnostics`. Returns the exit flag and the residual (−1: no solution, or
+    not finite)."""
+    status = quadprog(ptrs, words, sense)
+    if status == 1 or status == 2:
+        return status, solution_diagnostics(x, Ax, fa, ia, lay)
+    return status, -1.0
