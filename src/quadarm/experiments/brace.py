@@ -534,10 +534,11 @@ class BraceReference:
     def margin(self, ref: Reference, gt: GroundTruth) -> float:
         """Stability margin [m] of the plant's CoM: the support polygon of the stance feet and,
         while braced, the hand's point (the end effector's ground projection)."""
-        from quadarm.planning.support import support_margin
+        from quadarm.planning.support_kernel import stance_margin
 
-        hand = self.tip_true_W()[:2] if ref.hand_contact else None
-        return support_margin(gt.com_W[:2], gt.feet_W[ref.stance][:, :2], hand)
+        if ref.hand_contact:  # support_margin's polygon, its bits
+            return stance_margin(gt.com_W, gt.feet_W, ref.stance, self.tip_true_W())
+        return stance_margin(gt.com_W, gt.feet_W, ref.stance)
 
 
 class Brace(Experiment):

@@ -373,10 +373,10 @@ class Impedance(Experiment):
             force = tuple(config.push_force_n * np.array(unit[axis]))
             events.extend(wrench_pulse(t_on, t_off - t_on, force, HAND))  # type: ignore[arg-type]
 
-        from quadarm.planning.support import stability_margin
+        from quadarm.planning.support_kernel import stance_margin
 
         def margin(ref: Any, gt: Any) -> float:
-            return stability_margin(gt.com_W[:2], gt.feet_W[ref.stance][:, :2])
+            return stance_margin(gt.com_W, gt.feet_W, ref.stance)  # stability_margin's bits
 
         return Setup(
             plant, robot, controller, task, config.duration_s, events=tuple(events),

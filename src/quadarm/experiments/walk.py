@@ -138,7 +138,7 @@ class Walk(Experiment):
         from quadarm.experiments.events import PayloadAttach
         from quadarm.planning.arm_trajectories import ArmTrajectory, JointSine, fit_sines
         from quadarm.planning.crawl import CrawlPlanner
-        from quadarm.planning.support import stability_margin
+        from quadarm.planning.support_kernel import stance_margin
 
         desc = describe(config.setup)
         estimator = OnlinePayloadEstimator(desc) if config.estimate_payload else None
@@ -161,7 +161,7 @@ class Walk(Experiment):
         )
 
         def margin(ref: Reference, gt: Any) -> float:
-            return stability_margin(gt.com_W[:2], gt.feet_W[ref.stance][:, :2])
+            return stance_margin(gt.com_W, gt.feet_W, ref.stance)  # stability_margin's bits
 
         return Setup(
             plant, robot, controller, reference, config.duration_s, events=events,

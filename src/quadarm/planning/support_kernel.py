@@ -1,0 +1,179 @@
+"""The stability margin of a tick, compiled but for its square roots (planning/support.py).
+
+:func:`stance_margin` is :func:`~quadarm.planning.support.stability_margin` of the stance
+feet (and a hand's point) with the point selection, the ordering, the convex hull and each
+edge's numerator in one Numba call (:func:`_margin_terms`), and the edge lengths and the
+divisions in Python: ``math.hypot`` is CPython's own algorithm, which no compiled hypot
+reproduces to the bit (libm's differs on ≈ 0.3 % of inputs, measured), so it stays the
+interpreter's. Every other step is the reference's IEEE operation in its order (the
+lexicographic sort is stable as ``sorted``'s, the comparisons Python's ``min``/``max``
+make), so the margin is the reference's bits (tests/test_support_margin.py). Non-finite
+inputs take the reference itself (its comparisons with NaN decide the hull there).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from quadarm.planning.support import stability_margin
+
+__all__ = ["stance_margin"]
+
+#: :func:`_margin_terms`' codes besides an edge count
+ONE_POINT, SEGMENT, REFERENCE = -1, -2, -3
+
+_NO_POINT = np.zeros(0)
+
+
+@nb.njit(cache=True)
+def _cross(ox: float, oy: float, ax: float, ay: float, bx: float, by: float) -> float:
+    return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
+
+
+@nb.njit(cache=True)
+def _margin_terms(
+    com_W: np.ndarray,  # (≥ 2,)
+    feet_W: np.ndarray,  # (n, ≥ 2)
+    stance: np.ndarray,  # (n,) bool
+    extra: np.ndarray,  # (0,) or (≥ 2,): one more support point (a hand on the ground)
+    out: np.ndarray,  # (n + 1, 3) out
+) -> int:
+    """Rows ``(ex (py − ay) − ey (px − ax), ex, ey)`` of the hull's edges a → b (their count
+    returned), or for fewer than three points / a degenerate hull the vector from the point
+    or segment to the CoM in ``out[0, :2]`` (``ONE_POINT``, ``SEGMENT``), or ``REFERENCE``
+    (non-finite or no point: the reference decides)."""
+    n = 0
+    m = feet_W.shape[0] + (1 if extra.size else 0)
+    xs = np.empty(m)
+    ys = np.empty(m)
+    for i in range(feet_W.shape[0]):
+        if stance[i]:
+            xs[n] = feet_W[i, 0]
+            ys[n] = feet_W[i, 1]
+            n += 1
+    if extra.size:
+        xs[n] = extra[0]
+        ys[n] = extra[1]
+        n += 1
+    px, py = com_W[0], com_W[1]
+    if n == 0 or not (math.isfinite(px) and math.isfinite(py)):
+        return REFERENCE
+    for i in range(n):
+        if not (math.isfinite(xs[i]) and math.isfinite(ys[i])):
+            return REFERENCE
+    hx = np.empty(2 * n)
+    hy = np.empty(2 * n)
+    h = 0
+    if n == 3:  # support._ccw: the triangle's vertices counter-clockwise, or none
+        c = _cross(xs[0], ys[0], xs[1], ys[1], xs[2], ys[2])
+        if c > 0:
+            order = (0, 1, 2)
+            h = 3
+        elif c < 0:
+            order = (0, 2, 1)
+            h = 3
+        else:
+            order = (0, 1, 2)
+        for j in range(h):
+            hx[j] = xs[order[j]]
+            hy[j] = ys[order[j]]
+    elif n > 3:  # support._hull: monotone chain on the points sorted as tuples
+        sx = xs[:n].copy()
+        sy = ys[:n].copy()
+        for i in range(1, n):  # insertion sort: stable, as sorted()
+            x, y = sx[i], sy[i]
+            j = i - 1
+            while j >= 0 and (x < sx[j] or (x == sx[j] and y < sy[j])):
+                sx[j + 1] = sx[j]
+                sy[j + 1] = sy[j]
+                j -= 1
+            sx[j + 1] = x
+            sy[j + 1] = y
+        lx = np.empty(n)
+        ly = np.empty(n)
+        nl = 0
+        for i in range(n):
+            while nl >= 2 and _cross(lx[nl - 2], ly[nl - 2], lx[nl - 1], ly[nl - 1], sx[i],
+                                     sy[i]) <= 0:  # fmt: skip
+                nl -= 1
+            lx[nl] = sx[i]
+            ly[nl] = sy[i]
+            nl += 1
+        ux = np.empty(n)
+        uy = np.empty(n)
+        nu = 0
+        for i in range(n - 1, -1, -1):
+            while nu >= 2 and _cross(ux[nu - 2], uy[nu - 2], ux[nu - 1], uy[nu - 1], sx[i],
+                                     sy[i]) <= 0:  # fmt: skip
+                nu -= 1
+            ux[nu] = sx[i]
+            uy[nu] = sy[i]
+            nu += 1
+        for j in range(nl - 1):
+            hx[h] = lx[j]
+            hy[h] = ly[j]
+            h += 1
+        for j in range(nu - 1):
+            hx[h] = ux[j]
+            hy[h] = uy[j]
+            h += 1
+    if h >= 3:
+        for j in range(h):
+            ax, ay = hx[j], hy[j]
+            k = j + 1 if j + 1 < h else 0
+            ex, ey = hx[k] - ax, hy[k] - ay
+            out[j, 0] = ex * (py - ay) - ey * (px - ax)
+            out[j, 1] = ex
+            out[j, 2] = ey
+        return h
+    if n == 1:
+        out[0, 0] = px - xs[0]
+        out[0, 1] = py - ys[0]
+        return ONE_POINT
+    ax, ay = xs[0], ys[0]
+    ex, ey = xs[n - 1] - ax, ys[n - 1] - ay
+    d = ex * ex + ey * ey
+    if 1e-12 > d:  # max(d, 1e-12)
+        d = 1e-12
+    t = ((px - ax) * ex + (py - ay) * ey) / d
+    if 0.0 > t:  # max(t, 0.0)
+        t = 0.0
+    if 1.0 < t:  # min(t, 1.0)
+        t = 1.0
+    out[0, 0] = px - (ax + t * ex)
+    out[0, 1] = py - (ay + t * ey)
+    return SEGMENT
+
+
+def stance_margin(
+    com_W: np.ndarray, feet_W: np.ndarray, stance: np.ndarray, extra: np.ndarray = _NO_POINT
+) -> float:
+    """``stability_margin(com_W[:2], feet_W[stance][:, :2])`` (with ``extra``, a hand's
+    point, after the feet: ``support_margin``'s polygon), the same bits (module doc).
+
+    Args:
+        com_W: the CoM (≥ 2,) [m]; only x, y are read.
+        feet_W: every foot's position (n, ≥ 2) [m]. stance: which are support points (n,).
+        extra: () or one more support point (≥ 2,) [m].
+    """
+    out = np.empty((feet_W.shape[0] + 1, 3))
+    code = _margin_terms(com_W, feet_W, stance, extra, out)
+    if code > 0:
+        best = math.inf
+        for num, ex, ey in out[:code].tolist():
+            length = math.hypot(ex, ey)
+            if length > 0.0:  # inward distance of the CoM from edge a → b (CCW)
+                value = num / length
+                if value < best:  # min(best, value)
+                    best = value
+        return best
+    if code == ONE_POINT or code == SEGMENT:
+        dx, dy = out[0, :2].tolist()
+        return -math.hypot(dx, dy)
+    points = np.asarray(feet_W, dtype=float)[np.asarray(stance, dtype=bool)][:, :2]
+    if extra.size:
+        points = np.vstack((points, np.asarray(extra, dtype=float)[None, :2]))
+    return stability_margin(np.asarray(com_W, dtype=float)[:2], points)
