@@ -225,12 +225,13 @@ class PlatformController:
                 cfg.gains, ref.com_W, s.com_W, ref.com_vel_W, s.com_vel_W, ref.R_base_W, s.R,
                 ref.w_base_W, s.w_W,
             )  # fmt: skip
-            J_legs, blocks = self._leg_blocks(s, bias)
-            if hand:
+            if hand:  # its own torque-limit blocks (the legs' and the arm's, hand_contact.py)
+                J_legs = None if cfg.torque_limit_ratio is None else self._leg_jacobians(s)
                 g_arm = g_full[self.arm_v]
                 return self._with_hand(
                     s, ref, stance, xdd_d, wd_d, g_legs, bias, g_arm, J_legs, tau_pd, q_des
                 )
+            J_legs, blocks = self._leg_blocks(s, bias)
             grf = cfg.grf if self.slip is None else self.slip.grf  # μ lowered after a slip
             feet = flat_ground_contacts(self._names, s.feet_W[self._legs], grf, J_legs)
             problem = build_grf_qp(feet, s.com_W, s.mass, s.I_G, xdd_d, wd_d, grf, blocks=blocks)
@@ -262,11 +263,16 @@ class PlatformController:
         if cfg.torque_limit_ratio is None:
             return None, ()
         legs = self._legs
+        J_legs = self._leg_jacobians(s)
+        tau_max = cfg.torque_limit_ratio * self.effort_legs[legs]
+        return J_legs, (LegTorqueLimits(bias.reshape(self.n_feet, 3)[legs], tau_max),)
+
+    def _leg_jacobians(self, s: ModelState) -> np.ndarray:
+        """The stance legs' own 3×3 blocks of the foot Jacobian, (n_stance, 3, 3)."""
+        legs = self._legs
         n, nf = len(legs), self.n_feet
         J = s.Jc.reshape(nf, 3, -1)[legs][:, :, self.leg_v].reshape(n, 3, nf, 3)
-        J_legs = J[np.arange(n), :, legs, :]  # each leg's own 3×3 block
-        tau_max = cfg.torque_limit_ratio * self.effort_legs[legs]
-        return J_legs, (LegTorqueLimits(bias.reshape(nf, 3)[legs], tau_max),)
+        return J[np.arange(n), :, legs, :]  # each leg's own 3×3 block
 
     def _with_hand(
         self,
