@@ -2,8 +2,8 @@
 
 ``daqp.solve`` (the package's Cython wrapper) checks its five arrays, makes the output arrays
 and the settings, calls the C function ``daqp_quadprog`` and builds a dict of the results;
-measured on this machine, the call costs ≈ 6.6 µs where DAQP's own work on the GRF QP is
-≈ 2.5 µs (docs/architecture.md, "The GRF QP"). The wheel exports ``daqp_quadprog``, so a
+measured on this machine, the call costs ≈ 6.3 µs where DAQP's own work on the GRF QP is
+≈ 2.4 µs (docs/architecture.md, "The GRF QP"). The wheel exports ``daqp_quadprog``, so a
 compiled (Numba) call can reach the same C function with the same problem: this module finds
 its address (:data:`QUADPROG`), describes the three C structs it takes (``DAQPProblem``,
 ``DAQPSettings``, ``DAQPResult``, as DAQP 0.11's ``types.h`` and ``api.h`` declare them) and
