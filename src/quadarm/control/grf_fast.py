@@ -8,7 +8,8 @@ with the configuration's μ and bounds and, optionally, the legs' torque-limit r
 NumPy's, :mod:`quadarm.control.grf_kernel`: the same bits; tests/test_grf_fast.py checks it on
 recorded and random problems), without their per-tick allocations and checks. The problem is
 one compiled call (:meth:`GrfWorkspace.build`, or :meth:`GrfWorkspace.build_pd` with the
-centroidal PD of eqs. 3–4 in it, the controller's call), its solution's diagnostics another:
+centroidal PD of eqs. 3–4 in it, the controller's call), the solve with DAQP's C solver and
+its solution's diagnostics another (:mod:`quadarm.control.daqp_direct`):
 
 * one set of buffers per stance set (at most ``2^n_feet``), made at its first use, as views
   into one float and one index array that the compiled calls take whole: ``A`` with
