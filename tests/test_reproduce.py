@@ -167,3 +167,14 @@ def test_plan_comes_from_the_experiments_paper_cases(tmp_path) -> None:
     )
     assert {r["experiment"] for r in rows} == {"D (arm moving, 5 kg payload)"}
     assert all(r["met"] for r in rows)
+
+
+def test_the_workspace_goes_to_the_workers_first(tmp_path) -> None:
+    """The long workspace task is submitted first (else it ran alone at the end), the others
+    in the plan's order; nothing added or lost."""
+    from quadarm.reproduce import ReproduceConfig, plan, submission_order
+
+    tasks = plan(ReproduceConfig(out=tmp_path, quick=True, video=False))
+    order = submission_order(tasks)
+    assert tasks[-1].kind == "workspace" and order[0].kind == "workspace"
+    assert [t.key for t in order[1:]] == [t.key for t in tasks if t.kind != "workspace"]

@@ -314,6 +314,14 @@ def run_stress(config: ReproduceConfig, show: bool) -> StressRun:
     return load_stress(folder, ran_here=True)
 
 
+def submission_order(tasks: list[Task]) -> list[Task]:
+    """The order the tasks go to the workers: the workspace comparison first (one long task
+    that, last in the plan, ran alone while the other workers idled: 12 s of a quick
+    reproduction's 95), then the plan's order (the walks, the longest runs, lead it). The
+    report keeps the plan's order."""
+    return sorted(tasks, key=lambda t: t.kind != "workspace")  # stable
+
+
 def _pool(workers: int) -> ProcessPoolExecutor:
     return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
 
@@ -374,7 +382,7 @@ def reproduce(config: ReproduceConfig, show_progress: bool | None = None) -> dic
     existing = existing_campaign(out)  # before anything is written: a campaign run earlier
     tasks = plan(config)
     clock: dict[str, float] = {}
-    results = _run_all(tasks, config.workers, "experiments", show, clock)
+    results = _run_all(submission_order(tasks), config.workers, "experiments", show, clock)
     rate = throughput(results, config.workers, clock)
     print(f"experiments: {rate.line()}", file=sys.stderr, flush=True)
     videos: dict[str, Any] = {}
