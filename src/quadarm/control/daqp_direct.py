@@ -11,7 +11,8 @@ gives :func:`call3`, a Numba intrinsic that calls a ``void f(void*, void*, void*
 address. The settings are DAQP's defaults (``daqp_default_settings``, the values
 ``daqp.solve``'s keyword defaults take from the same constants), so the solver receives what
 ``daqp.solve`` gives it, and returns the same bits (tests/test_daqp_direct.py: random
-problems, infeasible ones, recorded GRF problems).
+problems, infeasible ones, random GRF problems on either call; tests/test_grf_fast.py's
+recorded walk runs on this call).
 
 The struct layouts are those of the versions in :data:`SUPPORTED_VERSIONS`; with any other
 installed version :data:`QUADPROG` is ``None`` and the GRF path calls ``daqp.solve`` as before
@@ -121,8 +122,9 @@ def _find_quadprog() -> tuple[int | None, Settings | None]:
         version = metadata.version("daqp")
     except metadata.PackageNotFoundError:
         return None, None
-    if version not in SUPPORTED_VERSIONS:
-        return None, None
+    sizes = (ctypes.sizeof(Result), ctypes.sizeof(Settings), ctypes.sizeof(Problem))
+    if version not in SUPPORTED_VERSIONS or sizes != (8 * RES_WORDS, 8 * SET_WORDS, 8 * PROB_WORDS):
+        return None, None  # another layout (or not an LP64 machine, where the sizes differ)
     import daqp
 
     try:
@@ -131,16 +133,13 @@ def _find_quadprog() -> tuple[int | None, Settings | None]:
         defaults = lib.daqp_default_settings
     except (OSError, AttributeError):
         return None, None
+    address = ctypes.cast(fn, ctypes.c_void_p).value
+    if not address:
+        return None, None
     settings = Settings()
     defaults(ctypes.byref(settings))
-    address = ctypes.cast(fn, ctypes.c_void_p).value
-    return (int(address) if address else None), settings
+    return int(address), settings
 
-
-# the structs' sizes as the C compiler lays them out on x86-64 / aarch64 (LP64)
-assert ctypes.sizeof(Result) == 8 * RES_WORDS
-assert ctypes.sizeof(Settings) == 8 * SET_WORDS
-assert ctypes.sizeof(Problem) == 8 * PROB_WORDS
 
 #: ``daqp_quadprog``'s address (None: call ``daqp.solve``), and the settings it gets
 QUADPROG, DEFAULT_SETTINGS = _find_quadprog()
