@@ -34,6 +34,28 @@ def _cross(ox: float, oy: float, ax: float, ay: float, bx: float, by: float) -> 
 
 
 @nb.njit(cache=True)
+def _chain(
+    sx: np.ndarray,
+    sy: np.ndarray,
+    start: int,
+    stop: int,
+    step: int,
+    cx: np.ndarray,
+    cy: np.ndarray,
+) -> int:
+    """One chain of support._hull's monotone chain over the sorted points visited from
+    ``start`` to ``stop`` by ``step``, into ``cx``, ``cy``; returns its length."""
+    m = 0
+    for i in range(start, stop, step):
+        while m >= 2 and _cross(cx[m - 2], cy[m - 2], cx[m - 1], cy[m - 1], sx[i], sy[i]) <= 0:
+            m -= 1
+        cx[m] = sx[i]
+        cy[m] = sy[i]
+        m += 1
+    return m
+
+
+@nb.njit(cache=True)
 def _margin_terms(
     com_W: np.ndarray,  # (≥ 2,)
     feet_W: np.ndarray,  # (n, ≥ 2)
@@ -92,34 +114,14 @@ def _margin_terms(
                 j -= 1
             sx[j + 1] = x
             sy[j + 1] = y
-        lx = np.empty(n)
-        ly = np.empty(n)
-        nl = 0
-        for i in range(n):
-            while nl >= 2 and _cross(lx[nl - 2], ly[nl - 2], lx[nl - 1], ly[nl - 1], sx[i],
-                                     sy[i]) <= 0:  # fmt: skip
-                nl -= 1
-            lx[nl] = sx[i]
-            ly[nl] = sy[i]
-            nl += 1
-        ux = np.empty(n)
-        uy = np.empty(n)
-        nu = 0
-        for i in range(n - 1, -1, -1):
-            while nu >= 2 and _cross(ux[nu - 2], uy[nu - 2], ux[nu - 1], uy[nu - 1], sx[i],
-                                     sy[i]) <= 0:  # fmt: skip
-                nu -= 1
-            ux[nu] = sx[i]
-            uy[nu] = sy[i]
-            nu += 1
-        for j in range(nl - 1):
-            hx[h] = lx[j]
-            hy[h] = ly[j]
-            h += 1
-        for j in range(nu - 1):
-            hx[h] = ux[j]
-            hy[h] = uy[j]
-            h += 1
+        cx = np.empty(n)
+        cy = np.empty(n)
+        for start, stop, step in ((0, n, 1), (n - 1, -1, -1)):  # lower chain, then upper
+            m = _chain(sx, sy, start, stop, step, cx, cy)
+            for j in range(m - 1):  # each chain's last point starts the other
+                hx[h] = cx[j]
+                hy[h] = cy[j]
+                h += 1
     if h >= 3:
         for j in range(h):
             ax, ay = hx[j], hy[j]
