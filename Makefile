@@ -6,10 +6,15 @@ STAMP := $(VENV)/.installed
 
 .PHONY: run test lint typecheck unit clean
 
-$(STAMP): pyproject.toml
+NATIVE_SRC := native/pyproject.toml native/CMakeLists.txt $(wildcard native/src/*.cpp)
+
+# The compiled kernels (native/, model/native.py) are built against the Pinocchio just
+# installed, hence without build isolation (their build tools come with the dev extra).
+$(STAMP): pyproject.toml $(NATIVE_SRC)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	$(BIN)/python -m pip install --quiet --no-build-isolation ./native
 	touch $(STAMP)
 
 run: $(STAMP)
@@ -23,7 +28,7 @@ typecheck: $(STAMP)
 	$(BIN)/mypy
 
 unit: $(STAMP)
-	MUJOCO_GL=egl $(BIN)/pytest -q
+	QUADARM_REQUIRE_NATIVE=1 MUJOCO_GL=egl $(BIN)/pytest -q
 
 test: lint typecheck unit
 

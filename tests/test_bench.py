@@ -26,6 +26,7 @@ from quadarm.bench import (
 from quadarm.cli import main
 from quadarm.control.state import model_state
 from quadarm.experiments.loop import run_closed_loop
+from quadarm.model import native
 from quadarm.sim.config import PlantConfig
 
 SCENARIO_KEYS = {"tick_median_us", "tick_p99_us", "mj_step_median_us", "ratio", "realtime_factor"}
@@ -38,6 +39,7 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
     assert {"stand", "walk", "grf", "machine", "oracle"} <= out.keys()
     assert out["world"] == "realistic" and out["stand"]["base_estimator"]
     assert out["machine"]["cpu_count"] >= 1 and len(out["machine"]["load_average"]) == 3
+    assert out["machine"]["native_kernels"] == native.STATUS  # which path the ticks ran
     both = [(out, "stand"), (out, "walk"), (out["oracle"], "stand"), (out["oracle"], "walk")]
     for parent, name in both:
         r = parent[name]

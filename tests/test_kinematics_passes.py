@@ -18,6 +18,10 @@ joint angles) and the walk reference's trunk-frame feet add no Pinocchio pass: t
 kinematics are compiled (estimation/ekf_kernel.py, control/leg_ik_kernel.py). Where a robot's
 legs are not four 3-joint revolute chains the leg IK falls back to Pinocchio
 (``computeJointJacobians`` per step, ``framesForwardKinematics`` for the feet).
+
+With the compiled kernels (model/native.py) the same Pinocchio algorithms run from C++, out of
+the bindings' sight: there the kernels' calls are counted (each makes its Python counterpart's
+passes, tests/test_native.py) and the bindings must see none.
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ import pinocchio as pin
 import pytest
 
 from quadarm.bench import stand_scenario, walk_scenario
+from quadarm.model import native
 
 #: Pinocchio functions that run a forward-kinematics pass when given q (argument 3).
 FK_FUNCTIONS = (
@@ -65,10 +70,37 @@ def counted(names: dict[int, str]) -> Iterator[Counter[tuple[str, str]]]:
             setattr(pin, f, fn)
 
 
+class _CountedKernel:
+    """A compiled kernel whose ``run`` calls are counted as ``(name, model)``."""
+
+    def __init__(self, kernel: Any, key: tuple[str, str], calls: Counter[tuple[str, str]]):
+        self.kernel, self.key, self.calls = kernel, key, calls
+
+    def run(self, *args: Any) -> None:
+        self.calls[self.key] += 1
+        self.kernel.run(*args)
+
+
+def _count_kernels(sc: Any, calls: Counter[tuple[str, str]]) -> None:
+    ctrl = sc.controller
+    ctrl.robot.state_kernel = _CountedKernel(
+        ctrl.robot.state_kernel, ("StateKernel", "controller"), calls
+    )
+    p = ctrl.platform
+    p._gravity = _CountedKernel(p._gravity, ("GravityKernel", "controller"), calls)
+    if ctrl.payload_estimator is not None:
+        e = ctrl.payload_estimator
+        e.kernel = _CountedKernel(e.kernel, ("PayloadKernel", "payload estimator"), calls)
+
+
 def _tick_passes(sc: Any, ticks: int) -> Counter[tuple[str, str]]:
     """Passes per tick (each tick the same), over ``ticks`` ticks of the experiment loop's
-    body after the scenario's start (the walk's crawl under way)."""
+    body after the scenario's start (the walk's crawl under way); with the compiled kernels,
+    their calls beside the bindings' passes."""
     plant, ctrl = sc.plant, sc.controller
+    kernel_calls: Counter[tuple[str, str]] = Counter()
+    if native.available():
+        _count_kernels(sc, kernel_calls)
     names = {id(ctrl.robot.model): "controller"}
     platform = ctrl.platform
     names[id(platform.ik.model)] = "leg IK"
@@ -90,26 +122,53 @@ def _tick_passes(sc: Any, ticks: int) -> Counter[tuple[str, str]]:
 
     for _ in range(sc.start + 5):
         tick()
+    kernel_calls.clear()
     with counted(names) as calls:
         for _ in range(ticks):
             tick()
+    calls.update(kernel_calls)
     per_tick = Counter({k: v // ticks for k, v in calls.items()})
     assert all(v % ticks == 0 for v in calls.values()), calls
     return per_tick
 
 
+@pytest.fixture(params=["bindings", "native"])
+def path(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    """Which path the scenarios are built with: Pinocchio's bindings, or the compiled kernels."""
+    if request.param == "bindings":
+        monkeypatch.setattr(native, "NATIVE", None)
+    elif not native.available():
+        pytest.skip(native.STATUS)
+    return str(request.param)
+
+
+#: What each compiled kernel runs (the passes of its Python counterpart; tests/test_native.py).
+KERNEL_PASSES = {
+    "StateKernel": ["ccrba"],  # then computeJointJacobians and the frames from its placements
+    "GravityKernel": ["computeGeneralizedGravity"],
+    "PayloadKernel": ["rnea", "computeJointJacobians"],
+}
+
+
+def _expected(path: str, passes: dict[tuple[str, str], int]) -> Counter[tuple[str, str]]:
+    if path == "bindings":
+        return Counter(passes)
+    kernel_of = {p: k for k, ps in KERNEL_PASSES.items() for p in ps}
+    return Counter({(kernel_of[f], model): 1 for (f, model) in passes})
+
+
 @pytest.mark.parametrize("world", ["realistic", "oracle"])
-def test_standing_tick_has_one_controller_pass(world: str) -> None:
+def test_standing_tick_has_one_controller_pass(world: str, path: str) -> None:
     passes = _tick_passes(stand_scenario("hyq-hyarm", world), 10)
-    assert passes == Counter({
+    assert passes == _expected(path, {
         ("ccrba", "controller"): 1,  # the one pass of the controller's model
         ("computeGeneralizedGravity", "controller"): 1,  # no variant without q (docstring)
     })  # fmt: skip
 
 
-def test_walking_tick_passes() -> None:
+def test_walking_tick_passes(path: str) -> None:
     passes = _tick_passes(walk_scenario("hyq-hyarm", "realistic"), 10)
-    assert passes == Counter({
+    assert passes == _expected(path, {
         ("ccrba", "controller"): 1,
         ("computeGeneralizedGravity", "controller"): 1,
         ("rnea", "payload estimator"): 1,  # its own payload-free model (eq. 20)

@@ -72,6 +72,7 @@ from quadarm.errors import ConfigError, check_range
 from quadarm.experiments.world import World
 from quadarm.interfaces import ControlOutput, GroundTruth, Measurement, Reference
 from quadarm.io.recorder import Recorder
+from quadarm.model import native
 from quadarm.sim.plant import Plant
 from quadarm.sim.sensing import EstimatedSensing
 
@@ -559,6 +560,7 @@ def machine() -> dict[str, Any]:
         "cpu_count": os.cpu_count(),
         "python": sys.version.split()[0],
         "mujoco": mujoco.__version__,
+        "native_kernels": native.STATUS,  # model/native.py: compiled Pinocchio stages or not
         "load_average": [round(x, 2) for x in os.getloadavg()],
     }
 
@@ -631,7 +633,8 @@ def print_table(result: dict[str, Any]) -> None:
         f"quadarm bench — {result['robot']}, {result['ticks']} ticks per scenario; "
         f"{m['processor']}, {m['cpu_count']} cores, load average {m['load_average']} → "
         f"{m['load_average_after']}; plant: MuJoCo noslip "
-        f"{result['stand']['noslip_iterations']} iterations (in bare mj_step too)"
+        f"{result['stand']['noslip_iterations']} iterations (in bare mj_step too); "
+        f"compiled Pinocchio stages (native/): {m['native_kernels']}"
     )
     cols = [
         (f"{result['world']} stand", result["stand"]),

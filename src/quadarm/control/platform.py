@@ -35,6 +35,7 @@ from quadarm.control.slip import SlipConfig, SlipDetector
 from quadarm.control.state import ModelState
 from quadarm.errors import ConfigError, check_range
 from quadarm.interfaces import Reference
+from quadarm.model import native
 from quadarm.model.robot_model import RobotModel
 
 
@@ -140,6 +141,9 @@ class PlatformController:
         self.config = config if config is not None else PlatformConfig()
         self.ik = LegIK(robot.desc)
         self.leg_v = robot.v_idx[robot.leg_slice]
+        #: the generalized gravity and its leg entries in one compiled call (None: the
+        #: bindings; model/native.py)
+        self._gravity = native.gravity_kernel(robot.model, robot.data, self.leg_v)
         self.n_feet = robot.desc.n_legs
         self.n_leg_joints = robot.n_legs  # joints of all legs (3 per leg)
         for name in ("kp_swing", "kd_swing"):
@@ -202,12 +206,16 @@ class PlatformController:
         stance = ref.stance
         feet_ref = s.feet_W if ref.feet_W is None else ref.feet_W
         hand = ref.hand_contact
-        g_full = (
-            pin.computeGeneralizedGravity(self.robot.model, self.robot.data, s.q)
-            if cfg.leg_gravity or hand
-            else np.zeros(self.robot.nv)
-        )
-        g_legs = g_full[self.leg_v] if cfg.leg_gravity else np.zeros(self.n_leg_joints)
+        if cfg.leg_gravity and self._gravity is not None:
+            g_full, g_legs = np.empty(self.robot.nv), np.empty(self.n_leg_joints)
+            self._gravity.run(s.q, g_full, g_legs)
+        else:
+            g_full = (
+                pin.computeGeneralizedGravity(self.robot.model, self.robot.data, s.q)
+                if cfg.leg_gravity or hand
+                else np.zeros(self.robot.nv)
+            )
+            g_legs = g_full[self.leg_v] if cfg.leg_gravity else np.zeros(self.n_leg_joints)
         key = stance.tobytes()  # the stance set, compared as bytes (≈ 0.2 µs; array_equal ≈ 4)
         if self._stance is None or key != self._stance_key or hand != self._hand:
             self._previous = None  # a previous solution belongs to another set of contacts

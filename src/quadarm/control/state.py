@@ -42,6 +42,21 @@ def model_state(robot: RobotModel, meas: Measurement) -> ModelState:
     """Compute every model quantity of the tick with one kinematics pass (``ccrba``'s)."""
     R = meas.R_base_to_world
     q, v = robot.qv_from(meas)  # q_from and v_from (with Rᵀ v_W) in one call
+    kernel = robot.state_kernel
+    if kernel is not None:  # the same Pinocchio calls on the same data, in one C++ call
+        n_feet = len(robot.foot_frame_ids)
+        com, com_vel, I_G = np.empty(3), np.empty(3), np.empty((3, 3))
+        feet, Jc = np.empty((n_feet, 3)), np.empty((3 * n_feet, robot.nv))
+        kernel.run(q, v, robot.total_mass, com, I_G, com_vel, feet, Jc)
+        return ModelState(q, v, com, com_vel, R, R @ meas.w_base_B, feet, Jc, I_G, robot.total_mass)
+    return _model_state_py(robot, meas, R, q, v)
+
+
+def _model_state_py(
+    robot: RobotModel, meas: Measurement, R: np.ndarray, q: np.ndarray, v: np.ndarray
+) -> ModelState:
+    """:func:`model_state` through Pinocchio's Python bindings: the reference the compiled
+    kernel is tested against (tests/test_native.py)."""
     m, d = robot.model, robot.data
     pin.ccrba(m, d, q, v)  # the tick's forward kinematics, CoM and the centroidal inertia
     com = d.com[0].copy()

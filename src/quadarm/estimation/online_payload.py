@@ -14,6 +14,7 @@ import pinocchio as pin
 from quadarm.errors import ConfigError
 from quadarm.estimation.payload import PayloadConfig, PayloadEstimate, PayloadEstimator
 from quadarm.interfaces import Measurement
+from quadarm.model import native
 from quadarm.model.robot_model import RobotModel
 from quadarm.robots.description import RobotDescription
 
@@ -43,6 +44,10 @@ class OnlinePayloadEstimator:
         self._J_B = np.zeros((6, len(self.arm_v)))
         self._zero_a = np.zeros(self.model.nv)  # rnea's joint accelerations (read only)
         self._zero_a.flags.writeable = False
+        #: τ_ID and the Jacobian in one compiled call (None: the bindings; model/native.py)
+        self.kernel = native.payload_kernel(
+            self.model.model, self.model.data, self.model.ee_frame_id, self.arm_v
+        )
 
     def reset(self, mass_kg: float = 0.0) -> None:
         self.estimator.reset(mass_kg)
@@ -64,12 +69,16 @@ class OnlinePayloadEstimator:
         r = self.model
         R = meas.R_base_to_world
         q, v = r.qv_from(meas)  # q_from and v_from (with Rᵀ v_W) in one call
-        tau_id = pin.rnea(r.model, r.data, q, v, self._zero_a)[self.arm_v]
-        pin.computeJointJacobians(r.model, r.data, q)
-        pin.updateFramePlacements(r.model, r.data)
-        # the arm's columns, C-ordered (take: a third of fancy indexing's cost, whose result is
-        # F-ordered and would make the compiled products copy their rows first)
-        J_W = pin.getFrameJacobian(r.model, r.data, r.ee_frame_id, LWA).take(self.arm_v, axis=1)
+        if self.kernel is not None:  # the same Pinocchio calls, in one C++ call
+            tau_id, J_W = np.empty(len(self.arm_v)), np.empty((6, len(self.arm_v)))
+            self.kernel.run(q, v, tau_id, J_W)
+        else:
+            tau_id = pin.rnea(r.model, r.data, q, v, self._zero_a)[self.arm_v]
+            pin.computeJointJacobians(r.model, r.data, q)
+            pin.updateFramePlacements(r.model, r.data)
+            # the arm's columns, C-ordered (take: a third of fancy indexing's cost, whose
+            # result is F-ordered and would make the compiled products copy their rows first)
+            J_W = pin.getFrameJacobian(r.model, r.data, r.ee_frame_id, LWA).take(self.arm_v, axis=1)
         # the arm-base-frame Jacobian (into _J_B), eq. (20) and its filter
         self.last = self.estimator.update_world(
             J_W[:3], J_W[3:], R, tau_id, meas.tau[self.arm], self._J_B

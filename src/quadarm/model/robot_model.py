@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from quadarm.errors import check_range
+from quadarm.model import native
 from quadarm.model.frame_jacobian import support_columns
 from quadarm.model.state_vectors import assemble_qv
 from quadarm.robots.description import RobotDescription
@@ -122,6 +123,9 @@ class RobotModel:
         self.foot_frame_ids = [int(m.getFrameId(desc.foot_frames[leg])) for leg in desc.legs]
         #: the feet's support columns (model/frame_jacobian.py), for the tick's foot Jacobians
         self.foot_columns = support_columns(m, self.foot_frame_ids)
+        #: model_state's compiled kernel on this model and data (None: the Python path;
+        #: model/native.py)
+        self.state_kernel = native.state_kernel(m, self.data, self.foot_frame_ids)
         self.ee_frame_id = m.getFrameId(desc.ee_frame)
         self.trunk_frame_id = m.getFrameId(desc.trunk_link)
         self.arm_base_frame_id = m.getFrameId(desc.arm_base_link)

@@ -1,0 +1,191 @@
+// quadarm_native: the tick's Pinocchio work in one C++ call per stage.
+//
+// Each kernel is bound to a pinocchio.Model and pinocchio.Data made in Python (the objects the
+// pure-Python path uses: the same C++ instances, unwrapped through Boost.Python's registry) and
+// calls the same Pinocchio algorithms, in the same order, on them. Pinocchio's algorithms for
+// double are explicitly instantiated in libpinocchio_default.so, which this module links and the
+// Python bindings use, so the results are the pure-Python path's to the bit
+// (tests/test_native.py). What the module saves is the Python between the calls: the bindings'
+// argument conversion, the returned arrays, the attribute accessors (d.com[0], d.oMf[i], ...).
+//
+// Arrays are checked (dtype float64, C-contiguous, size) where they enter; a wrong one raises
+// ValueError naming it.
+
+#include <boost/python.hpp>
+
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/algorithm/centroidal.hpp>
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
+
+#include <string>
+#include <vector>
+
+namespace nb = nanobind;
+namespace bp = boost::python;
+namespace pin = pinocchio;
+
+using Model = pin::Model;
+using Data = pin::Data;
+using Arr = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using VecMap = Eigen::Map<Eigen::VectorXd>;
+using ConstVecMap = Eigen::Map<const Eigen::VectorXd>;
+
+namespace {
+
+// The C++ object behind a Boost.Python-wrapped Pinocchio object (a TypeError if it is not one).
+template <class T> T *unwrap(nb::handle h, const char *what) {
+  bp::object o(bp::handle<>(bp::borrowed(h.ptr())));
+  bp::extract<T &> e(o);
+  if (!e.check()) {
+    throw nb::type_error((std::string(what) + ": not a pinocchio object of the expected type").c_str());
+  }
+  return &e();
+}
+
+double *checked(Arr &a, size_t n, const char *name) {
+  if (a.size() != n) {
+    throw nb::value_error((std::string(name) + " has " + std::to_string(a.size()) +
+                           " elements; valid: " + std::to_string(n))
+                              .c_str());
+  }
+  return a.data();
+}
+
+// A Model and its Data, kept alive while a kernel holds them.
+struct Bound {
+  nb::object model_obj, data_obj;
+  Model *m;
+  Data *d;
+  Bound(nb::handle model, nb::handle data)
+      : model_obj(nb::borrow(model)), data_obj(nb::borrow(data)),
+        m(unwrap<Model>(model, "model")), d(unwrap<Data>(data, "data")) {}
+  int frame(int id) const {
+    if (id < 0 || id >= m->nframes) {
+      throw nb::value_error(("frame id " + std::to_string(id) + " out of range; valid: 0 to " +
+                             std::to_string(m->nframes - 1))
+                                .c_str());
+    }
+    return id;
+  }
+  int column(int j) const {
+    if (j < 0 || j >= m->nv) {
+      throw nb::value_error(("velocity index " + std::to_string(j) + " out of range; valid: 0 to " +
+                             std::to_string(m->nv - 1))
+                                .c_str());
+    }
+    return j;
+  }
+};
+
+// control/state.py model_state: ccrba (the tick's kinematics pass, CoM, centroidal inertia and
+// momentum), the joint Jacobians from its placements, the frames, the feet and their
+// world-aligned linear Jacobians.
+struct StateKernel : Bound {
+  std::vector<int> feet;
+  std::vector<pin::Data::Matrix6x> J6;  // one per foot: getFrameJacobian fills the support's columns
+  StateKernel(nb::handle model, nb::handle data, const std::vector<int> &foot_frames)
+      : Bound(model, data) {
+    for (int f : foot_frames) feet.push_back(frame(f));
+    J6.assign(feet.size(), pin::Data::Matrix6x::Zero(6, m->nv));
+  }
+  void run(Arr q, Arr v, double mass, Arr com, Arr Ig, Arr com_vel, Arr feet_W, Arr Jc) {
+    const int nv = m->nv;
+    const size_t nf = feet.size();
+    ConstVecMap Q(checked(q, m->nq, "q"), m->nq), V(checked(v, nv, "v"), nv);
+    double *c = checked(com, 3, "com"), *I = checked(Ig, 9, "Ig"), *cv = checked(com_vel, 3, "com_vel");
+    double *p = checked(feet_W, 3 * nf, "feet_W");
+    Eigen::Map<RowMat> J(checked(Jc, 3 * nf * nv, "Jc"), 3 * nf, nv);
+    pin::ccrba(*m, *d, Q, V);
+    const Eigen::Vector3d &com0 = d->com[0];
+    const Eigen::Matrix3d Imat = d->Ig.inertia().matrix();
+    const auto hlin = d->hg.linear();
+    for (int i = 0; i < 3; ++i) {
+      c[i] = com0[i];
+      cv[i] = hlin[i] / mass;  // h_lin = m v_com
+      for (int j = 0; j < 3; ++j) I[3 * i + j] = Imat(i, j);
+    }
+    pin::computeJointJacobians(*m, *d);
+    pin::updateFramePlacements(*m, *d);
+    for (size_t k = 0; k < nf; ++k) {
+      const Eigen::Vector3d &t = d->oMf[feet[k]].translation();
+      for (int i = 0; i < 3; ++i) p[3 * k + i] = t[i];
+      pin::getFrameJacobian(*m, *d, feet[k], pin::LOCAL_WORLD_ALIGNED, J6[k]);
+      J.middleRows(3 * k, 3) = J6[k].topRows(3);
+    }
+  }
+};
+
+// estimation/online_payload.py: the model torques without payload (rnea at zero acceleration)
+// at the arm joints, then the end effector's world-aligned Jacobian at the arm's columns.
+struct PayloadKernel : Bound {
+  int ee;
+  std::vector<int> cols;
+  Eigen::VectorXd zero_a;
+  pin::Data::Matrix6x J6;
+  PayloadKernel(nb::handle model, nb::handle data, int ee_frame, const std::vector<int> &arm_v)
+      : Bound(model, data), ee(frame(ee_frame)), zero_a(Eigen::VectorXd::Zero(m->nv)),
+        J6(pin::Data::Matrix6x::Zero(6, m->nv)) {
+    for (int j : arm_v) cols.push_back(column(j));
+  }
+  void run(Arr q, Arr v, Arr tau_id, Arr J_W) {
+    const size_t n = cols.size();
+    ConstVecMap Q(checked(q, m->nq, "q"), m->nq), V(checked(v, m->nv, "v"), m->nv);
+    double *tau = checked(tau_id, n, "tau_id");
+    double *J = checked(J_W, 6 * n, "J_W");
+    const Eigen::VectorXd &t = pin::rnea(*m, *d, Q, V, zero_a);
+    for (size_t i = 0; i < n; ++i) tau[i] = t[cols[i]];
+    pin::computeJointJacobians(*m, *d, Q);
+    pin::updateFramePlacements(*m, *d);
+    pin::getFrameJacobian(*m, *d, ee, pin::LOCAL_WORLD_ALIGNED, J6);
+    for (int r = 0; r < 6; ++r)
+      for (size_t i = 0; i < n; ++i) J[r * n + i] = J6(r, cols[i]);
+  }
+};
+
+// control/platform.py: the generalized gravity at q, the given velocity indices gathered.
+struct GravityKernel : Bound {
+  std::vector<int> cols;
+  GravityKernel(nb::handle model, nb::handle data, const std::vector<int> &v_idx) : Bound(model, data) {
+    for (int j : v_idx) cols.push_back(column(j));
+  }
+  void run(Arr q, Arr g_full, Arr g_sel) {
+    ConstVecMap Q(checked(q, m->nq, "q"), m->nq);
+    double *gf = checked(g_full, m->nv, "g_full");
+    double *gs = checked(g_sel, cols.size(), "g_sel");
+    const Eigen::VectorXd &g = pin::computeGeneralizedGravity(*m, *d, Q);
+    for (int i = 0; i < m->nv; ++i) gf[i] = g[i];
+    for (size_t i = 0; i < cols.size(); ++i) gs[i] = g[cols[i]];
+  }
+};
+
+// An array argument: never converted (an output converted to a copy would lose its writes).
+auto A(const char *name) { return nb::arg(name).noconvert(); }
+
+}  // namespace
+
+NB_MODULE(quadarm_native, mod) {
+  mod.doc() = "quadarm's compiled kernels: Pinocchio's C++ algorithms, one call per tick stage";
+  mod.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;        // the headers it was compiled with
+  mod.attr("PINOCCHIO_PY_VERSION") = QUADARM_PIN_PY_VERSION;  // pinocchio.__version__ at build
+  nb::class_<StateKernel>(mod, "StateKernel")
+      .def(nb::init<nb::handle, nb::handle, const std::vector<int> &>(), nb::arg("model"),
+           nb::arg("data"), nb::arg("foot_frames"))
+      .def("run", &StateKernel::run, A("q"), A("v"), nb::arg("mass"), A("com"), A("Ig"),
+           A("com_vel"), A("feet_W"), A("Jc"));
+  nb::class_<PayloadKernel>(mod, "PayloadKernel")
+      .def(nb::init<nb::handle, nb::handle, int, const std::vector<int> &>(), nb::arg("model"),
+           nb::arg("data"), nb::arg("ee_frame"), nb::arg("arm_v"))
+      .def("run", &PayloadKernel::run, A("q"), A("v"), A("tau_id"), A("J_W"));
+  nb::class_<GravityKernel>(mod, "GravityKernel")
+      .def(nb::init<nb::handle, nb::handle, const std::vector<int> &>(), nb::arg("model"),
+           nb::arg("data"), nb::arg("v_idx"))
+      .def("run", &GravityKernel::run, A("q"), A("g_full"), A("g_sel"));
+}

@@ -1,0 +1,70 @@
+"""The compiled kernels of ``quadarm_native`` (built from ``native/``), where they can be used.
+
+``quadarm_native`` calls Pinocchio's C++ algorithms on the same ``pinocchio.Model`` /
+``pinocchio.Data`` objects the Python path uses, one call per tick stage, and writes into arrays
+the caller passes. Its results are the Python path's to the bit (tests/test_native.py); what it
+saves is the Python between Pinocchio's calls (≈ 25 µs of the controller's model state, ≈ 15 of
+the payload estimator's; ``quadarm bench``).
+
+It is optional: ``pip install quadarm`` alone runs the Python path, which stays the reference.
+The Makefile builds it (``pip install --no-build-isolation ./native``). It is used when
+
+* it imports,
+* it was built against the Pinocchio that is running (``pinocchio.__version__`` then and now:
+  the Model's C++ layout must be the one it was compiled for), and
+* ``QUADARM_NATIVE`` is not ``0`` (read once, at import; ``0`` forces the Python path).
+
+:data:`STATUS` says which, in words (``quadarm bench`` prints it).
+"""
+
+from __future__ import annotations
+
+import os
+from types import ModuleType
+from typing import Any
+
+import pinocchio as pin
+
+ENV = "QUADARM_NATIVE"
+
+
+def _load() -> tuple[ModuleType | None, str]:
+    if os.environ.get(ENV, "1") == "0":
+        return None, f"off ({ENV}=0): the Python path"
+    try:
+        import quadarm_native as mod  # type: ignore[import-not-found]
+    except ImportError as e:
+        return None, f"not installed ({e}); the Python path"
+    built, running = str(mod.PINOCCHIO_PY_VERSION), str(pin.__version__)
+    if built != running:
+        return None, f"built for pinocchio {built}, running {running}: the Python path"
+    return mod, f"in use (pinocchio {running})"
+
+
+NATIVE, STATUS = _load()
+
+
+def available() -> bool:
+    """Whether the compiled kernels are in use in this process."""
+    return NATIVE is not None
+
+
+def state_kernel(model: pin.Model, data: pin.Data, foot_frames: list[int]) -> Any | None:
+    """``StateKernel`` for :func:`quadarm.control.state.model_state`, or None (Python path)."""
+    if NATIVE is None:
+        return None
+    return NATIVE.StateKernel(model, data, [int(f) for f in foot_frames])
+
+
+def payload_kernel(model: pin.Model, data: pin.Data, ee_frame: int, arm_v: Any) -> Any | None:
+    """``PayloadKernel`` for the online payload estimator's ``τ_ID`` and Jacobian, or None."""
+    if NATIVE is None:
+        return None
+    return NATIVE.PayloadKernel(model, data, int(ee_frame), [int(j) for j in arm_v])
+
+
+def gravity_kernel(model: pin.Model, data: pin.Data, v_idx: Any) -> Any | None:
+    """``GravityKernel`` (generalized gravity, and a gathered selection of it), or None."""
+    if NATIVE is None:
+        return None
+    return NATIVE.GravityKernel(model, data, [int(j) for j in v_idx])

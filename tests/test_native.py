@@ -1,0 +1,153 @@
+"""The compiled kernels (``quadarm_native``, model/native.py) against the Python path.
+
+Each kernel runs the same Pinocchio algorithms as the bindings' path on the same objects, so
+every output must be the Python path's to the bit, and the Data the kernel leaves behind the
+same. Where the extension is not built these tests skip, except :func:`test_native_in_use`
+under ``QUADARM_REQUIRE_NATIVE=1`` (the Makefile sets it: the tests then cover the kernels).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import types
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from conftest import ARM_ROBOTS, ROBOTS
+from quadarm.control.state import _model_state_py, model_state
+from quadarm.estimation.online_payload import OnlinePayloadEstimator
+from quadarm.interfaces import Measurement
+from quadarm.model import native
+from quadarm.model.robot_model import RobotModel
+from quadarm.robots.description import build_description
+
+needs_native = pytest.mark.skipif(not native.available(), reason=native.STATUS)
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def test_native_in_use() -> None:
+    if os.environ.get("QUADARM_REQUIRE_NATIVE") != "1":
+        pytest.skip("QUADARM_REQUIRE_NATIVE is not 1")
+    assert native.available(), native.STATUS
+
+
+def _measurement(robot: RobotModel, rng: np.random.Generator) -> Measurement:
+    """A random measurement: joints within ±1 rad of home, any orientation, any rates."""
+    n = robot.n_joints
+    quat = rng.normal(size=4)
+    quat /= np.linalg.norm(quat)
+    R = pin.Quaternion(quat[3], *quat[:3]).toRotationMatrix()
+    q_home = robot.joints_of(robot.home_q())
+    return Measurement(
+        t=0.0, q=q_home + rng.uniform(-1, 1, n), qd=rng.normal(size=n), tau=rng.normal(size=n),
+        p_base_W=rng.normal(size=3), quat_base_xyzw=quat, R_base_to_world=R,
+        v_base_W=rng.normal(size=3), w_base_B=rng.normal(size=3),
+    )  # fmt: skip
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and a.tobytes() == b.tobytes()
+
+
+@needs_native
+@pytest.mark.parametrize("name", ROBOTS)
+def test_model_state_kernel_gives_the_python_bits(name: str) -> None:
+    desc = build_description(None, robot=name)
+    nat, ref = RobotModel(desc), RobotModel(desc)
+    ref.state_kernel = None
+    rng = np.random.default_rng(3)
+    for i in range(40):
+        meas = _measurement(nat, rng)
+        payload = 0.0 if i % 2 else rng.uniform(0, nat.max_payload_kg)
+        nat.set_payload(payload)
+        ref.set_payload(payload)
+        a = model_state(nat, meas)
+        q, v = ref.qv_from(meas)
+        b = _model_state_py(ref, meas, meas.R_base_to_world, q, v)
+        for field in ("q", "v", "com_W", "com_vel_W", "R", "w_W", "feet_W", "Jc", "I_G"):
+            assert _same(getattr(a, field), getattr(b, field)), (name, i, field)
+        assert a.mass == b.mass
+        # the Data behind: what later stages read (the hand's Jacobian, the frames)
+        assert _same(nat.data.J, ref.data.J)
+        for fid in range(nat.model.nframes):
+            assert _same(nat.data.oMf[fid].homogeneous, ref.data.oMf[fid].homogeneous)
+
+
+@needs_native
+@pytest.mark.parametrize("name", ARM_ROBOTS)
+def test_payload_kernel_gives_the_python_bits(name: str) -> None:
+    desc = build_description(None, robot=name)
+    nat = OnlinePayloadEstimator(desc)
+    ref = OnlinePayloadEstimator(desc)
+    ref.kernel = None
+    rng = np.random.default_rng(4)
+    for i in range(40):
+        meas = _measurement(nat.model, rng)
+        assert nat.update(nat.model, meas) == ref.update(ref.model, meas), (name, i)
+        a, b = nat.last, ref.last
+        assert a is not None and b is not None
+        assert _same(a.wrench_W, b.wrench_W) and a.raw_mass_kg == b.raw_mass_kg
+        assert a.sigma_min == b.sigma_min
+        assert _same(nat._J_B, ref._J_B)
+
+
+@needs_native
+@pytest.mark.parametrize("name", ROBOTS)
+def test_gravity_kernel_gives_the_python_bits(name: str) -> None:
+    robot = RobotModel(build_description(None, robot=name))
+    legs = robot.v_idx[robot.leg_slice]
+    kernel = native.gravity_kernel(robot.model, robot.data, legs)
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        q, _v = robot.qv_from(_measurement(robot, rng))
+        g_full, g_legs = np.empty(robot.nv), np.empty(len(legs))
+        kernel.run(q, g_full, g_legs)
+        ref = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q)
+        assert _same(g_full, ref) and _same(g_legs, ref[legs])
+
+
+@needs_native
+def test_kernels_reject_bad_arrays_and_objects() -> None:
+    robot = RobotModel(build_description(None, robot="hyq-hyarm"))
+    k = robot.state_kernel
+    q, v = robot.home_q(), np.zeros(robot.nv)
+    nf = len(robot.foot_frame_ids)
+    out = [
+        np.empty(3),
+        np.empty((3, 3)),
+        np.empty(3),
+        np.empty((nf, 3)),
+        np.empty((3 * nf, robot.nv)),
+    ]
+    with pytest.raises(ValueError, match=r"^q has 3 elements; valid: 25$"):
+        k.run(np.zeros(3), v, 1.0, *out)
+    with pytest.raises(ValueError, match=r"^Jc has"):
+        k.run(q, v, 1.0, *out[:4], np.empty((3, robot.nv)))
+    with pytest.raises(
+        TypeError
+    ):  # not contiguous: refused, never copied (an output would be lost)
+        k.run(q, v, 1.0, *out[:4], np.empty((3 * nf, 2 * robot.nv))[:, ::2])
+    with pytest.raises(TypeError):  # float32: refused, not converted
+        k.run(q.astype(np.float32), v, 1.0, *out)
+    with pytest.raises(TypeError, match="not a pinocchio object"):
+        native.NATIVE.StateKernel(robot.data, robot.data, robot.foot_frame_ids)
+    with pytest.raises(ValueError, match="frame id 9999 out of range"):
+        native.NATIVE.StateKernel(robot.model, robot.data, [9999])
+    with pytest.raises(ValueError, match="velocity index -1 out of range"):
+        native.NATIVE.PayloadKernel(robot.model, robot.data, robot.ee_frame_id, [-1])
+
+
+def test_load_refuses_another_pinocchio_and_honours_the_switch(monkeypatch) -> None:
+    fake = types.SimpleNamespace(PINOCCHIO_PY_VERSION="0.0.1")
+    monkeypatch.setitem(sys.modules, "quadarm_native", fake)
+    mod, status = native._load()
+    assert mod is None and status.startswith("built for pinocchio 0.0.1, running ")
+    monkeypatch.setitem(sys.modules, "quadarm_native", None)  # import fails
+    mod, status = native._load()
+    assert mod is None and status.startswith("not installed")
+    monkeypatch.setenv(native.ENV, "0")
+    mod, status = native._load()
+    assert mod is None and status.startswith("off (QUADARM_NATIVE=0)")
