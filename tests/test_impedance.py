@@ -286,3 +286,19 @@ def test_arm_kinematics_jacobian_from_one_pass(name: str) -> None:
         pin.updateFramePlacements(m, ref)
         want = pin.getFrameJacobian(m, ref, kin.ee_id, LWA)[:, kin.v_idx]
         np.testing.assert_array_equal(J, want)
+
+
+def test_compiled_solve_gives_numpys_values() -> None:
+    """The law's (I3) solve, compiled, against ``np.linalg.solve``: bits, on the law's shapes
+    (3 or 6 task rows; 6, 7 and 9 joints), damped and not, vector and matrix right-hand sides."""
+    from quadarm.control.impedance import _solve
+
+    rng = np.random.default_rng(7)
+    for rows in (3, 6):
+        for n in (6, 7, 9):
+            for _ in range(300):
+                Jt = rng.normal(size=(rows, n)) * rng.uniform(0.01, 2.0)
+                A = Jt @ Jt.T + np.eye(rows) * rng.choice([0.0, 1e-4, 1e-2])
+                b = rng.normal(size=rows)
+                assert _solve(A, b).tobytes() == np.linalg.solve(A, b).tobytes()
+                assert _solve(A, Jt).tobytes() == np.linalg.solve(A, Jt).tobytes()

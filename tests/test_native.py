@@ -151,3 +151,24 @@ def test_load_refuses_another_pinocchio_and_honours_the_switch(monkeypatch) -> N
     monkeypatch.setenv(native.ENV, "0")
     mod, status = native._load()
     assert mod is None and status.startswith("off (QUADARM_NATIVE=0)")
+
+
+@needs_native
+@pytest.mark.parametrize("name", ARM_ROBOTS)
+def test_arm_kernel_gives_the_python_bits(name: str) -> None:
+    from quadarm.control.impedance import ArmKinematics
+
+    desc = build_description(None, robot=name)
+    nat, ref = ArmKinematics.from_description(desc), ArmKinematics.from_description(desc)
+    assert nat.kernel is not None
+    ref.kernel = None
+    rng = np.random.default_rng(6)
+    for i in range(40):
+        q, qd = rng.uniform(-1.5, 1.5, nat.n), rng.normal(size=nat.n)
+        for a, b in zip(nat.update(q, qd), ref.update(q, qd), strict=True):
+            assert _same(a, b), (name, i)
+            # the layout too: the products that use J reach BLAS kernels by it
+            assert a.flags.c_contiguous == b.flags.c_contiguous
+            assert a.flags.f_contiguous == b.flags.f_contiguous
+        assert _same(nat._q, ref._q) and _same(nat._v, ref._v)
+        assert _same(nat.data.J, ref.data.J)

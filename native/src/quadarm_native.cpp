@@ -166,6 +166,62 @@ struct GravityKernel : Bound {
   }
 };
 
+// control/impedance.py ArmKinematics.update: the arm's second-order forward kinematics at
+// zero acceleration, the joint Jacobians from its placements, the frames, then the hand's
+// placement, its world-aligned Jacobian at the arm's columns and its classical acceleration
+// (J̇ q̇). The configuration and velocity vectors are the Python object's, updated in place;
+// the Jacobian is written transposed, (n, 6) row-major: the (6, n) column-major array the
+// bindings' fancy indexing returns, whose layout the products that use it depend on.
+struct ArmKernel : Bound {
+  int ee;
+  std::vector<int> qi, vi;
+  Eigen::VectorXd zero_a;
+  pin::Data::Matrix6x J6;
+  ArmKernel(nb::handle model, nb::handle data, int ee_frame, const std::vector<int> &q_idx,
+            const std::vector<int> &v_idx)
+      : Bound(model, data), ee(frame(ee_frame)), zero_a(Eigen::VectorXd::Zero(m->nv)),
+        J6(pin::Data::Matrix6x::Zero(6, m->nv)) {
+    if (q_idx.size() != v_idx.size()) throw nb::value_error("q_idx and v_idx differ in length");
+    for (int j : q_idx) {
+      if (j < 0 || j >= m->nq) {
+        throw nb::value_error(("configuration index " + std::to_string(j) +
+                               " out of range; valid: 0 to " + std::to_string(m->nq - 1))
+                                  .c_str());
+      }
+      qi.push_back(j);
+    }
+    for (int j : v_idx) vi.push_back(column(j));
+  }
+  void run(Arr q_arm, Arr qd_arm, Arr q_work, Arr v_work, Arr p, Arr R, Arr J_out, Arr drift) {
+    const size_t n = qi.size();
+    const double *qa = checked(q_arm, n, "q"), *va = checked(qd_arm, n, "qd");
+    double *qw = checked(q_work, m->nq, "q_work"), *vw = checked(v_work, m->nv, "v_work");
+    double *po = checked(p, 3, "p"), *Ro = checked(R, 9, "R"), *J = checked(J_out, 6 * n, "J");
+    double *dr = checked(drift, 6, "drift");
+    for (size_t i = 0; i < n; ++i) {
+      qw[qi[i]] = qa[i];
+      vw[vi[i]] = va[i];
+    }
+    ConstVecMap Q(qw, m->nq), V(vw, m->nv);
+    pin::forwardKinematics(*m, *d, Q, V, zero_a);
+    pin::computeJointJacobians(*m, *d);
+    pin::updateFramePlacements(*m, *d);
+    const pin::SE3 &T = d->oMf[ee];
+    for (int i = 0; i < 3; ++i) {
+      po[i] = T.translation()[i];
+      for (int j = 0; j < 3; ++j) Ro[3 * i + j] = T.rotation()(i, j);
+    }
+    pin::getFrameJacobian(*m, *d, ee, pin::LOCAL_WORLD_ALIGNED, J6);
+    for (size_t i = 0; i < n; ++i)  // J_out is (n, 6): the Jacobian's transpose, row-major
+      for (int r = 0; r < 6; ++r) J[6 * i + r] = J6(r, vi[i]);
+    const pin::Motion a = pin::getFrameClassicalAcceleration(*m, *d, ee, pin::LOCAL_WORLD_ALIGNED);
+    for (int i = 0; i < 3; ++i) {
+      dr[i] = a.linear()[i];
+      dr[3 + i] = a.angular()[i];
+    }
+  }
+};
+
 // An array argument: never converted (an output converted to a copy would lose its writes).
 auto A(const char *name) { return nb::arg(name).noconvert(); }
 
@@ -184,6 +240,11 @@ NB_MODULE(quadarm_native, mod) {
       .def(nb::init<nb::handle, nb::handle, int, const std::vector<int> &>(), nb::arg("model"),
            nb::arg("data"), nb::arg("ee_frame"), nb::arg("arm_v"))
       .def("run", &PayloadKernel::run, A("q"), A("v"), A("tau_id"), A("J_W"));
+  nb::class_<ArmKernel>(mod, "ArmKernel")
+      .def(nb::init<nb::handle, nb::handle, int, const std::vector<int> &, const std::vector<int> &>(),
+           nb::arg("model"), nb::arg("data"), nb::arg("ee_frame"), nb::arg("q_idx"), nb::arg("v_idx"))
+      .def("run", &ArmKernel::run, A("q"), A("qd"), A("q_work"), A("v_work"), A("p"), A("R"),
+           A("J"), A("drift"));
   nb::class_<GravityKernel>(mod, "GravityKernel")
       .def(nb::init<nb::handle, nb::handle, const std::vector<int> &>(), nb::arg("model"),
            nb::arg("data"), nb::arg("v_idx"))

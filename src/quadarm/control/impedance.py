@@ -66,6 +66,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
+import numba as nb
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
@@ -74,6 +75,7 @@ from quadarm.control.so3 import cross3
 from quadarm.control.tde import TdeConfig, TimeDelayController
 from quadarm.errors import ConfigError, check_positive, check_range
 from quadarm.estimation.filters import LowPassConfig, make_lowpass
+from quadarm.model import native
 from quadarm.model.robot_model import arm_model
 from quadarm.robots.description import RobotDescription
 
@@ -153,6 +155,14 @@ class ImpedanceConfig:
         return 2.0 * np.sqrt(self.K * self.M)
 
 
+@nb.njit(cache=True)
+def _solve(A: FloatArray, b: FloatArray) -> FloatArray:
+    """``np.linalg.solve`` compiled: LAPACK's ``dgesv`` as NumPy calls it, the same values
+    (tests/test_impedance.py), without NumPy's ≈ 9 µs of wrapping on a 6×6 system; a matrix
+    ``b`` gives an F-ordered result."""
+    return np.linalg.solve(A, b)
+
+
 class ArmKinematics:
     """The hand's pose, Jacobian and Jacobian drift in the trunk frame from the arm's joints.
 
@@ -172,6 +182,9 @@ class ArmKinematics:
         self._q = pin.neutral(model)
         self._v = np.zeros(model.nv)
         self._a = np.zeros(model.nv)
+        #: :meth:`update`'s Pinocchio calls in one compiled call (None: the bindings;
+        #: model/native.py)
+        self.kernel = native.arm_kernel(model, self.data, self.ee_id, self.q_idx, self.v_idx)
 
     @classmethod
     def from_description(cls, desc: RobotDescription) -> ArmKinematics:
@@ -183,6 +196,15 @@ class ArmKinematics:
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """``(p_B [m] (3,), R_B (3, 3), J (6, n) trunk-aligned [linear; angular], J̇q̇ (6,))``
         at joint angles ``q`` [rad] and rates ``qd`` [rad/s] (actuated order)."""
+        if self.kernel is not None:  # the same Pinocchio calls on the same data, in C++
+            # J written as its transpose, so that J is F-ordered as the bindings' fancy-indexed
+            # result is (the products below then reach the same BLAS kernels, the same bits)
+            p, R, Jt, drift = np.empty(3), np.empty((3, 3)), np.empty((self.n, 6)), np.empty(6)
+            self.kernel.run(
+                np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(qd, dtype=float),
+                self._q, self._v, p, R, Jt, drift,
+            )  # fmt: skip
+            return p, R, Jt.T, drift
         m, d = self.model, self.data
         self._q[self.q_idx] = q
         self._v[self.v_idx] = qd
@@ -373,9 +395,10 @@ class HandImpedance:
         a_task = np.concatenate([a_lin, a_rot])[:rows] - drift[:rows]
         Jt = J[:rows]
         JJt = Jt @ Jt.T + self._damping_matrix(rows)
-        v = Jt.T @ np.linalg.solve(JJt, a_task)  # (I3)
+        v = Jt.T @ _solve(JJt, a_task)  # (I3)
         if self.kin.n > rows:
-            null = self._eye_n - Jt.T @ np.linalg.solve(JJt, Jt)
+            # C-ordered as NumPy's result (Numba's is F-ordered), for the product's BLAS path
+            null = self._eye_n - Jt.T @ np.ascontiguousarray(_solve(JJt, Jt))
             v = v + null @ posture
         return np.asarray(v, dtype=float)
 

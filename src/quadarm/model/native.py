@@ -63,6 +63,17 @@ def payload_kernel(model: pin.Model, data: pin.Data, ee_frame: int, arm_v: Any) 
     return NATIVE.PayloadKernel(model, data, int(ee_frame), [int(j) for j in arm_v])
 
 
+def arm_kernel(
+    model: pin.Model, data: pin.Data, ee_frame: int, q_idx: Any, v_idx: Any
+) -> Any | None:
+    """``ArmKernel`` for the impedance law's arm kinematics (control/impedance.py), or None."""
+    if NATIVE is None:
+        return None
+    return NATIVE.ArmKernel(
+        model, data, int(ee_frame), [int(j) for j in q_idx], [int(j) for j in v_idx]
+    )
+
+
 def gravity_kernel(model: pin.Model, data: pin.Data, v_idx: Any) -> Any | None:
     """``GravityKernel`` (generalized gravity, and a gathered selection of it), or None."""
     if NATIVE is None:
