@@ -36,6 +36,7 @@ import pinocchio as pin
 import pytest
 
 from quadarm.bench import stand_scenario, walk_scenario
+from quadarm.estimation import online_payload
 from quadarm.model import native
 
 #: Pinocchio functions that run a forward-kinematics pass when given q (argument 3).
@@ -81,7 +82,9 @@ class _CountedKernel:
         self.kernel.run(*args)
 
 
-def _count_kernels(sc: Any, calls: Counter[tuple[str, str]]) -> None:
+def _count_kernels(
+    sc: Any, calls: Counter[tuple[str, str]], monkeypatch: pytest.MonkeyPatch
+) -> None:
     ctrl = sc.controller
     ctrl.robot.state_kernel = _CountedKernel(
         ctrl.robot.state_kernel, ("StateKernel", "controller"), calls
@@ -90,17 +93,26 @@ def _count_kernels(sc: Any, calls: Counter[tuple[str, str]]) -> None:
     p._gravity = _CountedKernel(p._gravity, ("GravityKernel", "controller"), calls)
     if ctrl.payload_estimator is not None:
         e = ctrl.payload_estimator
-        e.kernel = _CountedKernel(e.kernel, ("PayloadKernel", "payload estimator"), calls)
+        if e.fused:  # the kernel called from the compiled update: count that call
+            fused = online_payload._fused_update
+
+            def counted_update(*args: Any) -> Any:
+                calls[("PayloadKernel", "payload estimator")] += 1
+                return fused(*args)
+
+            monkeypatch.setattr(online_payload, "_fused_update", counted_update)
+        else:
+            e.kernel = _CountedKernel(e.kernel, ("PayloadKernel", "payload estimator"), calls)
 
 
-def _tick_passes(sc: Any, ticks: int) -> Counter[tuple[str, str]]:
+def _tick_passes(sc: Any, ticks: int, monkeypatch: pytest.MonkeyPatch) -> Counter[tuple[str, str]]:
     """Passes per tick (each tick the same), over ``ticks`` ticks of the experiment loop's
     body after the scenario's start (the walk's crawl under way); with the compiled kernels,
     their calls beside the bindings' passes."""
     plant, ctrl = sc.plant, sc.controller
     kernel_calls: Counter[tuple[str, str]] = Counter()
     if native.available():
-        _count_kernels(sc, kernel_calls)
+        _count_kernels(sc, kernel_calls, monkeypatch)
     names = {id(ctrl.robot.model): "controller"}
     platform = ctrl.platform
     names[id(platform.ik.model)] = "leg IK"
@@ -158,16 +170,18 @@ def _expected(path: str, passes: dict[tuple[str, str], int]) -> Counter[tuple[st
 
 
 @pytest.mark.parametrize("world", ["realistic", "oracle"])
-def test_standing_tick_has_one_controller_pass(world: str, path: str) -> None:
-    passes = _tick_passes(stand_scenario("hyq-hyarm", world), 10)
+def test_standing_tick_has_one_controller_pass(
+    world: str, path: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    passes = _tick_passes(stand_scenario("hyq-hyarm", world), 10, monkeypatch)
     assert passes == _expected(path, {
         ("ccrba", "controller"): 1,  # the one pass of the controller's model
         ("computeGeneralizedGravity", "controller"): 1,  # no variant without q (docstring)
     })  # fmt: skip
 
 
-def test_walking_tick_passes(path: str) -> None:
-    passes = _tick_passes(walk_scenario("hyq-hyarm", "realistic"), 10)
+def test_walking_tick_passes(path: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    passes = _tick_passes(walk_scenario("hyq-hyarm", "realistic"), 10, monkeypatch)
     assert passes == _expected(path, {
         ("ccrba", "controller"): 1,
         ("computeGeneralizedGravity", "controller"): 1,

@@ -80,18 +80,24 @@ def test_model_state_kernel_gives_the_python_bits(name: str) -> None:
 @pytest.mark.parametrize("name", ARM_ROBOTS)
 def test_payload_kernel_gives_the_python_bits(name: str) -> None:
     desc = build_description(None, robot=name)
-    nat = OnlinePayloadEstimator(desc)
-    ref = OnlinePayloadEstimator(desc)
-    ref.kernel = None
+    fused, calls, ref = (OnlinePayloadEstimator(desc, tare=(0.0, 0.02)) for _ in range(3))
+    assert fused.fused == (fused.model.desc.n_arm == 6)
+    calls.fused = False  # the kernel's run() then the compiled eq. (20), call by call
+    ref.fused, ref.kernel = False, None  # Pinocchio's bindings
     rng = np.random.default_rng(4)
     for i in range(40):
-        meas = _measurement(nat.model, rng)
-        assert nat.update(nat.model, meas) == ref.update(ref.model, meas), (name, i)
-        a, b = nat.last, ref.last
-        assert a is not None and b is not None
-        assert _same(a.wrench_W, b.wrench_W) and a.raw_mass_kg == b.raw_mass_kg
-        assert a.sigma_min == b.sigma_min
-        assert _same(nat._J_B, ref._J_B)
+        meas = _measurement(fused.model, rng)
+        meas.t = 0.001 * i  # through the tare window
+        masses = [e.update(e.model, meas) for e in (fused, calls, ref)]
+        assert masses[0] == masses[1] == masses[2], (name, i)
+        for e in (fused, calls):
+            a, b = e.last, ref.last
+            assert a is not None and b is not None
+            assert _same(a.wrench_W, b.wrench_W) and a.raw_mass_kg == b.raw_mass_kg, (name, i)
+            assert a.mass_kg == b.mass_kg and a.sigma_min == b.sigma_min
+            assert a.near_singular == b.near_singular
+            assert _same(e._J_B, ref._J_B)
+            assert e.bias_kg == ref.bias_kg and e.tared == ref.tared
 
 
 @needs_native

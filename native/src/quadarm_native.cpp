@@ -24,6 +24,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -97,12 +98,17 @@ struct StateKernel : Bound {
     J6.assign(feet.size(), pin::Data::Matrix6x::Zero(6, m->nv));
   }
   void run(Arr q, Arr v, double mass, Arr com, Arr Ig, Arr com_vel, Arr feet_W, Arr Jc) {
+    const size_t nf = feet.size(), nv = m->nv;
+    compute(checked(q, m->nq, "q"), checked(v, nv, "v"), mass, checked(com, 3, "com"),
+            checked(Ig, 9, "Ig"), checked(com_vel, 3, "com_vel"), checked(feet_W, 3 * nf, "feet_W"),
+            checked(Jc, 3 * nf * nv, "Jc"));
+  }
+  void compute(const double *q, const double *v, double mass, double *c, double *I, double *cv,
+               double *p, double *Jc) {
     const int nv = m->nv;
     const size_t nf = feet.size();
-    ConstVecMap Q(checked(q, m->nq, "q"), m->nq), V(checked(v, nv, "v"), nv);
-    double *c = checked(com, 3, "com"), *I = checked(Ig, 9, "Ig"), *cv = checked(com_vel, 3, "com_vel");
-    double *p = checked(feet_W, 3 * nf, "feet_W");
-    Eigen::Map<RowMat> J(checked(Jc, 3 * nf * nv, "Jc"), 3 * nf, nv);
+    ConstVecMap Q(q, m->nq), V(v, nv);
+    Eigen::Map<RowMat> J(Jc, 3 * nf, nv);
     pin::ccrba(*m, *d, Q, V);
     const Eigen::Vector3d &com0 = d->com[0];
     const Eigen::Matrix3d Imat = d->Ig.inertia().matrix();
@@ -137,9 +143,12 @@ struct PayloadKernel : Bound {
   }
   void run(Arr q, Arr v, Arr tau_id, Arr J_W) {
     const size_t n = cols.size();
-    ConstVecMap Q(checked(q, m->nq, "q"), m->nq), V(checked(v, m->nv, "v"), m->nv);
-    double *tau = checked(tau_id, n, "tau_id");
-    double *J = checked(J_W, 6 * n, "J_W");
+    compute(checked(q, m->nq, "q"), checked(v, m->nv, "v"), checked(tau_id, n, "tau_id"),
+            checked(J_W, 6 * n, "J_W"));
+  }
+  void compute(const double *q, const double *v, double *tau, double *J) {
+    const size_t n = cols.size();
+    ConstVecMap Q(q, m->nq), V(v, m->nv);
     const Eigen::VectorXd &t = pin::rnea(*m, *d, Q, V, zero_a);
     for (size_t i = 0; i < n; ++i) tau[i] = t[cols[i]];
     pin::computeJointJacobians(*m, *d, Q);
@@ -222,6 +231,29 @@ struct ArmKernel : Bound {
   }
 };
 
+// The C entry points compiled (Numba) code calls through their addresses (model/native.py's
+// call_kernel): a kernel's address and an array of its arrays' addresses in run()'s order,
+// whose sizes model/native.py checked when it made that array. Returns 0, or 1 where Pinocchio
+// threw (no exception may cross into the caller's frames; the caller raises).
+extern "C" int qn_state_call(void *k, double *const *a) noexcept {
+  try {
+    static_cast<StateKernel *>(k)->compute(a[0], a[1], *a[2], a[3], a[4], a[5], a[6], a[7]);
+    return 0;
+  } catch (...) {
+    return 1;
+  }
+}
+extern "C" int qn_payload_call(void *k, double *const *a) noexcept {
+  try {
+    static_cast<PayloadKernel *>(k)->compute(a[0], a[1], a[2], a[3]);
+    return 0;
+  } catch (...) {
+    return 1;
+  }
+}
+
+template <class K> uintptr_t address_of(K &k) { return reinterpret_cast<uintptr_t>(&k); }
+
 // An array argument: never converted (an output converted to a copy would lose its writes).
 auto A(const char *name) { return nb::arg(name).noconvert(); }
 
@@ -231,15 +263,21 @@ NB_MODULE(quadarm_native, mod) {
   mod.doc() = "quadarm's compiled kernels: Pinocchio's C++ algorithms, one call per tick stage";
   mod.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;        // the headers it was compiled with
   mod.attr("PINOCCHIO_PY_VERSION") = QUADARM_PIN_PY_VERSION;  // pinocchio.__version__ at build
+  mod.attr("STATE_CALL") = reinterpret_cast<uintptr_t>(&qn_state_call);
+  mod.attr("PAYLOAD_CALL") = reinterpret_cast<uintptr_t>(&qn_payload_call);
   nb::class_<StateKernel>(mod, "StateKernel")
       .def(nb::init<nb::handle, nb::handle, const std::vector<int> &>(), nb::arg("model"),
            nb::arg("data"), nb::arg("foot_frames"))
       .def("run", &StateKernel::run, A("q"), A("v"), nb::arg("mass"), A("com"), A("Ig"),
-           A("com_vel"), A("feet_W"), A("Jc"));
+           A("com_vel"), A("feet_W"), A("Jc"))
+      .def_prop_ro("address", &address_of<StateKernel>)
+      .def_prop_ro("n_feet", [](const StateKernel &k) { return k.feet.size(); });
   nb::class_<PayloadKernel>(mod, "PayloadKernel")
       .def(nb::init<nb::handle, nb::handle, int, const std::vector<int> &>(), nb::arg("model"),
            nb::arg("data"), nb::arg("ee_frame"), nb::arg("arm_v"))
-      .def("run", &PayloadKernel::run, A("q"), A("v"), A("tau_id"), A("J_W"));
+      .def("run", &PayloadKernel::run, A("q"), A("v"), A("tau_id"), A("J_W"))
+      .def_prop_ro("address", &address_of<PayloadKernel>)
+      .def_prop_ro("n_arm", [](const PayloadKernel &k) { return k.cols.size(); });
   nb::class_<ArmKernel>(mod, "ArmKernel")
       .def(nb::init<nb::handle, nb::handle, int, const std::vector<int> &, const std::vector<int> &>(),
            nb::arg("model"), nb::arg("data"), nb::arg("ee_frame"), nb::arg("q_idx"), nb::arg("v_idx"))

@@ -160,7 +160,7 @@ def _solve(A: FloatArray, b: FloatArray) -> FloatArray:
     """``np.linalg.solve`` compiled: LAPACK's ``dgesv`` as NumPy calls it, the same values
     (tests/test_impedance.py), without NumPy's ≈ 9 µs of wrapping on a 6×6 system; a matrix
     ``b`` gives an F-ordered result."""
-    return np.linalg.solve(A, b)
+    return np.linalg.solve(A, b)  # type: ignore[return-value]
 
 
 class ArmKinematics:

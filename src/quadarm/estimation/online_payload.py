@@ -8,17 +8,53 @@ the 6×6 arm block, the measured arm torques and the trunk orientation to
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 import pinocchio as pin
 
-from quadarm.errors import ConfigError
-from quadarm.estimation.payload import PayloadConfig, PayloadEstimate, PayloadEstimator
+from quadarm.errors import ConfigError, SolverError
+from quadarm.estimation.filters import _iir_channel
+from quadarm.estimation.payload import (
+    PayloadConfig,
+    PayloadEstimate,
+    PayloadEstimator,
+    _arm_wrench6,
+)
 from quadarm.interfaces import Measurement
 from quadarm.model import native
 from quadarm.model.robot_model import RobotModel
+from quadarm.model.state_vectors import assemble_qv
 from quadarm.robots.description import RobotDescription
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@nb.njit(cache=True)
+def _fused_update(  # type: ignore[no-untyped-def]
+    fn, kernel, addrs, q_neutral, q_idx, v_idx, joints, p_W, quat, qd, R, v_W, w_B, q, v,
+    tau_id, J_W, tau_arm, sigma_threshold, damping_max, J_B, wrench_B, wrench_W, g, hold, c, z,
+    y,
+):  # fmt: skip
+    """One tick of :meth:`OnlinePayloadEstimator.update` in one compiled call, the calls its
+    Python path makes in their order: ``q``, ``v`` (``assemble_qv``, into the buffers the
+    kernel's addresses name), the C++ kernel's ``τ_ID`` and Jacobian (``native.call_kernel``),
+    eq. (20) (``_arm_wrench6``) and the 1 Hz filter's sample (``_iir_channel``; held near a
+    singularity when ``hold``). Returns ``(σ_min, raw mass, filtered mass, ok)``; ``ok``
+    False where Pinocchio threw."""
+    assemble_qv(q_neutral, q_idx, v_idx, joints, p_W, quat, qd, R, v_W, w_B, q, v)
+    if native.call_kernel(fn, kernel, addrs) != 0:  # type: ignore[call-arg]
+        return np.nan, np.nan, np.nan, False
+    sigma_min = _arm_wrench6(
+        J_W[:3], J_W[3:], R, tau_id, tau_arm, sigma_threshold, damping_max, J_B, wrench_B,
+        wrench_W,
+    )  # fmt: skip
+    raw = -wrench_W[2] / g
+    if sigma_min < sigma_threshold and hold:
+        mass = y[0]
+    else:
+        mass = _iir_channel(raw, c, z, 0)
+        y[0] = mass
+    return sigma_min, raw, mass, True
 
 
 class OnlinePayloadEstimator:
@@ -48,6 +84,28 @@ class OnlinePayloadEstimator:
         self.kernel = native.payload_kernel(
             self.model.model, self.model.data, self.model.ee_frame_id, self.arm_v
         )
+        #: the whole update in one compiled call (:func:`_fused_update`) where the kernel is
+        #: there and the estimator's compiled 6-joint "wrench" path applies; False: the calls
+        #: one by one (the reference, tests/test_native.py)
+        self.fused = False
+        e, n = self.estimator, len(self.arm_v)
+        if (
+            self.kernel is not None
+            and e.compiled
+            and e.config.mode == "wrench"
+            and n == 6
+            and self.model.free_flyer
+        ):
+            self._q = np.empty(self.model.nq)
+            self._v = np.empty(self.model.nv)
+            self._tau_id = np.empty(n)
+            self._J_W = np.empty((6, n))
+            self._addrs = native.addresses([
+                ("q", self._q, self.model.nq), ("v", self._v, self.model.nv),
+                ("tau_id", self._tau_id, n), ("J_W", self._J_W, 6 * n),
+            ])  # fmt: skip
+            self._call = (native.PAYLOAD_CALL, self.kernel.address, self._addrs.ctypes.data)
+            self.fused = True
 
     def reset(self, mass_kg: float = 0.0) -> None:
         self.estimator.reset(mass_kg)
@@ -68,6 +126,20 @@ class OnlinePayloadEstimator:
         """New filtered estimate [kg] (the controller's model is updated by the caller)."""
         r = self.model
         R = meas.R_base_to_world
+        if self.fused:
+            e, f = self.estimator, self.estimator._filter
+            c = e.config
+            sigma_min, raw, mass, ok = _fused_update(
+                *self._call, r._q_neutral, r.q_idx, r.v_idx, meas.q, meas.p_base_W,
+                meas.quat_base_xyzw, meas.qd, R, meas.v_base_W, meas.w_base_B, self._q,
+                self._v, self._tau_id, self._J_W, meas.tau[self.arm], c.sigma_threshold,
+                c.damping_max, self._J_B, e._wrench_B, e._wrench_W, c.gravity,
+                c.hold_when_singular, f._c, f._z, f._y,
+            )  # fmt: skip
+            if not ok:
+                raise SolverError("the payload estimator's Pinocchio kernel failed")
+            self.last = e._result(mass, raw, sigma_min)
+            return self._tared_mass(meas.t, mass)
         q, v = r.qv_from(meas)  # q_from and v_from (with Rᵀ v_W) in one call
         if self.kernel is not None:  # the same Pinocchio calls, in one C++ call
             tau_id, J_W = np.empty(len(self.arm_v)), np.empty((6, len(self.arm_v)))
@@ -83,12 +155,15 @@ class OnlinePayloadEstimator:
         self.last = self.estimator.update_world(
             J_W[:3], J_W[3:], R, tau_id, meas.tau[self.arm], self._J_B
         )
-        mass = float(self.last.mass_kg)
+        return self._tared_mass(meas.t, float(self.last.mass_kg))
+
+    def _tared_mass(self, t: float, mass: float) -> float:
+        """The tare's bookkeeping at time ``t`` [s]; the filtered mass less the bias [kg]."""
         if self.tare is not None and not self._tared:
-            if meas.t >= self.tare[1] and self._tare_n > 0:
+            if t >= self.tare[1] and self._tare_n > 0:
                 self.bias_kg = self._tare_sum / self._tare_n
                 self._tared = True
-            elif meas.t >= self.tare[0]:
+            elif t >= self.tare[0]:
                 self._tare_sum += mass
                 self._tare_n += 1
         return mass - self.bias_kg

@@ -295,6 +295,11 @@ class PayloadEstimator:
             mass = float(self._filter.output[0])
         else:
             mass = self._filter.update_scalar(raw)
+        return self._result(mass, raw, sigma_min)
+
+    def _result(self, mass: float, raw: float, sigma_min: float) -> PayloadEstimate:
+        """The estimate of this tick (its wrench: ``_wrench_W``, copied)."""
+        near_singular = sigma_min < self.config.sigma_threshold
         est = object.__new__(PayloadEstimate)  # the frozen dataclass's fields, set at once
         est.__dict__.update(
             mass_kg=mass,

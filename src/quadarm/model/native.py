@@ -23,7 +23,11 @@ import os
 from types import ModuleType
 from typing import Any
 
+import numpy as np
 import pinocchio as pin
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
 ENV = "QUADARM_NATIVE"
 
@@ -42,11 +46,47 @@ def _load() -> tuple[ModuleType | None, str]:
 
 
 NATIVE, STATUS = _load()
+#: The kernels' C entry points (0 without the extension).
+STATE_CALL = 0 if NATIVE is None else int(NATIVE.STATE_CALL)
+PAYLOAD_CALL = 0 if NATIVE is None else int(NATIVE.PAYLOAD_CALL)
 
 
 def available() -> bool:
     """Whether the compiled kernels are in use in this process."""
     return NATIVE is not None
+
+
+@intrinsic
+def call_kernel(typingctx, fn, kernel, addrs):  # type: ignore[no-untyped-def]
+    """``((int (*)(void*, double* const*)) fn)(kernel, addrs)`` for integer addresses, in
+    compiled code: a kernel's C entry point (``STATE_CALL``, ``PAYLOAD_CALL``) on the arrays
+    whose addresses :func:`addresses` listed; returns 0, or 1 where Pinocchio threw."""
+    if not all(isinstance(t, types.Integer) for t in (fn, kernel, addrs)):
+        return None
+    sig = types.int32(fn, kernel, addrs)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        p8 = ir.IntType(8).as_pointer()
+        fnty = ir.FunctionType(ir.IntType(32), [p8, p8])
+        target = builder.inttoptr(args[0], fnty.as_pointer())
+        return builder.call(target, [builder.inttoptr(v, p8) for v in args[1:]])
+
+    return sig, codegen
+
+
+def addresses(arrays: list[tuple[str, np.ndarray, int]]) -> np.ndarray:
+    """The data addresses of ``(name, array, size)`` in order, as a kernel's C entry point
+    reads them, each array checked once here (float64, C-contiguous, ``size`` elements): the
+    caller keeps the arrays alive and in place for as long as it uses the addresses."""
+    out = np.empty(len(arrays), dtype=np.int64)
+    for i, (name, a, size) in enumerate(arrays):
+        if a.dtype != np.float64 or not a.flags.c_contiguous or a.size != size:
+            raise ValueError(
+                f"{name}: {a.dtype} {a.shape} (C-contiguous: {a.flags.c_contiguous}); "
+                f"valid: float64, C-contiguous, {size} elements"
+            )
+        out[i] = a.ctypes.data
+    return out
 
 
 def state_kernel(model: pin.Model, data: pin.Data, foot_frames: list[int]) -> Any | None:
