@@ -147,10 +147,14 @@ def test_kernels_reject_bad_arrays_and_objects() -> None:
 
 
 def test_load_refuses_another_pinocchio_and_honours_the_switch(monkeypatch) -> None:
-    fake = types.SimpleNamespace(PINOCCHIO_PY_VERSION="0.0.1")
+    fake = types.SimpleNamespace(API_VERSION=native.API_VERSION, PINOCCHIO_PY_VERSION="0.0.1")
     monkeypatch.setitem(sys.modules, "quadarm_native", fake)
     mod, status = native._load()
     assert mod is None and status.startswith("built for pinocchio 0.0.1, running ")
+    stale = types.SimpleNamespace(PINOCCHIO_PY_VERSION=pin.__version__)  # no API_VERSION
+    monkeypatch.setitem(sys.modules, "quadarm_native", stale)
+    mod, status = native._load()
+    assert mod is None and status.startswith("built from another quadarm (interface 1")
     monkeypatch.setitem(sys.modules, "quadarm_native", None)  # import fails
     mod, status = native._load()
     assert mod is None and status.startswith("not installed")

@@ -261,6 +261,8 @@ auto A(const char *name) { return nb::arg(name).noconvert(); }
 
 NB_MODULE(quadarm_native, mod) {
   mod.doc() = "quadarm's compiled kernels: Pinocchio's C++ algorithms, one call per tick stage";
+  // What model/native.py expects of this module: raised with every change of its interface.
+  mod.attr("API_VERSION") = 2;
   mod.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;        // the headers it was compiled with
   mod.attr("PINOCCHIO_PY_VERSION") = QUADARM_PIN_PY_VERSION;  // pinocchio.__version__ at build
   mod.attr("STATE_CALL") = reinterpret_cast<uintptr_t>(&qn_state_call);

@@ -9,7 +9,8 @@ the payload estimator's; ``quadarm bench``).
 It is optional: ``pip install quadarm`` alone runs the Python path, which stays the reference.
 The Makefile builds it (``pip install --no-build-isolation ./native``). It is used when
 
-* it imports,
+* it imports and has the interface this module uses (``API_VERSION``: an extension built from
+  an older checkout is not used),
 * it was built against the Pinocchio that is running (``pinocchio.__version__`` then and now:
   the Model's C++ layout must be the one it was compiled for), and
 * ``QUADARM_NATIVE`` is not ``0`` (read once, at import; ``0`` forces the Python path).
@@ -30,6 +31,8 @@ from numba import types
 from numba.extending import intrinsic
 
 ENV = "QUADARM_NATIVE"
+#: The interface of ``quadarm_native`` this module uses (its ``API_VERSION``).
+API_VERSION = 2
 
 
 def _load() -> tuple[ModuleType | None, str]:
@@ -39,6 +42,12 @@ def _load() -> tuple[ModuleType | None, str]:
         import quadarm_native as mod  # type: ignore[import-not-found]
     except ImportError as e:
         return None, f"not installed ({e}); the Python path"
+    api = getattr(mod, "API_VERSION", 1)
+    if api != API_VERSION:
+        return None, (
+            f"built from another quadarm (interface {api}, this one needs {API_VERSION}; "
+            "rebuild: pip install --no-build-isolation ./native): the Python path"
+        )
     built, running = str(mod.PINOCCHIO_PY_VERSION), str(pin.__version__)
     if built != running:
         return None, f"built for pinocchio {built}, running {running}: the Python path"
