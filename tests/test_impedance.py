@@ -302,3 +302,24 @@ def test_compiled_solve_gives_numpys_values() -> None:
                 b = rng.normal(size=rows)
                 assert _solve(A, b).tobytes() == np.linalg.solve(A, b).tobytes()
                 assert _solve(A, Jt).tobytes() == np.linalg.solve(A, Jt).tobytes()
+
+
+def test_closed_form_gives_lsims_values() -> None:
+    """The impedance metrics' closed form against ``scipy.signal.lsim``, bits: pushes of any
+    length and level, on- and off-times anywhere, the target's mass, damping and stiffness
+    over the experiment's ranges, and no force at all."""
+    from scipy.signal import lsim
+
+    from quadarm.experiments.impedance_analysis import closed_form
+
+    rng = np.random.default_rng(8)
+    for k in range(150):
+        n = int(rng.integers(2, 2500))
+        t = rng.uniform(0.0, 20.0) + 0.001 * np.arange(n)
+        on, off = np.sort(rng.uniform(t[0], t[-1] + 0.1, 2))
+        force = np.where((t >= on) & (t < off), rng.uniform(-60.0, 60.0), 0.0)
+        if k % 10 == 0:
+            force[:] = 0.0
+        m, d, s = rng.uniform(0.5, 5.0), rng.uniform(1.0, 150.0), rng.uniform(10.0, 3000.0)
+        ref = lsim(([1.0], [m, d, s]), force, t - t[0])[1]
+        assert closed_form(t, force, m, d, s).tobytes() == np.asarray(ref, float).tobytes(), k

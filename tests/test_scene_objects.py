@@ -122,3 +122,22 @@ def test_body_names_and_the_trunk_wrench_of_earlier_releases() -> None:
     with pytest.raises(ConfigError, match=r"TrunkWrench acts on the trunk, not 'hand'"):
         TrunkWrench(0.0, body="hand")
     mujoco.mj_step(plant.model, plant.data)
+
+
+def test_contact_selection_is_numpys() -> None:
+    """The compiled contact selection against the NumPy masks it replaced: the same contacts in
+    the same order, the same sign, random pairs and masks (``by`` given and not)."""
+    from quadarm.sim.hand_wrench import _touching
+
+    rng = np.random.default_rng(9)
+    for _ in range(500):
+        n_geom, n = int(rng.integers(2, 40)), int(rng.integers(0, 30))
+        pairs = rng.integers(0, n_geom, (n, 2)).astype(np.int32)
+        on = rng.uniform(size=n_geom) < 0.3
+        other = ~on if rng.uniform() < 0.5 else rng.uniform(size=n_geom) < 0.5
+        g1, g2 = pairs[:, 0], pairs[:, 1]
+        on2, on1 = on[g2] & other[g1], on[g1] & other[g2]
+        expected = np.flatnonzero(on1 | on2)
+        index, negate = _touching(pairs, on, other)
+        assert index.tolist() == expected.tolist()
+        assert negate.tolist() == on1[expected].tolist()

@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+import numba as nb
 import numpy as np
 
 from quadarm.experiments.impedance import (
@@ -49,11 +50,53 @@ def task_log(task: ImpedanceTask) -> dict[str, np.ndarray]:
 def closed_form(
     t: np.ndarray, force: np.ndarray, mass: float, damping: float, stiffness: float
 ) -> np.ndarray:
-    """Displacement [m] of ``mass ë + damping ė + stiffness e = force(t)`` from rest."""
-    from scipy.signal import lsim
+    """Displacement [m] of ``mass ë + damping ė + stiffness e = force(t)`` from rest, the
+    force linear between samples: ``scipy.signal.lsim(([1], [mass, damping, stiffness]),
+    force, t − t[0])``, whose per-sample Python loop is compiled here (:func:`_propagate`);
+    the same values (tests/test_impedance.py, against ``lsim``), ≈ 5× faster on a push's
+    window, where the fit calls it ≈ 25 times per axis."""
+    from scipy import linalg
+    from scipy.signal import lti
 
-    _, y, _ = lsim(([1.0], [mass, damping, stiffness]), force, t - t[0])
-    return np.asarray(y, dtype=float)
+    ss = lti([1.0], [mass, damping, stiffness])._as_ss()
+    A, B, C, D = (np.asarray(x) for x in (ss.A, ss.B, ss.C, ss.D))
+    T = np.asarray(t, dtype=float) - t[0]
+    n, ni = A.shape[0], B.shape[1]
+    x = np.zeros((T.size, n), dtype=A.dtype)  # from rest at T[0] = 0
+    U = np.asarray(force, dtype=float).reshape(-1, 1)
+    if T.size < 2 or U.shape[0] != T.size:
+        raise ValueError(f"{T.size} samples and {U.shape[0]} forces; valid: ≥ 2, as many")
+    dt = T[1] - T[0]
+    if not np.allclose(np.diff(T), dt):
+        raise ValueError("the samples are not equally spaced")
+    if np.any(U):
+        # the state and a first-order hold of the input, exactly discretised over dt: the
+        # exponential of the augmented matrix [[A dt, B dt, 0], [0, 0, I], [0, 0, 0]]
+        M = np.zeros((n + 2 * ni, n + 2 * ni))
+        M[:n, :n], M[:n, n : n + ni] = A * dt, B * dt
+        M[n : n + ni, n + ni :] = np.identity(ni)
+        E = linalg.expm(M.T)
+        # contiguous copies: what np.dot inside the compiled loop would copy them to
+        Ad, Bd1 = np.ascontiguousarray(E[:n, :n]), np.ascontiguousarray(E[n + ni :, :n])
+        _propagate(x, U, Ad, np.ascontiguousarray(E[n : n + ni, :n] - Bd1), Bd1)
+    else:
+        _propagate_free(x, np.ascontiguousarray(linalg.expm(A.T * dt)))
+    return np.asarray(np.squeeze(x @ C.T) + np.squeeze(U @ D.T), dtype=float)
+
+
+@nb.njit(cache=True)
+def _propagate(x, U, Ad, Bd0, Bd1):  # type: ignore[no-untyped-def]
+    """``x[i] = x[i−1] Ad + U[i−1] Bd0 + U[i] Bd1``: the products ``np.dot`` on the BLAS
+    routines NumPy's ``@`` calls on these shapes (the same bits)."""
+    for i in range(1, x.shape[0]):
+        x[i] = np.dot(x[i - 1], Ad) + np.dot(U[i - 1], Bd0) + np.dot(U[i], Bd1)
+
+
+@nb.njit(cache=True)
+def _propagate_free(x, Ad):  # type: ignore[no-untyped-def]
+    """``x[i] = x[i−1] Ad`` (no input)."""
+    for i in range(1, x.shape[0]):
+        x[i] = np.dot(x[i - 1], Ad)
 
 
 def _fit(

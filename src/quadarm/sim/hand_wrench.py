@@ -3,7 +3,8 @@ force/torque sensor (for the hand's impedance and force control).
 
 MuJoCo's ``mj_contactForce`` gives a contact's force in its contact frame, whose first axis is
 the normal from ``geom1`` to ``geom2``; that force acts on ``geom2`` (and its opposite on
-``geom1``). The contacts of one tick are selected with NumPy; only the few that match are read.
+``geom1``). The contacts of one tick are selected in one compiled pass (:func:`_touching`);
+only the few that match are read.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import mujoco
+import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
@@ -35,22 +37,39 @@ def contact_wrench_W(
     n = data.ncon
     if n == 0:
         return out
-    pairs = data.contact.geom[:n]
-    g1, g2 = pairs[:, 0], pairs[:, 1]
-    other = ~on if by is None else by
-    on2 = on[g2] & other[g1]  # force on geom2: + the contact's force
-    on1 = on[g1] & other[g2]  # force on geom1: −
+    contacts = data.contact
+    index, negate = _touching(contacts.geom[:n], on, ~on if by is None else by)
+    if index.size == 0:
+        return out
     f6 = np.zeros(6)
-    for i in np.flatnonzero(on1 | on2):
-        mujoco.mj_contactForce(model, data, int(i), f6)
-        frame = data.contact.frame[i].reshape(3, 3)
+    for i, neg in zip(index.tolist(), negate.tolist(), strict=True):
+        mujoco.mj_contactForce(model, data, i, f6)
+        frame = contacts.frame[i].reshape(3, 3)
         f = frame.T @ f6[:3]
-        if on1[i]:
+        if neg:
             f = -f
         out[:3] += f
         if point_W is not None:
-            out[3:] += cross3(data.contact.pos[i] - point_W, f)
+            out[3:] += cross3(contacts.pos[i] - point_W, f)
     return out
+
+
+@nb.njit(cache=True)
+def _touching(pairs, on, other):  # type: ignore[no-untyped-def]
+    """The contacts (rows of ``pairs``, the geom pairs) between a geom ``on`` and a geom
+    ``other`` (masks over the geoms), in order, and per contact whether the ``on`` geom is
+    ``geom1`` (the contact's force then acts on it with the opposite sign)."""
+    index = np.empty(pairs.shape[0], dtype=np.int64)
+    negate = np.empty(pairs.shape[0], dtype=np.bool_)
+    k = 0
+    for i in range(pairs.shape[0]):
+        g1, g2 = pairs[i, 0], pairs[i, 1]
+        on1 = on[g1] and other[g2]  # force on geom1: −
+        if (on[g2] and other[g1]) or on1:  # force on geom2: + the contact's force
+            index[k] = i
+            negate[k] = on1
+            k += 1
+    return index[:k], negate[:k]
 
 
 def subtree_bodies(model: mujoco.MjModel, root: int) -> NDArray[np.bool_]:
