@@ -43,9 +43,11 @@ import numpy as np
 
 from quadarm.errors import ConfigError, check_range
 from quadarm.interfaces import Reference
+from quadarm.planning import crawl_kernel
 from quadarm.planning.support import project_into
 
 LEG_INDEX = {"LF": 0, "RF": 1, "LH": 2, "RH": 3}
+_KINDS = {"stand": crawl_kernel.STAND, "shift": crawl_kernel.SHIFT, "swing": crawl_kernel.SWING}
 
 
 @dataclass(frozen=True)
@@ -328,7 +330,7 @@ class CrawlPlanner:
         self.ground = GroundPlane(foot_radius, config.max_terrain_deg)
         self._com_height = float(self.com[2] - foot_radius)
         # filtered CoM height, pitch, roll (rows) and their rates
-        self._filt = [(float(self.com[2]), 0.0), (0.0, 0.0), (0.0, 0.0)]
+        self._filt = np.array([(float(self.com[2]), 0.0), (0.0, 0.0), (0.0, 0.0)])
         self._meas = self.feet.copy()  # the latest measured feet
         self._pending: list[int] = []  # legs of the current pair not yet landed
         self.terrain_log: list[tuple[float, float, float]] = []  # (t, h, slope°) per fit
@@ -427,7 +429,7 @@ class CrawlPlanner:
         moves the target, and a target moving steadily (the CoM walking up a plane) is
         followed without lag."""
         w = 1.0 / self.config.terrain_filter_s
-        x, v = self._filt[i]  # Python floats: the same IEEE operations, no wrapping
+        x, v = self._filt[i].tolist()  # Python floats: the same IEEE operations, no wrapping
         v += (w * w * (float(target) - x) + 2.0 * w * (float(target_rate) - v)) * dt
         x += v * dt
         self._filt[i] = (x, v)
@@ -440,8 +442,62 @@ class CrawlPlanner:
         self.terrain_log.append((when, self.ground.h, self.ground.slope_deg()))
 
     # ---------------------------------------------------------------- per tick
+    #: Whether :meth:`reference` makes its per-tick arithmetic in two compiled calls
+    #: (planning/crawl_kernel.py; the same bits); False: the Python path, the reference.
+    compiled = True
+
     def reference(self, t: float, feet_meas_W: np.ndarray, dt: float) -> Reference:
         """The reference at time ``t`` given the measured foot positions (4, 3)."""
+        if not self.compiled:
+            return self._reference_py(t, feet_meas_W, dt)
+        c = self.config
+        ph = self._phase
+        follow = c.follow_terrain
+        self._meas = feet_meas_W
+        if ph.kind != "stand":
+            self._walk_t += dt
+        g0, g1 = self.ground.gradient
+        event, ph.late = crawl_kernel.advance(
+            _KINDS[ph.kind], t - ph.t0, ph.duration, ph.leg, ph.late, follow,
+            self._shift_from, self._shift_d, self.com, self.com_vel, self.ground.h, g0, g1,
+            self._com_height, self._filt, c.terrain_filter_s, dt, self._swing_from,
+            self._footholds, c.clearance_m, self.swing_feet, self.swing_vel, self.swing_acc,
+            feet_meas_W, c.touchdown_threshold_m, c.blocked_touchdown_m, c.max_late_s,
+            self.ground_z, crawl_kernel.POW,
+        )  # fmt: skip
+        if event == crawl_kernel.TOUCHDOWN:
+            self._touchdown(t, ph.leg, feet_meas_W[ph.leg])
+            self._next_phase(t)
+        elif event == crawl_kernel.NEXT:
+            self._next_phase(t)
+        shape = self.feet.shape
+        feet_ref, vel_ref, acc_ref = np.empty(shape), np.empty(shape), np.empty(shape)
+        R_ref, w_ref = np.empty((3, 3)), np.empty(3)
+        yaw_rate = c.yaw_rate_rps if ph.kind != "stand" else 0.0  # the tick's phase, as below
+        g0, g1 = self.ground.gradient  # a touchdown may have fitted the plane again
+        crawl_kernel.orient(
+            follow, self._heading(), yaw_rate, g0, g1, self._filt, c.terrain_filter_s, dt,
+            self.stance, self.feet, self.swing_feet, self.swing_vel, self.swing_acc, feet_ref,
+            vel_ref, acc_ref, R_ref, w_ref,
+        )  # fmt: skip
+        arm_q, arm_qd, arm_qdd = self.arm(t)
+        return Reference(
+            com_W=self.com.copy(),
+            com_vel_W=self.com_vel.copy(),
+            R_base_W=R_ref,
+            w_base_W=w_ref,
+            arm_q=arm_q,
+            arm_qd=arm_qd,
+            arm_qdd=arm_qdd,
+            stance=self.stance.copy(),
+            feet_W=feet_ref,
+            feet_vel_W=vel_ref,
+            feet_acc_W=acc_ref,
+        )
+
+    def _reference_py(self, t: float, feet_meas_W: np.ndarray, dt: float) -> Reference:
+        """:meth:`reference` in Python floats and NumPy: the reference the compiled calls are
+        tested against (tests/test_crawl_kernel.py)."""
         c = self.config
         ph = self._phase
         elapsed = t - ph.t0
