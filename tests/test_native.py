@@ -182,3 +182,30 @@ def test_arm_kernel_gives_the_python_bits(name: str) -> None:
             assert a.flags.f_contiguous == b.flags.f_contiguous
         assert _same(nat._q, ref._q) and _same(nat._v, ref._v)
         assert _same(nat.data.J, ref.data.J)
+
+
+@needs_native
+def test_state_kernel_c_entry_point_is_run() -> None:
+    """``qn_state_call`` through :func:`native.call_kernel` from compiled code: ``run``'s bits."""
+    import numba as nb
+
+    @nb.njit
+    def call(fn, kernel, addrs):  # type: ignore[no-untyped-def]
+        return native.call_kernel(fn, kernel, addrs)
+
+    robot = RobotModel(build_description(None, robot="hyq-hyarm"))
+    k, nf, nv = robot.state_kernel, len(robot.foot_frame_ids), robot.nv
+    q, v = robot.qv_from(_measurement(robot, np.random.default_rng(11)))
+    mass = np.array([robot.total_mass])
+    outs = [np.empty(3), np.empty(9), np.empty(3), np.empty(3 * nf), np.empty(3 * nf * nv)]
+    addrs = native.addresses(
+        [("q", q, robot.nq), ("v", v, nv), ("mass", mass, 1)]
+        + [(f"out{i}", o, o.size) for i, o in enumerate(outs)]
+    )
+    assert call(native.STATE_CALL, k.address, addrs.ctypes.data) == 0
+    ref = [np.empty(3), np.empty((3, 3)), np.empty(3), np.empty((nf, 3)), np.empty((3 * nf, nv))]
+    k.run(q, v, robot.total_mass, *ref)
+    for a, b in zip(outs, ref, strict=True):
+        assert _same(a, b.ravel())
+    with pytest.raises(ValueError, match=r"^q: float64 \(3,\)"):
+        native.addresses([("q", np.zeros(3), robot.nq)])

@@ -3,7 +3,10 @@
 It keeps its own model of the robot *without* payload for ``τ_ID`` (the torques the model
 predicts to hold the current state), takes the arm's end-effector Jacobian from it, and hands
 the 6×6 arm block, the measured arm torques and the trunk orientation to
-:class:`~quadarm.estimation.payload.PayloadEstimator` (1 Hz Butterworth on the mass).
+:class:`~quadarm.estimation.payload.PayloadEstimator` (1 Hz Butterworth on the mass). With the
+compiled kernels (:mod:`quadarm.model.native`) a tick is one compiled call,
+:func:`_fused_update`, the same calls in the same order; the call-by-call path stays its
+reference (``OnlinePayloadEstimator.fused = False``).
 """
 
 from __future__ import annotations

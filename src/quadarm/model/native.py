@@ -3,8 +3,8 @@
 ``quadarm_native`` calls Pinocchio's C++ algorithms on the same ``pinocchio.Model`` /
 ``pinocchio.Data`` objects the Python path uses, one call per tick stage, and writes into arrays
 the caller passes. Its results are the Python path's to the bit (tests/test_native.py); what it
-saves is the Python between Pinocchio's calls (≈ 25 µs of the controller's model state, ≈ 15 of
-the payload estimator's; ``quadarm bench``).
+saves is the Python between Pinocchio's calls (in a walking tick ≈ 24 µs of the controller's
+model state and, with the fused update, ≈ 15 of the payload estimator's; ``quadarm bench``).
 
 It is optional: ``pip install quadarm`` alone runs the Python path, which stays the reference.
 The Makefile builds it (``pip install --no-build-isolation ./native``). It is used when
@@ -55,7 +55,9 @@ def _load() -> tuple[ModuleType | None, str]:
 
 
 NATIVE, STATUS = _load()
-#: The kernels' C entry points (0 without the extension).
+#: The kernels' C entry points (0 without the extension): ``PAYLOAD_CALL`` is the payload
+#: estimator's fused update's; ``STATE_CALL`` the model state's, for a compiled caller
+#: (tests/test_native.py calls it).
 STATE_CALL = 0 if NATIVE is None else int(NATIVE.STATE_CALL)
 PAYLOAD_CALL = 0 if NATIVE is None else int(NATIVE.PAYLOAD_CALL)
 
