@@ -68,21 +68,16 @@ struct Bound {
   Bound(nb::handle model, nb::handle data)
       : model_obj(nb::borrow(model)), data_obj(nb::borrow(data)),
         m(unwrap<Model>(model, "model")), d(unwrap<Data>(data, "data")) {}
-  int frame(int id) const {
-    if (id < 0 || id >= m->nframes) {
-      throw nb::value_error(("frame id " + std::to_string(id) + " out of range; valid: 0 to " +
-                             std::to_string(m->nframes - 1))
+  int frame(int id) const { return in_range(id, m->nframes, "frame id"); }
+  int column(int j) const { return in_range(j, m->nv, "velocity index"); }
+  int coordinate(int j) const { return in_range(j, m->nq, "configuration index"); }
+  static int in_range(int i, int n, const char *what) {
+    if (i < 0 || i >= n) {
+      throw nb::value_error((std::string(what) + " " + std::to_string(i) +
+                             " out of range; valid: 0 to " + std::to_string(n - 1))
                                 .c_str());
     }
-    return id;
-  }
-  int column(int j) const {
-    if (j < 0 || j >= m->nv) {
-      throw nb::value_error(("velocity index " + std::to_string(j) + " out of range; valid: 0 to " +
-                             std::to_string(m->nv - 1))
-                                .c_str());
-    }
-    return j;
+    return i;
   }
 };
 
@@ -191,14 +186,7 @@ struct ArmKernel : Bound {
       : Bound(model, data), ee(frame(ee_frame)), zero_a(Eigen::VectorXd::Zero(m->nv)),
         J6(pin::Data::Matrix6x::Zero(6, m->nv)) {
     if (q_idx.size() != v_idx.size()) throw nb::value_error("q_idx and v_idx differ in length");
-    for (int j : q_idx) {
-      if (j < 0 || j >= m->nq) {
-        throw nb::value_error(("configuration index " + std::to_string(j) +
-                               " out of range; valid: 0 to " + std::to_string(m->nq - 1))
-                                  .c_str());
-      }
-      qi.push_back(j);
-    }
+    for (int j : q_idx) qi.push_back(coordinate(j));
     for (int j : v_idx) vi.push_back(column(j));
   }
   void run(Arr q_arm, Arr qd_arm, Arr q_work, Arr v_work, Arr p, Arr R, Arr J_out, Arr drift) {

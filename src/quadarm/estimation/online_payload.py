@@ -88,17 +88,11 @@ class OnlinePayloadEstimator:
             self.model.model, self.model.data, self.model.ee_frame_id, self.arm_v
         )
         #: the whole update in one compiled call (:func:`_fused_update`) where the kernel is
-        #: there and the estimator's compiled 6-joint "wrench" path applies; False: the calls
+        #: there and the estimator's compiled path applies (``compiled_for``); False: the calls
         #: one by one (the reference, tests/test_native.py)
         self.fused = False
         e, n = self.estimator, len(self.arm_v)
-        if (
-            self.kernel is not None
-            and e.compiled
-            and e.config.mode == "wrench"
-            and n == 6
-            and self.model.free_flyer
-        ):
+        if self.kernel is not None and e.compiled_for(n) and self.model.free_flyer:
             self._q = np.empty(self.model.nq)
             self._v = np.empty(self.model.nv)
             self._tau_id = np.empty(n)

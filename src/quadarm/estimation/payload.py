@@ -195,6 +195,11 @@ class PayloadEstimator:
         """Put the filter in steady state at ``mass_kg`` [kg] (default: no payload)."""
         self._filter.reset(mass_kg)
 
+    def compiled_for(self, n_arm: int) -> bool:
+        """Whether the compiled ``"wrench"`` path (:meth:`update_world`, eq. 20 as a square
+        6×6 system: one joint per wrench component) applies to an arm of ``n_arm`` joints."""
+        return self.config.mode == "wrench" and self.compiled and n_arm == 6
+
     def _damping_sq(self, sigma_min: float) -> float:
         """``λ²`` of the damped least squares at ``sigma_min`` (the compiled path's function)."""
         c = self.config
@@ -228,7 +233,7 @@ class PayloadEstimator:
         g = c.gravity if gravity is None else float(gravity)
         dtau = np.asarray(tau_id, dtype=float) - np.asarray(tau_measured, dtype=float)
 
-        if c.mode == "wrench" and self.compiled and J.shape[1] == 6:
+        if self.compiled_for(J.shape[1]):
             sigma_min = float(
                 _wrench6(
                     np.ascontiguousarray(J), np.ascontiguousarray(dtau), c.sigma_threshold,
@@ -272,7 +277,7 @@ class PayloadEstimator:
         values as ``update(J_B, …)`` (tests/test_payload_math.py); other arms and modes, or
         ``compiled=False``, take :meth:`update`."""
         c = self.config
-        if c.mode != "wrench" or not self.compiled or J_lin_W.shape != (3, 6):
+        if J_lin_W.ndim != 2 or J_lin_W.shape[0] != 3 or not self.compiled_for(J_lin_W.shape[1]):
             R = np.asarray(R_base_to_world, dtype=float)
             J_B_out[:3] = R.T @ J_lin_W
             J_B_out[3:] = R.T @ J_ang_W

@@ -480,6 +480,19 @@ class CrawlPlanner:
             self.stance, self.feet, self.swing_feet, self.swing_vel, self.swing_acc, feet_ref,
             vel_ref, acc_ref, R_ref, w_ref,
         )  # fmt: skip
+        return self._reference(t, R_ref, w_ref, feet_ref, vel_ref, acc_ref)
+
+    def _reference(
+        self,
+        t: float,
+        R_ref: np.ndarray,
+        w_ref: np.ndarray,
+        feet_ref: np.ndarray,
+        vel_ref: np.ndarray,
+        acc_ref: np.ndarray,
+    ) -> Reference:
+        """The tick's :class:`Reference`: the CoM and stance (copied), the arm's trajectory at
+        ``t``, the trunk's orientation and the feet's rows."""
         arm_q, arm_qd, arm_qdd = self.arm(t)
         return Reference(
             com_W=self.com.copy(),
@@ -557,7 +570,6 @@ class CrawlPlanner:
         )  # fmt: skip
         yaw = self._heading()
         yaw_rate = c.yaw_rate_rps if ph.kind != "stand" else 0.0
-        arm_q, arm_qd, arm_qdd = self.arm(t)
         if follow:  # the trunk turned to the plane's pitch and roll along the heading
             cy, sy = float(np.cos(yaw)), float(np.sin(yaw))
             g0, g1 = self.ground.gradient
@@ -570,16 +582,4 @@ class CrawlPlanner:
         else:
             R_ref = _rz(yaw)
             w_ref = np.array([0.0, 0.0, yaw_rate])
-        return Reference(
-            com_W=self.com.copy(),
-            com_vel_W=self.com_vel.copy(),
-            R_base_W=R_ref,
-            w_base_W=w_ref,
-            arm_q=arm_q,
-            arm_qd=arm_qd,
-            arm_qdd=arm_qdd,
-            stance=self.stance.copy(),
-            feet_W=feet_ref,
-            feet_vel_W=vel_ref,
-            feet_acc_W=acc_ref,
-        )
+        return self._reference(t, R_ref, w_ref, feet_ref, vel_ref, acc_ref)
