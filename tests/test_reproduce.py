@@ -178,3 +178,47 @@ def test_the_workspace_goes_to_the_workers_first(tmp_path) -> None:
     order = submission_order(tasks)
     assert tasks[-1].kind == "workspace" and order[0].kind == "workspace"
     assert [t.key for t in order[1:]] == [t.key for t in tasks if t.kind != "workspace"]
+
+
+def test_experiments_selects_the_sections(tmp_path) -> None:
+    """``experiments`` (``--experiments``) runs the named sections only, in every variant;
+    an unknown name is refused in one line naming the valid ones, before anything is made."""
+    from quadarm.errors import ConfigError
+    from quadarm.reproduce import SECTIONS, ReproduceConfig, plan, video_plan
+
+    every = plan(ReproduceConfig(out=tmp_path, quick=True))
+    some = ReproduceConfig(out=tmp_path, quick=True, experiments=("payload", "workspace"))
+    tasks = plan(some)
+    assert (
+        [t.key for t in tasks]
+        == [t.key for t in every if t.name in ("payload", "workspace")]
+        == ["C", "C@oracle", "workspace"]
+    )
+    assert video_plan(some, tasks) == []  # no selected section has a video
+    walks = plan(ReproduceConfig(out=tmp_path, quick=True, oracle=False, experiments=("walk",)))
+    assert {t.name for t in walks} == {"walk"} and len(walks) == 2
+    assert set(SECTIONS) == {t.name for t in every}
+    with pytest.raises(ConfigError, match=r"unknown section 'wlak'.*valid: static-arm"):
+        ReproduceConfig(out=tmp_path, experiments=("wlak",))
+    out = tmp_path / "never"
+    printed = io.StringIO()
+    with contextlib.redirect_stderr(printed), contextlib.redirect_stdout(printed):
+        code = main(["reproduce", "--experiments", "payload,wlak", "--out", str(out)])
+    assert code != 0 and not out.exists()
+    assert "unknown section 'wlak'" in printed.getvalue()
+    assert "Traceback" not in printed.getvalue()
+
+
+def test_one_section_reproduced(tmp_path) -> None:
+    """``--experiments payload``: the report has experiment C only and says so."""
+    out = tmp_path / "rep"
+    with contextlib.redirect_stdout(io.StringIO()) as printed:
+        code = main(["reproduce", "--quick", "--no-video", "--no-oracle", "--no-meshes",
+                     "--experiments", "payload", "--out", str(out)])  # fmt: skip
+    assert code == 0, printed.getvalue()
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert list(metrics["experiments"]) == ["C"] and metrics["sections"] == ["payload"]
+    assert {r["experiment"] for r in metrics["goals"]} == {"C"}
+    md = (out / "report.md").read_text()
+    assert "these sections only: payload" in md and "Experiment C" in md
+    assert "Experiment D" not in md and "Workspace" not in md

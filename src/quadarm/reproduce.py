@@ -45,6 +45,9 @@ REPORT_EXPERIMENTS = PAPER_EXPERIMENTS + BEYOND_EXPERIMENTS
 RUN_ORDER = ("walk", "hand-hold", "brace", "impedance", "static-arm", "arm-tracking", "payload")
 #: The stress campaign's folder in a reproduction.
 STRESS_DIR = "stress"
+#: What ``experiments`` (``--experiments``) may name: every report section's experiment and the
+#: workspace comparison.
+SECTIONS = (*REPORT_EXPERIMENTS, "workspace")
 
 
 @dataclass(frozen=True)
@@ -76,6 +79,9 @@ class ReproduceConfig:
         setup: the robot setup every case runs with (``--config FILE``; its robot and world
             are ``robot`` and ``world``); ``None``: the defaults.
         config_file: the file ``setup`` was read from (for the report).
+        experiments: the sections to run, by experiment name (:data:`SECTIONS`; ``workspace``
+            for the workspace comparison); empty: all. The report then has those sections only
+            and says so.
     """
 
     out: Path
@@ -90,8 +96,15 @@ class ReproduceConfig:
     stress: bool = False
     setup: RobotSetup | None = None
     config_file: Path | None = None
+    experiments: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        for name in self.experiments:
+            if name not in SECTIONS:
+                raise ConfigError(
+                    f"experiments (--experiments): unknown section {name!r}; valid: "
+                    f"{', '.join(SECTIONS)} (comma-separated; empty: all)"
+                )
         if self.seeds is not None:
             check_range("seeds (--seeds)", self.seeds, 1, 100)
         check_range("workers (--workers)", self.workers, 1, 64)
@@ -129,6 +142,10 @@ class ReproduceConfig:
     def paper_robot(self) -> bool:
         """The run is on the paper's robot: its values and goals apply."""
         return self.robot == PAPER_ROBOT
+
+    def selected(self, name: str) -> bool:
+        """Whether the section ``name`` (an experiment, or ``workspace``) runs."""
+        return not self.experiments or name in self.experiments
 
 
 @dataclass(frozen=True)
@@ -181,7 +198,9 @@ def plan(config: ReproduceConfig) -> list[Task]:
         variants.append(("oracle", "oracle", 0))
     setup = config.setup if config.setup is not None else RobotSetup(robot=config.robot)
     has_arm = describe(setup).n_arm > 0
-    names = [n for n in RUN_ORDER if has_arm or not get_experiment(n).needs_arm]
+    names = [
+        n for n in RUN_ORDER if config.selected(n) and (has_arm or not get_experiment(n).needs_arm)
+    ]
     tasks = []
     for variant, world, seed in variants:
         base = variant_dir(out, variant)
@@ -196,7 +215,7 @@ def plan(config: ReproduceConfig) -> list[Task]:
                 key = case.key + (f"@{variant}" if variant else "")
                 tasks.append(Task(key, "experiment", name, overrides, base / case.folder, case,
                                   config.meshes, variant, config.setup))  # fmt: skip
-    if not config.paper_robot:
+    if not config.paper_robot or not config.selected("workspace"):
         return tasks
     samples = 2**16 if config.quick else 2**21
     tasks.append(Task("workspace", "workspace", "workspace", (("samples", samples),),

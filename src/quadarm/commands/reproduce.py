@@ -51,6 +51,9 @@ class ReproduceCmd:
     """also run the stress campaign (`quadarm stress`, quick with --quick) into <out>/stress/
     and give the report its section (hyq-hyarm only; long: off by default). A campaign already
     in <out>/stress/ (`quadarm stress --out <out>/stress` before) is included without it"""
+    experiments: str = ""
+    """only these sections, comma-separated: static-arm, arm-tracking, payload, walk,
+    hand-hold, brace, impedance, workspace (default: all)"""
     config: Annotated[Path | None, tyro.conf.arg(metavar="FILE")] = None
     """a config file's [setup] (a run's config.toml, or a hand-written one): the robot setup,
     world and plant faults of every case; --robot, --world, --meshes given beside it set over
@@ -73,7 +76,8 @@ class ReproduceCmd:
                               workers=self.workers, robot=robot, meshes=meshes, world=world,
                               seeds=self.seeds, oracle=self.oracle, stress=self.stress,
                               setup=self._case_setup(setup, robot, world),
-                              config_file=self.config)  # fmt: skip
+                              config_file=self.config,
+                              experiments=self._sections())  # fmt: skip
         out = self._out_dir()
         t0 = time.perf_counter()
         cfg = replace(cfg, out=out.resolve())
@@ -88,6 +92,10 @@ class ReproduceCmd:
             print(f"not applicable: {k}: {v}")
         print(f"report: {out / 'report.html'}")
         return 0 if not summary["errors"] else 1
+
+    def _sections(self) -> tuple[str, ...]:
+        """``--experiments`` as names (checked by :class:`~quadarm.reproduce.ReproduceConfig`)."""
+        return tuple(n.strip() for n in self.experiments.split(",") if n.strip())
 
     def _file_setup(self) -> RobotSetup | None:
         """``--config``'s setup (:mod:`quadarm.reproduce_config`), or ``None``."""
@@ -151,7 +159,8 @@ class ReproduceCmd:
                                    video=self.video, workers=self.workers, robot=name,
                                    meshes=meshes, world=world, seeds=self.seeds,
                                    oracle=self.oracle, setup=self._case_setup(setup, name, world),
-                                   config_file=self.config)  # fmt: skip
+                                   config_file=self.config,
+                                   experiments=self._sections())  # fmt: skip
 
         for name in names:  # every name and value is checked before anything runs
             default_mount(name)

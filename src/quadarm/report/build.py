@@ -193,6 +193,7 @@ def write_report(  # type: ignore[no-untyped-def]
         "seeds": seeds,
         "oracle": "oracle" in variants,
         "quick": config.quick,
+        "sections": list(getattr(config, "experiments", ())) or "all",
         "wall_time_s": wall_time_s,
         **({} if throughput is None else {"throughput": throughput.as_dict()}),
         "experiments": results,
@@ -298,6 +299,13 @@ def drop_paper_columns(md: str) -> str:
     return "\n".join(out) + "\n"
 
 
+def _mode(config: Any) -> str:
+    """The run line's mode: full or quick, and the sections when ``--experiments`` chose some."""
+    mode = "quick (shortened durations)" if config.quick else "full"
+    chosen = tuple(getattr(config, "experiments", ()))
+    return mode + (f", these sections only: {', '.join(chosen)}" if chosen else "")
+
+
 def _world_line(config: Any) -> str:
     if getattr(config, "world", "realistic") == "oracle":
         text = (
@@ -365,7 +373,7 @@ def _rate_line(throughput) -> str:  # type: ignore[no-untyped-def]
 def _markdown(  # type: ignore[no-untyped-def]
     config, sections: list[Section], rows, videos, errors, wall, stress=None, throughput=None
 ) -> str:
-    mode = "quick (shortened durations)" if config.quick else "full"
+    mode = _mode(config)
     met = sum(1 for r in rows if r["met"] is True)
     not_met = sum(1 for r in rows if r["met"] is False)
     parts = [
@@ -421,7 +429,7 @@ def _html(  # type: ignore[no-untyped-def]
     config, sections: list[Section], rows, videos, errors, wall, stress=None, throughput=None
 ) -> str:
     out: Path = config.out
-    mode = "quick (shortened durations)" if config.quick else "full"
+    mode = _mode(config)
     met = sum(1 for r in rows if r["met"] is True)
     not_met = sum(1 for r in rows if r["met"] is False)
     body = [
