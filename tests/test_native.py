@@ -18,6 +18,7 @@ import pytest
 
 from conftest import ARM_ROBOTS, ROBOTS
 from quadarm.control.state import _model_state_py, model_state
+from quadarm.errors import ConfigError
 from quadarm.estimation.online_payload import OnlinePayloadEstimator
 from quadarm.interfaces import Measurement
 from quadarm.model import native
@@ -113,6 +114,39 @@ def test_gravity_kernel_gives_the_python_bits(name: str) -> None:
         kernel.run(q, g_full, g_legs)
         ref = pin.computeGeneralizedGravity(robot.model, robot.model.createData(), q)
         assert _same(g_full, ref) and _same(g_legs, ref[legs])
+
+
+@needs_native
+@pytest.mark.parametrize("name", ROBOTS)
+def test_payload_point_gives_the_python_bits(name: str) -> None:
+    """set_payload through ``PayloadPoint``: the hand joint's inertia (mass, lever, rotational
+    inertia) the bindings' ``Inertia`` sum gives, for masses across the model's range, and the
+    model state that follows; a bad mass refused with set_payload's message."""
+    desc = build_description(None, robot=name)
+    nat, ref = RobotModel(desc), RobotModel(desc)
+    assert nat.payload_point is not None
+    ref.payload_point = None
+    j = nat._wfe_joint_id
+    free = nat.model.inertias[j].copy()
+    rng = np.random.default_rng(9)
+    top = nat.max_payload_kg  # 0 on a robot without an arm
+    masses = [0.0, *[m for m in (1e-12, 0.5) if m <= top], top, *rng.uniform(0, top, 40), 0.0]
+    for mass in masses:
+        nat.set_payload(mass)
+        ref.set_payload(mass)
+        a, b = nat.model.inertias[j], ref.model.inertias[j]
+        assert a.mass == b.mass and nat.payload_kg == ref.payload_kg == mass
+        assert _same(a.lever, b.lever) and _same(a.inertia, b.inertia)
+    meas = _measurement(nat, rng)
+    nat.set_payload(0.25 * top)
+    ref.set_payload(0.25 * top)
+    s_nat, s_ref = model_state(nat, meas), model_state(ref, meas)
+    assert _same(s_nat.com_W, s_ref.com_W) and _same(s_nat.I_G, s_ref.I_G)
+    assert nat.model.inertias[j].mass == free.mass + 0.25 * top
+    with pytest.raises(ConfigError, match="payload mass=nan kg is out of range"):
+        nat.set_payload(float("nan"))
+    with pytest.raises(ConfigError, match=r"payload mass=-1\.0 kg is out of range"):
+        nat.set_payload(-1.0)
 
 
 @needs_native

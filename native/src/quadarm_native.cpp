@@ -219,6 +219,24 @@ struct ArmKernel : Bound {
   }
 };
 
+// model/robot_model.py RobotModel.set_payload: the hand joint's inertia, its payload-free value
+// plus a point mass at the hand (``Inertia(mass, lever, 0)``), set in the Model; the bindings'
+// Inertia.__add__ is this operator+.
+struct PayloadPoint {
+  nb::object model_obj;
+  Model *m;
+  int joint;
+  pin::Inertia inertia0;
+  Eigen::Vector3d lever;
+  PayloadPoint(nb::handle model, int joint_id, Arr lever_xyz)
+      : model_obj(nb::borrow(model)), m(unwrap<Model>(model, "model")),
+        joint(Bound::in_range(joint_id, m->njoints, "joint id")),
+        inertia0(m->inertias[joint]), lever(ConstVecMap(checked(lever_xyz, 3, "lever"), 3)) {}
+  void set(double mass) {
+    m->inertias[joint] = inertia0 + pin::Inertia(mass, lever, Eigen::Matrix3d::Zero());
+  }
+};
+
 // The C entry points compiled (Numba) code calls through their addresses (model/native.py's
 // call_kernel): a kernel's address and an array of its arrays' addresses in run()'s order,
 // whose sizes model/native.py checked when it made that array. Returns 0, or 1 where Pinocchio
@@ -250,7 +268,7 @@ auto A(const char *name) { return nb::arg(name).noconvert(); }
 NB_MODULE(quadarm_native, mod) {
   mod.doc() = "quadarm's compiled kernels: Pinocchio's C++ algorithms, one call per tick stage";
   // What model/native.py expects of this module: raised with every change of its interface.
-  mod.attr("API_VERSION") = 2;
+  mod.attr("API_VERSION") = 3;
   mod.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;        // the headers it was compiled with
   mod.attr("PINOCCHIO_PY_VERSION") = QUADARM_PIN_PY_VERSION;  // pinocchio.__version__ at build
   mod.attr("STATE_CALL") = reinterpret_cast<uintptr_t>(&qn_state_call);
@@ -273,6 +291,9 @@ NB_MODULE(quadarm_native, mod) {
            nb::arg("model"), nb::arg("data"), nb::arg("ee_frame"), nb::arg("q_idx"), nb::arg("v_idx"))
       .def("run", &ArmKernel::run, A("q"), A("qd"), A("q_work"), A("v_work"), A("p"), A("R"),
            A("J"), A("drift"));
+  nb::class_<PayloadPoint>(mod, "PayloadPoint")
+      .def(nb::init<nb::handle, int, Arr>(), nb::arg("model"), nb::arg("joint"), A("lever"))
+      .def("set", &PayloadPoint::set, nb::arg("mass"));
   nb::class_<GravityKernel>(mod, "GravityKernel")
       .def(nb::init<nb::handle, nb::handle, const std::vector<int> &>(), nb::arg("model"),
            nb::arg("data"), nb::arg("v_idx"))

@@ -32,7 +32,7 @@ from numba.extending import intrinsic
 
 ENV = "QUADARM_NATIVE"
 #: The interface of ``quadarm_native`` this module uses (its ``API_VERSION``).
-API_VERSION = 2
+API_VERSION = 3
 
 
 def _load() -> tuple[ModuleType | None, str]:
@@ -130,3 +130,11 @@ def gravity_kernel(model: pin.Model, data: pin.Data, v_idx: Any) -> Any | None:
     if NATIVE is None:
         return None
     return NATIVE.GravityKernel(model, data, [int(j) for j in v_idx])
+
+
+def payload_point(model: pin.Model, joint: int, lever: np.ndarray) -> Any | None:
+    """``PayloadPoint`` (the hand joint's inertia with a point payload at ``lever``, set in the
+    model; :meth:`quadarm.model.robot_model.RobotModel.set_payload`), or None."""
+    if NATIVE is None:
+        return None
+    return NATIVE.PayloadPoint(model, int(joint), np.ascontiguousarray(lever, dtype=float))

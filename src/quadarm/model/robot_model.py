@@ -141,6 +141,9 @@ class RobotModel:
         self.ee_in_wfe = frame.placement.copy()
         # the payload's point inertia, made once; set_payload changes its mass
         self._payload_point = pin.Inertia(0.0, self.ee_in_wfe.translation, np.zeros((3, 3)))
+        #: set_payload's compiled path (None: the Python path; model/native.py): the same sum
+        #: in one C++ call, without the bindings' Inertia objects (alone ≈ 1.2 → 0.2 µs)
+        self.payload_point = native.payload_point(m, self._wfe_joint_id, self.ee_in_wfe.translation)
         self.base_mass = float(sum(inertia.mass for inertia in m.inertias))
         #: Largest payload the model accepts [kg].
         self.max_payload_kg = MODEL_PAYLOAD_FACTOR * desc.rated_payload_kg
@@ -153,10 +156,14 @@ class RobotModel:
     def set_payload(self, mass_kg: float) -> None:
         """Put a point mass [kg] at the end effector (0 removes it). Changes CoM and dynamics."""
         mass = float(mass_kg)
-        check_range("payload mass", mass, 0.0, self.max_payload_kg, "kg")
-        point = self._payload_point  # Inertia(mass, the end effector's position, 0)
-        point.mass = mass
-        self.model.inertias[self._wfe_joint_id] = self._wfe_inertia0 + point
+        if not 0.0 <= mass <= self.max_payload_kg:  # NaN too: check_range's message
+            check_range("payload mass", mass, 0.0, self.max_payload_kg, "kg")
+        if self.payload_point is not None:
+            self.payload_point.set(mass)
+        else:
+            point = self._payload_point  # Inertia(mass, the end effector's position, 0)
+            point.mass = mass
+            self.model.inertias[self._wfe_joint_id] = self._wfe_inertia0 + point
         self.payload_kg = mass
 
     @property
