@@ -180,6 +180,52 @@ def test_collision_filter_keeps_links_out_of_trunk_and_ground(
     assert np.all((trunk[~ok] < 0.01) | (ground[~ok] < 0) | near[~ok])
 
 
+@pytest.mark.parametrize(
+    ("robot", "mount"),
+    [*(("hyq-hyarm", m) for m in MOUNTS), *((r, None) for r in ROBOTS)],
+)
+def test_compiled_kinematics_and_collisions_match_numpy(robot: str, mount: str | None) -> None:
+    """workspace_kernel against the NumPy reference on 2¹⁶ samples of every mount and arm: the
+    same collision mask and voxels, the points to the last bits of BLAS's sums."""
+    from quadarm.analysis.workspace_kernel import arm_points, free_mask
+
+    r = _robot(mount, robot)
+    chain, obs = r.arm, r.obstacles
+    q = ws.sample_joints(2**16, chain.lower, chain.upper, seed=3)
+    ref, fast = ws.arm_fk(q, chain), arm_points(q, chain)
+    for a, b in zip((ref.p_joints_B, ref.p_ee_B, ref.p_tip_B),
+                    (fast.p_joints_B, fast.p_ee_B, fast.p_tip_B), strict=True):  # fmt: skip
+        np.testing.assert_allclose(b, a, rtol=0, atol=1e-14)
+    ok_ref, ok = ws.collision_free(ref, obs, chain.radii), free_mask(fast, obs, chain.radii)
+    assert 0.05 < ok.mean() < 1.0
+    assert np.array_equal(ok, ok_ref)
+    assert np.array_equal(free_mask(ref, obs, chain.radii), ok_ref)  # the tests alone
+    grid = ws.VoxelGrid.around(chain.base_xyz, chain.reach(), 0.02, obs.ground_z)
+    assert np.array_equal(grid.occupancy(fast.p_ee_B[ok]), grid.occupancy(ref.p_ee_B[ok_ref]))
+
+
+def test_analysis_compiled_or_not_gives_the_same_metrics() -> None:
+    desc = build_description("elbow-up")
+    a = ws.analyse_robot(desc, samples=2**15, compiled=True)
+    b = ws.analyse_robot(desc, samples=2**15, compiled=False)
+    assert {k: v for k, v in a.metrics.items() if k != "seconds"} == {
+        k: v for k, v in b.metrics.items() if k != "seconds"
+    }
+    assert np.array_equal(a.occupancy, b.occupancy) and np.array_equal(a.ground, b.ground)
+
+
+def test_sphere_count_of_a_whole_number_of_half_radii() -> None:
+    """A link 2r long gets 5 spheres (r/2 apart) whichever way its length rounds; one a hair
+    longer than a whole number of half radii gets one more, so none is more than r/2 apart."""
+    from quadarm.analysis.workspace_geometry import sphere_count
+
+    r = 0.045
+    for length in (2 * r, np.nextafter(2 * r, 1.0), np.nextafter(2 * r, 0.0)):
+        assert sphere_count(float(length), r) == 5
+    assert sphere_count(2 * r * (1 + 1e-6), r) == 6
+    assert sphere_count(0.3, r) == math.ceil(0.3 / (r / 2)) + 1
+
+
 def _near_leg(arm: ws.ArmPoints, obs: ws.Obstacles, radii: np.ndarray) -> np.ndarray:
     ends = np.concatenate((arm.p_joints_B, arm.p_tip_B[:, None]), axis=1)
     near = np.zeros(len(arm.p_ee_B), dtype=bool)

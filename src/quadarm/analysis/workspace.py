@@ -70,6 +70,7 @@ from quadarm.analysis.workspace_geometry import (
     segment_distance,
     standing_obstacles,
 )
+from quadarm.analysis.workspace_kernel import arm_points, free_mask
 from quadarm.analysis.workspace_robot import DEFAULT_RADIUS, WorkspaceRobot, workspace_robot
 from quadarm.analysis.workspace_voxels import (
     LEG_SWING_SAMPLES,
@@ -185,9 +186,11 @@ def analyse_robot(
     voxel: float = DEFAULT_VOXEL,
     seed: int = 0,
     plot_points: int = 30_000,
+    compiled: bool = True,
 ) -> MountWorkspace:
     """Sample, filter and measure the workspace of the robot ``desc`` on its mount (see the
-    module docstring)."""
+    module docstring). ``compiled``: the kinematics and collision tests of
+    :mod:`~quadarm.analysis.workspace_kernel` (False: the NumPy functions, the reference)."""
     t0 = time.perf_counter()
     robot = workspace_robot(desc)
     chain, obstacles = robot.arm, robot.obstacles
@@ -196,9 +199,11 @@ def analyse_robot(
     stride = max(samples // plot_points, 1)
     hand_radius = float(chain.radii[-1])
 
+    fk, free_of = (arm_points, free_mask) if compiled else (arm_fk, collision_free)
+
     def batch(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        arm = arm_fk(q, chain)
-        ok = collision_free(arm, obstacles, chain.radii)
+        arm = fk(q, chain)
+        ok = free_of(arm, obstacles, chain.radii)
         free = ArmPoints(arm.p_joints_B[ok], arm.p_ee_B[ok], arm.p_tip_B[ok])
         return free.p_ee_B, hand_contacts(free, obstacles.ground_z, voxel, hand_radius)
 

@@ -19,6 +19,10 @@ LIMIT_FRACTION = 0.1
 #: Part of the second arm link next to its joint (the shoulder housing, fixed by the mount) not
 #: checked against the trunk [m].
 SHOULDER_CLEARANCE = 0.05
+#: How far below a whole number the quotient link length / (radius / 2) may fall and still count
+#: as that number (:func:`sphere_count`): far above the rounding of a link's length (≈ 1e-15
+#: relative), far below any design's tolerance.
+SPHERE_TOLERANCE = 1e-9
 #: Samples per FK/collision batch (≈ 60 MB of temporaries each).
 _BATCH = 2**16
 Placement = tuple[np.ndarray, np.ndarray]  # (R 3×3, p 3): a fixed transform
@@ -273,10 +277,20 @@ def segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.linalg.norm(p - a - t[..., None] * ab, axis=-1)
 
 
+def sphere_count(length: float, radius: float) -> int:
+    """Spheres along a link of ``length`` [m] and capsule ``radius`` [m], at most radius/2 apart:
+    ``ceil(length / (radius / 2)) + 1``, the quotient taken :data:`SPHERE_TOLERANCE` below
+    itself. A link exactly a whole number of half radii long (the HyArm's wrist: 4 of them)
+    then gets the same count on every sample: without the tolerance the quotient, 4 to within
+    rounding, gave 5 or 6 spheres by the last bit of whichever sample came first in a batch, and
+    a collision test flipped between runs of other batch sizes (one sample of 2²¹)."""
+    return math.ceil(length / (radius / 2) - SPHERE_TOLERANCE) + 1
+
+
 def _spheres(a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
     """Centres (M, m, 3) of spheres along the segments a→b (M, 3), at most radius/2 apart."""
     length = float(np.linalg.norm(b[0] - a[0]))  # the same for every sample: fixed by the design
-    t = np.linspace(0.0, 1.0, math.ceil(length / (radius / 2)) + 1)
+    t = np.linspace(0.0, 1.0, sphere_count(length, radius))
     return a[:, None] + t[None, :, None] * (b - a)[:, None]
 
 
