@@ -11,7 +11,6 @@ sensors give) and torque commands in actuated order; it never reads MuJoCo's str
 from __future__ import annotations
 
 import mujoco
-import numba as nb
 import numpy as np
 
 from quadarm.errors import check_range
@@ -19,6 +18,7 @@ from quadarm.interfaces import GroundTruth, Measurement
 from quadarm.model.robot_model import RobotModel
 from quadarm.robots.description import RobotDescription, build_description
 from quadarm.robots.visuals import robot_visuals
+from quadarm.sim import measure_kernel
 from quadarm.sim.actuators import make_actuator
 from quadarm.sim.config import PlantConfig
 from quadarm.sim.fault_runtime import (
@@ -29,6 +29,7 @@ from quadarm.sim.fault_runtime import (
     set_foot_friction,
 )
 from quadarm.sim.mapping import StateMap, quat_to_matrix_wxyz, quat_wxyz_to_xyzw
+from quadarm.sim.measure_kernel import _add_noise
 from quadarm.sim.model_error import ModelErrorDraw, perturb_model
 from quadarm.sim.scene import (
     EE_SITE,
@@ -47,33 +48,6 @@ RATED_PAYLOAD_KG = 10.0
 
 #: Ticks of the oracle world's measurement noise drawn per call of the generator.
 NOISE_BLOCK = 1000
-
-
-@nb.njit(cache=True)
-def _add_noise(
-    z: np.ndarray,
-    enc_std: float,
-    rate_std: float,
-    gyro_std: float,
-    orientation_std: float,
-    torque_std: np.ndarray,
-    q: np.ndarray,
-    qd: np.ndarray,
-    tau: np.ndarray,
-    gyro: np.ndarray,
-    rv: np.ndarray,
-) -> None:
-    """The oracle world's white noise on one reading, in place, from the tick's standard
-    normals ``z`` (3n + 6): ``x += loc + σ z`` as ``Generator.normal(0, σ)`` computes it (the
-    torques: ``normal(0, 1) · σ_τ``), and the orientation's rotation vector into ``rv``."""
-    n = q.shape[0]
-    for i in range(n):
-        q[i] = q[i] + (0.0 + enc_std * z[i])
-        qd[i] = qd[i] + (0.0 + rate_std * z[n + i])
-        tau[i] = tau[i] + (0.0 + 1.0 * z[2 * n + i]) * torque_std[i]
-    for j in range(3):
-        gyro[j] = gyro[j] + (0.0 + gyro_std * z[3 * n + j])
-        rv[j] = 0.0 + orientation_std * z[3 * n + 3 + j]
 
 
 class Plant:
@@ -149,6 +123,10 @@ class Plant:
         self._noise = sc.enabled
         self._z_block = np.empty((0, 3 * self.n + 6))  # the noise's standard normals, in blocks
         self._k_noise = 0
+        self._no_normals = np.zeros(3 * self.n + 6)  # the compiled reading's z without noise
+        #: measure in one compiled call (sim/measure_kernel.py) where MuJoCo's functions were
+        #: found and no sensor fault applies; False: the Python path, the reference
+        self.compiled_measure = measure_kernel.available()
         # faults (quadarm.sim.fault_runtime): none by default, then nothing below runs per tick
         set_foot_friction(m, dict(self.desc.foot_frames), faults.foot_friction)
         pushed = body_id(m, faults.push_body, self.trunk_id)
@@ -199,6 +177,8 @@ class Plant:
     # ------------------------------------------------------------------ control cycle
     def measure(self) -> Measurement:
         """Sensor readings at the current time (noise added when enabled)."""
+        if self.compiled_measure and self._sensor_faults is None:
+            return self._measure_compiled()
         d = self.data
         q = d.qpos[self.map.mj_q_idx].copy()
         qd = d.qvel[self.map.mj_v_idx].copy()
@@ -210,11 +190,7 @@ class Plant:
         if self._noise:
             # this tick's standard normals: the stream of rng.normal(0, σ, n) for the
             # encoders, rates, torques (n each), gyro and orientation (3 each), drawn in blocks
-            if self._k_noise >= len(self._z_block):
-                self._z_block = self._rng.standard_normal((NOISE_BLOCK, 3 * self.n + 6))
-                self._k_noise = 0
-            z = self._z_block[self._k_noise]
-            self._k_noise += 1
+            z = self._next_normals()
             rv = np.empty(3)
             _add_noise(z, *self._std, self._torque_std, q, qd, tau, gyro, rv)
             mujoco.mju_quatIntegrate(quat_wxyz, rv, 1.0)
@@ -237,6 +213,42 @@ class Plant:
             R_base_to_world=R,
             v_base_W=v,
             w_base_B=gyro,
+        )
+
+    def _next_normals(self) -> np.ndarray:
+        """This tick's standard normals (3n + 6), from the generator in blocks (the stream of
+        ``rng.normal(0, σ, n)`` for the encoders, rates, torques, gyro and orientation)."""
+        if self._k_noise >= len(self._z_block):
+            self._z_block = self._rng.standard_normal((NOISE_BLOCK, 3 * self.n + 6))
+            self._k_noise = 0
+        z = self._z_block[self._k_noise]
+        self._k_noise += 1
+        return z
+
+    def _measure_compiled(self) -> Measurement:
+        """:meth:`measure` in one compiled call (sim/measure_kernel.py); no sensor faults."""
+        d = self.data
+        n = self.n
+        z = self._next_normals() if self._noise else self._no_normals
+        out = np.empty(3 * n + measure_kernel.EXTRA)  # one buffer per tick; the fields view it
+        a_quat, a_gyro = self._sens["imu_quat"][0], self._sens["imu_gyro"][0]
+        measure_kernel.oracle_reading(
+            d.qpos, d.qvel, d.sensordata, self.map.mj_q_idx, self.map.mj_v_idx, a_quat, a_gyro,
+            self.actuator.output, self._noise, z, *self._std, self._torque_std,
+            measure_kernel.QUAT_INTEGRATE, measure_kernel.QUAT2MAT, out,
+        )  # fmt: skip
+        e = 3 * n
+        k = measure_kernel
+        return Measurement(
+            t=float(d.time),
+            q=out[:n],
+            qd=out[n : 2 * n],
+            tau=out[2 * n : e],
+            p_base_W=out[e + k.P : e + k.P + 3],
+            quat_base_xyzw=out[e + k.QUAT : e + k.QUAT + 4],
+            R_base_to_world=out[e + k.R : e + k.R + 9].reshape(3, 3),
+            v_base_W=out[e + k.V : e + k.V + 3],
+            w_base_B=out[e + k.GYRO : e + k.GYRO + 3],
         )
 
     def apply(self, tau_command: np.ndarray) -> np.ndarray:
