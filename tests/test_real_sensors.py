@@ -224,3 +224,37 @@ def test_compiled_joint_readings_give_the_numpy_expressions_bits(cfg: RealSensor
             qd = y
         tau = plant.actuator.output + sensors._reading_offset + tau_noise
         assert np.array_equal(m.q, q) and np.array_equal(m.qd, qd) and np.array_equal(m.tau, tau)
+
+
+@pytest.mark.parametrize(
+    "cfg",
+    [
+        RealSensorConfig(seed=3),
+        RealSensorConfig(seed=6, delay_samples=3),
+        RealSensorConfig(seed=4, velocity_cutoff_hz=None, torque_loop_on_sensor=False, block=7),
+    ],
+)
+def test_compiled_measure_gives_the_python_paths_bits(cfg: RealSensorConfig) -> None:
+    """RealSensors.measure in one compiled call against its Python path: two sensor sets on one
+    plant, one compiled and one not, read every field to the bit, tick by tick (delay line,
+    noise blocks, the IMU's stream included)."""
+    from dataclasses import fields
+
+    plant = _plant()
+    plant.reset()
+    fast, ref = RealSensors(plant, cfg), RealSensors(plant, cfg)
+    ref.compiled = False
+    rng = np.random.default_rng(1)
+    for _ in range(1100):
+        a, b = fast.measure(plant), ref.measure(plant)
+        for f in fields(b):
+            if f.name == "imu":
+                continue
+            x, y = np.asarray(getattr(a, f.name)), np.asarray(getattr(b, f.name))
+            assert x.shape == y.shape and x.tobytes() == y.tobytes(), f.name
+        for f in fields(b.imu):
+            x, y = np.asarray(getattr(a.imu, f.name)), np.asarray(getattr(b.imu, f.name))
+            assert x.shape == y.shape and x.tobytes() == y.tobytes(), f"imu.{f.name}"
+        plant.apply(rng.normal(0.0, 5.0, plant.n))
+        plant.step()
+    assert fast.imu.bias.tobytes() == ref.imu.bias.tobytes()

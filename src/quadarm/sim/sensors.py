@@ -272,6 +272,42 @@ def _joint_readings(
         ring_tau[h, i] = tau_out[i] + offset[i] + tau_noise[i]
 
 
+#: Layout of :func:`_reading`'s buffer after the 3n joint values: the four unmeasured base
+#: fields (NaN: p 3, quaternion 4, R 9, v 3), the gyro as ``w_base_B``, the IMU sample's gyro
+#: and specific force.
+_BASE, _W, _GYRO, _ACC, _EXTRA = 0, 19, 22, 25, 28
+
+
+@nb.njit(cache=True)
+def _reading(  # type: ignore[no-untyped-def]
+    qpos, qvel, sensordata, acc_adr, t, q_idx, enc_noise, enc_std, step, q_prev, inv_dt,
+    filtered, lp_c, lp_z, lp_y, tau_out, offset, tau_noise, ring_q, ring_qd, ring_tau, ring_imu,
+    h, o, imu_err, out,
+):  # fmt: skip
+    """:meth:`RealSensors.measure` without faults in one call: :func:`_joint_readings` into
+    row ``h``, the IMU sample (true rate and specific force plus this tick's errors
+    ``imu_err``) into the IMU's row ``h``, then the reading of row ``o`` into ``out``
+    (3n + 28; :data:`_EXTRA`)."""
+    _joint_readings(qpos, q_idx, enc_noise, enc_std, step, q_prev, inv_dt, filtered, lp_c, lp_z,
+                    lp_y, tau_out, offset, tau_noise, ring_q, ring_qd, ring_tau, h)  # fmt: skip
+    ring_imu[h, 0] = t
+    for j in range(3):
+        ring_imu[h, 1 + j] = qvel[3 + j] + imu_err[j]
+        ring_imu[h, 4 + j] = sensordata[acc_adr + j] + imu_err[3 + j]
+    n = q_idx.shape[0]
+    for i in range(n):
+        out[i] = ring_q[o, i]
+        out[n + i] = ring_qd[o, i]
+        out[2 * n + i] = ring_tau[o, i]
+    e = 3 * n
+    for j in range(_W):
+        out[e + _BASE + j] = np.nan
+    for j in range(3):
+        out[e + _W + j] = ring_imu[o, 1 + j]
+        out[e + _GYRO + j] = ring_imu[o, 1 + j]
+        out[e + _ACC + j] = ring_imu[o, 4 + j]
+
+
 class RealSensors:
     """What a real robot's sensors read from one :class:`Plant` (see the module docstring).
 
@@ -333,6 +369,9 @@ class RealSensors:
         self._q_prev = np.zeros(n)
         groups = ["encoders"] * (2 * n) + ["torque"] * n + ["imu"] * 7
         self._faults = sensor_stage(faults, groups, plant.dt, cfg.seed)  # delays, dropouts
+        #: measure in one compiled call where no fault applies (:func:`_reading`); False: the
+        #: NumPy path, the reference
+        self.compiled = True
         self.reset(plant)
 
     # ------------------------------------------------------------------ state
@@ -365,6 +404,8 @@ class RealSensors:
     # ------------------------------------------------------------------ one tick
     def measure(self, plant: Plant) -> ImuMeasurement:
         """The sensors' reading at the plant's current time (delayed by ``delay_samples``)."""
+        if self.compiled and self._faults is None:
+            return self._measure_compiled(plant)
         d = plant.data
         tau_noise, enc_noise = self._noise_rows()
         depth = len(self._ring_q)
@@ -407,6 +448,46 @@ class RealSensors:
             R_base_to_world=_NAN33.copy(),
             v_base_W=_NAN3.copy(),
             w_base_B=imu.gyro_B.copy(),
+            imu=imu,
+        )
+
+    def _measure_compiled(self, plant: Plant) -> ImuMeasurement:
+        """:meth:`measure` in one compiled call (:func:`_reading`); no faults."""
+        d = plant.data
+        tau_noise, enc_noise = self._noise_rows()
+        imu_model = self.imu
+        if imu_model._i >= len(imu_model._err):  # ImuModel.sample's stream, row by row
+            imu_model._next_block()
+        imu_err = imu_model._err[imu_model._i]
+        imu_model._i += 1
+        depth = len(self._ring_q)
+        self._head = h = (self._head + 1) % depth
+        self._filled = min(self._filled + 1, depth)
+        o = (h - self._filled + 1) % depth  # the oldest kept reading
+        lp = self._lp
+        f = _UNFILTERED if lp is None else lp  # the placeholder is not read
+        n = self.n
+        out = np.empty(3 * n + _EXTRA)  # one buffer per tick; the fields view it
+        t = float(d.time)
+        _reading(
+            d.qpos, d.qvel, d.sensordata, self._acc_adr, t, self._q_idx, enc_noise, self._enc_std,
+            self._step, self._q_prev, 1.0 / self.dt, lp is not None, f._c, f._z, f._y,
+            plant.actuator.output, self._offset_n, tau_noise, self._ring_q, self._ring_qd,
+            self._ring_tau, self._ring_imu, h, o, imu_err, out,
+        )  # fmt: skip
+        e = 3 * n
+        t_imu = t if depth == 1 else float(self._ring_imu[o, 0])
+        imu = ImuSample(t_imu, self.dt, out[e + _GYRO : e + _GYRO + 3], out[e + _ACC :])
+        return ImuMeasurement(
+            t=t,
+            q=out[:n],
+            qd=out[n : 2 * n],
+            tau=out[2 * n : e],
+            p_base_W=out[e : e + 3],
+            quat_base_xyzw=out[e + 3 : e + 7],
+            R_base_to_world=out[e + 7 : e + 16].reshape(3, 3),
+            v_base_W=out[e + 16 : e + 19],
+            w_base_B=out[e + _W : e + _W + 3],
             imu=imu,
         )
 
