@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from conftest import ARM_ROBOTS, desc
@@ -11,6 +12,7 @@ from quadarm.experiments.arm_tracking import DEFAULT_MOTIONS
 from quadarm.planning.arm_trajectories import (
     FIT_MARGIN_RAD,
     FIT_SPEED_FRACTION,
+    ArmTrajectory,
     JointSine,
     fit_sine,
     fit_sines,
@@ -93,3 +95,21 @@ def test_approach_refuses_a_sinusoid_that_starts_during_it() -> None:
 
     with pytest.raises(ConfigError, match="approach"):
         ArmTrajectory(np.zeros(2), (JointSine(0, 0.1, 1.0, 0.5),), Approach((0.1, 0.0), 1.0))
+
+
+def test_sinusoids_through_math_give_numpys_bits() -> None:
+    """ArmTrajectory's cos and sin (math's, libm) against NumPy's scalar calls, the expression it
+    replaced, over a minute of every paper joint motion at 1 kHz and random phases."""
+    rng = np.random.default_rng(0)
+    for wt in np.concatenate([rng.uniform(0.0, 500.0, 200_000), np.arange(0.0, 265.0, 0.0044)]):
+        assert math.cos(wt) == float(np.cos(wt)) and math.sin(wt) == float(np.sin(wt))
+    sine = JointSine(joint=1, amplitude=0.3, freq_hz=0.6, t0=1.0)
+    traj = ArmTrajectory(np.zeros(6), (sine,))
+    for t in np.arange(0.0, 60.0, 0.001):
+        q, qd, qdd = traj(float(t))
+        if t < 1.0:
+            continue
+        wt = 2 * np.pi * 0.6 * (t - 1.0)
+        c = float(np.cos(wt))
+        assert q[1] == 0.3 * (1 - c) and qd[1] == 0.3 * (2 * np.pi * 0.6) * float(np.sin(wt))
+        assert qdd[1] == 0.3 * (2 * np.pi * 0.6) * (2 * np.pi * 0.6) * c

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,9 +99,11 @@ class ArmTrajectory:
             if t < t0:
                 continue
             wt = w * (t - t0)
-            c = float(np.cos(wt))  # once for q and q̈
+            # libm's cos and sin through math: NumPy's scalar calls give the same bits here
+            # (tests/test_arm_trajectories.py) at ≈ 10 times their cost
+            c = math.cos(wt)  # once for q and q̈
             q[j] += amp * (1 - c)
-            qd[j] += amp_w * float(np.sin(wt))
+            qd[j] += amp_w * math.sin(wt)
             qdd[j] += amp_ww * c
         return q, qd, qdd
 
