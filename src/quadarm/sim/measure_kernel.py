@@ -3,7 +3,7 @@
 The joint readings are gathered from MuJoCo's ``qpos``/``qvel``, the white noise added
 (:func:`_add_noise`), the orientation's noise applied and the rotation matrix made by
 MuJoCo's own ``mju_quatIntegrate`` and ``mju_quat2Mat``, called through their addresses in
-``libmujoco`` (the functions the bindings call, so the bits are theirs; tests/test_plant.py
+``libmujoco`` (the functions the bindings call, so the bits are theirs; tests/test_measure_kernel.py
 compares the two paths). Where the library or a function cannot be found, the addresses are 0
 and the plant keeps its Python path.
 """
