@@ -27,6 +27,7 @@ from quadarm.cli import main
 from quadarm.control.state import model_state
 from quadarm.experiments.loop import run_closed_loop
 from quadarm.model import native
+from quadarm.sim import measure_kernel
 from quadarm.sim.config import PlantConfig
 
 SCENARIO_KEYS = {"tick_median_us", "tick_p99_us", "mj_step_median_us", "ratio", "realtime_factor"}
@@ -40,6 +41,7 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
     assert out["world"] == "realistic" and out["stand"]["base_estimator"]
     assert out["machine"]["cpu_count"] >= 1 and len(out["machine"]["load_average"]) == 3
     assert out["machine"]["native_kernels"] == native.STATUS  # which path the ticks ran
+    assert out["machine"]["compiled_oracle_reading"] == measure_kernel.available()
     both = [(out, "stand"), (out, "walk"), (out["oracle"], "stand"), (out["oracle"], "walk")]
     for parent, name in both:
         r = parent[name]

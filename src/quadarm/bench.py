@@ -73,6 +73,7 @@ from quadarm.experiments.world import World
 from quadarm.interfaces import ControlOutput, GroundTruth, Measurement, Reference
 from quadarm.io.recorder import Recorder
 from quadarm.model import native
+from quadarm.sim import measure_kernel
 from quadarm.sim.plant import Plant
 from quadarm.sim.sensing import EstimatedSensing
 
@@ -561,6 +562,8 @@ def machine() -> dict[str, Any]:
         "python": sys.version.split()[0],
         "mujoco": mujoco.__version__,
         "native_kernels": native.STATUS,  # model/native.py: compiled Pinocchio stages or not
+        # sim/measure_kernel.py: the oracle world's reading compiled (MuJoCo's C functions found)
+        "compiled_oracle_reading": measure_kernel.available(),
         "load_average": [round(x, 2) for x in os.getloadavg()],
     }
 
@@ -634,7 +637,8 @@ def print_table(result: dict[str, Any]) -> None:
         f"{m['processor']}, {m['cpu_count']} cores, load average {m['load_average']} → "
         f"{m['load_average_after']}; plant: MuJoCo noslip "
         f"{result['stand']['noslip_iterations']} iterations (in bare mj_step too); "
-        f"compiled Pinocchio stages (native/): {m['native_kernels']}"
+        f"compiled Pinocchio stages (native/): {m['native_kernels']}; oracle reading "
+        f"{'compiled' if m['compiled_oracle_reading'] else 'in Python'}"
     )
     cols = [
         (f"{result['world']} stand", result["stand"]),
