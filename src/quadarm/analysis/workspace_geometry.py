@@ -282,8 +282,9 @@ def sphere_count(length: float, radius: float) -> int:
     ``ceil(length / (radius / 2)) + 1``, the quotient taken :data:`SPHERE_TOLERANCE` below
     itself. A link exactly a whole number of half radii long (the HyArm's wrist: 4 of them)
     then gets the same count on every sample: without the tolerance the quotient, 4 to within
-    rounding, gave 5 or 6 spheres by the last bit of whichever sample came first in a batch, and
-    a collision test flipped between runs of other batch sizes (one sample of 2²¹)."""
+    rounding, gave 5 or 6 spheres by the last bit of whichever sample came first in its batch,
+    so a sample's collision test depended on its batch (with the fix one elbow-up sample of the
+    default 2²¹ changed sides; docs/workspace.md)."""
     return math.ceil(length / (radius / 2) - SPHERE_TOLERANCE) + 1
 
 
