@@ -74,3 +74,28 @@ def test_a_singular_pose_is_reported() -> None:
     q[4] = 0.0  # the HyArm's wrist roll at 0: the wrist is singular (docs/arm-controller.md)
     res = ik.solve(ik.forward(q), q)
     assert res.singular and res.sigma_min < ik.config.sigma_singular
+
+
+@pytest.mark.parametrize("name", ARM_ROBOTS)
+def test_direct_daqp_gives_solve_iks_bits(name: str) -> None:
+    """The QP handed to DAQP directly against pink.solve_ik through qpsolvers: the same steps to
+    the bit, tick by tick, while the hand tracks moving targets (limits active near the ends);
+    and the same solve results from the iterative IK."""
+    fast, ref = HandIK(load_robot(name)), HandIK(load_robot(name))
+    ref.direct_qp = False
+    rng = np.random.default_rng(4)
+    targets = _targets(fast, 3, seed=2)
+    q_f = q_r = fast.q_home.copy()
+    for target, _ in targets:
+        for _ in range(150):
+            jitter = pin.SE3(np.eye(3), rng.normal(0.0, 0.01, 3))
+            goal = target * jitter
+            q_f, v_f = fast.step(goal, q_f, 0.001)
+            q_r, v_r = ref.step(goal, q_r, 0.001)
+            assert q_f.tobytes() == q_r.tobytes() and v_f.tobytes() == v_r.tobytes()
+    edge = np.where(rng.random(fast.n) < 0.5, fast.lower, fast.upper)  # at the limits
+    a, b = fast.step(targets[0][0], edge, 0.001), ref.step(targets[0][0], edge, 0.001)
+    assert a[0].tobytes() == b[0].tobytes() and a[1].tobytes() == b[1].tobytes()
+    for target, _ in targets:
+        ra, rb = fast.solve(target, fast.q_home), ref.solve(target, ref.q_home)
+        assert ra.q.tobytes() == rb.q.tobytes() and ra.iterations == rb.iterations

@@ -19,9 +19,11 @@ the IK then converges to the closest pose within the limits.
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass
 from typing import Any
 
+import daqp
 import numpy as np
 import pinocchio as pin
 
@@ -117,8 +119,43 @@ class HandIK:
         self._limits = [ConfigurationLimit(m), VelocityLimit(m)]
         self._pink = pink
         self._step_conf: Any = None
+        #: the QP goes to DAQP directly (:meth:`_velocity`); False: through pink.solve_ik
+        self.direct_qp = True
+        self._lower_bounds = np.empty(0)  # DAQP's lower bounds and senses, per row count
+        self._senses = np.empty(0, dtype=ctypes.c_int)
 
     # ------------------------------------------------------------------ helpers
+    def _velocity(self, conf: Any, dt: float) -> np.ndarray:
+        """``pink.solve_ik``'s velocity [rad/s] for the hand and posture tasks under the joint
+        limits, its QP built by pink (``build_ik``) and handed to DAQP directly.
+
+        ``solve_ik`` passes that QP (``G Δq ≤ h`` only: no bounds, no equalities) through
+        qpsolvers, whose DAQP call takes ``G`` as DAQP's constraint matrix, ``h`` as its upper
+        and −1e30 as its lower bounds, every row an inequality; this call makes the same one,
+        so ``Δq`` is the same to the bit (tests/test_hand_ik.py) without qpsolvers' ≈ 45 µs
+        a tick. Any other QP, or one DAQP does not solve, goes through ``solve_ik`` (its
+        checks and its ``NoSolutionFound``). ``direct_qp = False`` always does."""
+        tasks = [self._task, self._posture]
+        damping = self.config.damping
+        if self.direct_qp:
+            conf.check_limits(safety_break=False)  # as solve_ik does first
+            qp = self._pink.build_ik(conf, tasks, dt, damping=damping, limits=self._limits)
+            if qp.G is not None and qp.A is None and qp.lb is None and qp.ub is None:
+                m = len(qp.h)
+                if self._lower_bounds.shape != (m,):
+                    self._lower_bounds = np.full(m, -1e30)
+                    self._senses = np.zeros(m, dtype=ctypes.c_int)
+                x, _, exitflag, _ = daqp.solve(
+                    qp.P, qp.q, qp.G, qp.h, self._lower_bounds, self._senses
+                )
+                if exitflag > 0:
+                    velocity: np.ndarray = x / dt
+                    return velocity
+        return self._pink.solve_ik(
+            conf, tasks, dt, solver="daqp", damping=damping, limits=self._limits,
+            safety_break=False,
+        )  # fmt: skip
+
     def _full_q(self, q_arm: np.ndarray) -> np.ndarray:
         q = pin.neutral(self.model)
         q[self._q_idx] = q_arm
@@ -176,10 +213,7 @@ class HandIK:
         k = 0
         while k < max_iterations:
             k += 1
-            velocity = self._pink.solve_ik(
-                configuration, [self._task, self._posture], c.dt, solver="daqp",
-                damping=c.damping, limits=self._limits, safety_break=False,
-            )  # fmt: skip
+            velocity = self._velocity(configuration, c.dt)
             configuration.integrate_inplace(velocity, c.dt)
             pos_err, rot_err = self._errors(configuration.q, target_B)
             if pos_err < c.tolerance_m and (self.position_only or rot_err < c.tolerance_rad):
@@ -217,10 +251,7 @@ class HandIK:
         conf = self._step_conf
         conf.update(self._full_q(q_arm))
         self._task.set_target(target_B)
-        velocity = self._pink.solve_ik(
-            conf, [self._task, self._posture], dt, solver="daqp",
-            damping=self.config.damping, limits=self._limits, safety_break=False,
-        )  # fmt: skip
+        velocity = self._velocity(conf, dt)
         v = velocity[self._v_idx]
         q_next = np.clip(q_arm + v * dt, self.lower, self.upper)
         return q_next, v
