@@ -215,12 +215,18 @@ class ImuModel:
             need -= take
         return np.concatenate(rows) if rows else np.empty((0, 6))
 
-    def sample(self, t: float, gyro_true_B: np.ndarray, acc_true_B: np.ndarray) -> ImuSample:
-        """The measured sample from the true angular rate [rad/s] and specific force [m/s²]."""
+    def next_error(self) -> np.ndarray:
+        """The next sample's total error (6,): gyro x y z [rad/s], acc x y z [m/s²] (a view of
+        the stream :meth:`sample` adds)."""
         if self._i >= len(self._err):
             self._next_block()
         e = self._err[self._i]
         self._i += 1
+        return e
+
+    def sample(self, t: float, gyro_true_B: np.ndarray, acc_true_B: np.ndarray) -> ImuSample:
+        """The measured sample from the true angular rate [rad/s] and specific force [m/s²]."""
+        e = self.next_error()
         return ImuSample(t, self.dt, gyro_true_B + e[:3], acc_true_B + e[3:])
 
     @property

@@ -395,6 +395,13 @@ class RealSensors:
         self._k += 1
         return self._blk_tau[k], self._blk_enc[k]
 
+    def _advance(self) -> tuple[int, int]:
+        """The delay line one tick on: the row this tick writes and the oldest kept reading."""
+        depth = len(self._ring_q)
+        self._head = h = (self._head + 1) % depth
+        self._filled = min(self._filled + 1, depth)
+        return h, (h - self._filled + 1) % depth
+
     def _encoders(self, q_true: np.ndarray, noise: np.ndarray | None = None) -> np.ndarray:
         q = q_true if noise is None else q_true + self._enc_std * noise
         if self._step > 0.0:
@@ -408,9 +415,7 @@ class RealSensors:
             return self._measure_compiled(plant)
         d = plant.data
         tau_noise, enc_noise = self._noise_rows()
-        depth = len(self._ring_q)
-        self._head = (self._head + 1) % depth
-        h = self._head
+        h, o = self._advance()  # the row this tick writes, the oldest kept reading
         lp = self._lp
         f = _UNFILTERED if lp is None else lp  # the placeholder is not read
         # encoders, their rates and the torque sensors, into the delay line's row h
@@ -424,9 +429,7 @@ class RealSensors:
         self._ring_imu[h, 0] = imu.t
         self._ring_imu[h, 1:4] = imu.gyro_B
         self._ring_imu[h, 4:7] = imu.acc_B
-        self._filled = min(self._filled + 1, depth)
-        o = (h - self._filled + 1) % depth  # the oldest kept reading
-        if depth > 1:
+        if o != h:
             r = self._ring_imu[o]
             imu = ImuSample(float(r[0]), self.dt, r[1:4].copy(), r[4:7].copy())
         q, qd, tau = self._ring_q[o], self._ring_qd[o], self._ring_tau[o]
@@ -455,15 +458,8 @@ class RealSensors:
         """:meth:`measure` in one compiled call (:func:`_reading`); no faults."""
         d = plant.data
         tau_noise, enc_noise = self._noise_rows()
-        imu_model = self.imu
-        if imu_model._i >= len(imu_model._err):  # ImuModel.sample's stream, row by row
-            imu_model._next_block()
-        imu_err = imu_model._err[imu_model._i]
-        imu_model._i += 1
-        depth = len(self._ring_q)
-        self._head = h = (self._head + 1) % depth
-        self._filled = min(self._filled + 1, depth)
-        o = (h - self._filled + 1) % depth  # the oldest kept reading
+        imu_err = self.imu.next_error()  # ImuModel.sample's stream
+        h, o = self._advance()
         lp = self._lp
         f = _UNFILTERED if lp is None else lp  # the placeholder is not read
         n = self.n
@@ -476,7 +472,7 @@ class RealSensors:
             self._ring_tau, self._ring_imu, h, o, imu_err, out,
         )  # fmt: skip
         e = 3 * n
-        t_imu = t if depth == 1 else float(self._ring_imu[o, 0])
+        t_imu = t if h == o else float(self._ring_imu[o, 0])
         imu = ImuSample(t_imu, self.dt, out[e + _GYRO : e + _GYRO + 3], out[e + _ACC :])
         return ImuMeasurement(
             t=t,
