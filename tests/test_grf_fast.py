@@ -21,7 +21,7 @@ from quadarm.control.contacts import flat_ground_contacts
 from quadarm.control.grf import GrfConfig, GrfSolution, build_grf_qp, solve_grf
 from quadarm.control.grf_constraints import LegTorqueLimits
 from quadarm.control.grf_fast import GrfWorkspace
-from quadarm.control.platform import _grf_leg_torques
+from quadarm.control.platform_kernel import grf_leg_torques
 from quadarm.errors import ConfigError
 from quadarm.interfaces import Reference
 
@@ -150,7 +150,8 @@ def test_recorded_walk_problems_equal_the_reference() -> None:
 
     sc = walk_scenario("hyq-hyarm", "oracle")
     platform = sc.controller.platform
-    ws = platform.grf
+    platform.fused_tick = False  # build_pd and solve called one by one (the fused tick's
+    ws = platform.grf  # bits are the same: tests/test_platform_tick.py)
     seen: list[tuple] = []
     build, solve = ws.build_pd, ws.solve
 
@@ -304,7 +305,7 @@ def test_compiled_products_match_numpys() -> None:
     Jc = rng.normal(size=(12, 24))
     g, tau_pd = rng.normal(size=12), rng.normal(size=12)
     forces, tau = np.zeros((4, 3)), np.empty(12)
-    _grf_leg_torques(fc, legs, Jc, LEG_V, g, tau_pd, forces, tau)
+    grf_leg_torques(fc, legs, Jc, LEG_V, g, tau_pd, forces, tau)
     want_f = np.zeros((4, 3))
     want_f[legs] = fc
     np.testing.assert_array_equal(forces, want_f)

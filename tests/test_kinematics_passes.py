@@ -36,6 +36,7 @@ import pinocchio as pin
 import pytest
 
 from quadarm.bench import stand_scenario, walk_scenario
+from quadarm.control import platform_tick
 from quadarm.estimation import online_payload
 from quadarm.model import native
 
@@ -91,6 +92,13 @@ def _count_kernels(
     )
     p = ctrl.platform
     p._gravity = _CountedKernel(p._gravity, ("GravityKernel", "controller"), calls)
+    front = platform_tick.front  # the fused tick calls the gravity kernel from compiled code
+
+    def counted_front(*args: Any) -> Any:
+        calls[("GravityKernel", "controller")] += 1
+        return front(*args)
+
+    monkeypatch.setattr(platform_tick, "front", counted_front)
     if ctrl.payload_estimator is not None:
         e = ctrl.payload_estimator
         if e.fused:  # the kernel called from the compiled update: count that call

@@ -94,6 +94,7 @@ def test_fused_joint_pd_equals_call_by_call(world: str) -> None:
     sc = walk_scenario("hyq-hyarm", world)
     pc = sc.controller.platform
     assert pc.ik.chain is not None and pc.fused_joint_pd
+    pc.fused_tick = False  # the call-by-call path, where _joint_pd is a call of its own
     captured = []
     original = pc._joint_pd
 

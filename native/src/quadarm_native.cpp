@@ -154,16 +154,19 @@ struct PayloadKernel : Bound {
   }
 };
 
-// control/platform.py: the generalized gravity at q, the given velocity indices gathered.
+// control/platform.py: the generalized gravity at q, the given velocity indices gathered (also
+// from compiled code: the fused tick, control/platform_tick.py, through qn_gravity_call).
 struct GravityKernel : Bound {
   std::vector<int> cols;
   GravityKernel(nb::handle model, nb::handle data, const std::vector<int> &v_idx) : Bound(model, data) {
     for (int j : v_idx) cols.push_back(column(j));
   }
   void run(Arr q, Arr g_full, Arr g_sel) {
-    ConstVecMap Q(checked(q, m->nq, "q"), m->nq);
-    double *gf = checked(g_full, m->nv, "g_full");
-    double *gs = checked(g_sel, cols.size(), "g_sel");
+    compute(checked(q, m->nq, "q"), checked(g_full, m->nv, "g_full"),
+            checked(g_sel, cols.size(), "g_sel"));
+  }
+  void compute(const double *q, double *gf, double *gs) {
+    ConstVecMap Q(q, m->nq);
     const Eigen::VectorXd &g = pin::computeGeneralizedGravity(*m, *d, Q);
     for (int i = 0; i < m->nv; ++i) gf[i] = g[i];
     for (size_t i = 0; i < cols.size(); ++i) gs[i] = g[cols[i]];
@@ -258,6 +261,15 @@ extern "C" int qn_payload_call(void *k, double *const *a) noexcept {
   }
 }
 
+extern "C" int qn_gravity_call(void *k, double *const *a) noexcept {
+  try {
+    static_cast<GravityKernel *>(k)->compute(a[0], a[1], a[2]);
+    return 0;
+  } catch (...) {
+    return 1;
+  }
+}
+
 template <class K> uintptr_t address_of(K &k) { return reinterpret_cast<uintptr_t>(&k); }
 
 // An array argument: never converted (an output converted to a copy would lose its writes).
@@ -268,11 +280,12 @@ auto A(const char *name) { return nb::arg(name).noconvert(); }
 NB_MODULE(quadarm_native, mod) {
   mod.doc() = "quadarm's compiled kernels: Pinocchio's C++ algorithms, one call per tick stage";
   // What model/native.py expects of this module: raised with every change of its interface.
-  mod.attr("API_VERSION") = 3;
+  mod.attr("API_VERSION") = 4;
   mod.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;        // the headers it was compiled with
   mod.attr("PINOCCHIO_PY_VERSION") = QUADARM_PIN_PY_VERSION;  // pinocchio.__version__ at build
   mod.attr("STATE_CALL") = reinterpret_cast<uintptr_t>(&qn_state_call);
   mod.attr("PAYLOAD_CALL") = reinterpret_cast<uintptr_t>(&qn_payload_call);
+  mod.attr("GRAVITY_CALL") = reinterpret_cast<uintptr_t>(&qn_gravity_call);
   nb::class_<StateKernel>(mod, "StateKernel")
       .def(nb::init<nb::handle, nb::handle, const std::vector<int> &>(), nb::arg("model"),
            nb::arg("data"), nb::arg("foot_frames"))
@@ -297,5 +310,6 @@ NB_MODULE(quadarm_native, mod) {
   nb::class_<GravityKernel>(mod, "GravityKernel")
       .def(nb::init<nb::handle, nb::handle, const std::vector<int> &>(), nb::arg("model"),
            nb::arg("data"), nb::arg("v_idx"))
-      .def("run", &GravityKernel::run, A("q"), A("g_full"), A("g_sel"));
+      .def("run", &GravityKernel::run, A("q"), A("g_full"), A("g_sel"))
+      .def_prop_ro("address", &address_of<GravityKernel>);
 }

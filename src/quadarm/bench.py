@@ -60,12 +60,14 @@ import mujoco
 import numpy as np
 
 from quadarm.control import platform as platform_mod
+from quadarm.control import platform_tick
 from quadarm.control.centroidal import desired_accelerations
 from quadarm.control.contacts import flat_ground_contacts
 from quadarm.control.daqp_direct import quadprog as quadprog_direct
 from quadarm.control.grf import GrfProblem, GrfSolution, build_grf_qp, solve_grf
 from quadarm.control.grf_constraints import ConstraintBlock, LegTorqueLimits
-from quadarm.control.platform import PlatformController, _grf_leg_torques
+from quadarm.control.platform import PlatformController
+from quadarm.control.platform_kernel import grf_leg_torques
 from quadarm.control.state import ModelState, model_state
 from quadarm.control.wholebody import WholeBodyController
 from quadarm.errors import ConfigError, check_range
@@ -82,8 +84,11 @@ STAGES = (
     "sensing", "base_estimator", "reference", "payload_estimator", "model_state", "platform",
     "arm", "output", "apply", "loop_stats", "ground_truth", "stability_margin", "recorder", "step",
 )  # fmt: skip
-#: Calls inside the platform controller timed on their own (part of ``platform``).
-PLATFORM_PARTS = ("grf_build", "grf_solve", "joint_pd")
+#: Calls inside the platform controller timed on their own (part of ``platform``): on the
+#: call-by-call path the QP's build, its solve and the joint PD; with the fused tick
+#: (control/platform_tick.py) its two calls, ``fused_front`` (leg gravity, joint PD, the QP's
+#: build) and ``fused_back`` (solve, eq. 7). The parts of the path not taken read 0.
+PLATFORM_PARTS = ("grf_build", "grf_solve", "joint_pd", "fused_front", "fused_back")
 #: Former names of platform parts, reported beside the new ones: ``leg_ik`` was the IK's
 #: Newton step alone until the joint PD became one compiled call that contains it.
 PLATFORM_PART_ALIASES = {"leg_ik": "joint_pd"}
@@ -167,9 +172,13 @@ def _timed_platform_parts(controller: WholeBodyController, acc: np.ndarray) -> I
         ws.build_pd = wrap(0, ws.build_pd)  # the controller's call: eqs. (3)–(4) included
         ws.solve = wrap(1, ws.solve)
     platform._joint_pd = wrap(2, platform._joint_pd)  # type: ignore[method-assign]
+    front, back = platform_tick.front, platform_tick.back
+    platform_tick.front = wrap(3, front)  # type: ignore[assignment]
+    platform_tick.back = wrap(4, back)  # type: ignore[assignment]
     try:
         yield
     finally:
+        platform_tick.front, platform_tick.back = front, back
         platform_mod.build_grf_qp = build
         platform_mod.solve_grf = solve
         if ws is not None:
@@ -415,7 +424,7 @@ def _grf_step(
     no_pd = _NO_PD.get(platform.n_leg_joints)  # the joint PD is not part of this step
     if no_pd is None:
         no_pd = _NO_PD[platform.n_leg_joints] = np.zeros(platform.n_leg_joints)
-    _grf_leg_torques(sol.forces, buf.legs, s.Jc, platform.leg_v, g_legs, no_pd, forces, tau_ff)
+    grf_leg_torques(sol.forces, buf.legs, s.Jc, platform.leg_v, g_legs, no_pd, forces, tau_ff)
     return buf, sol, tau_ff
 
 
@@ -656,8 +665,9 @@ def print_table(result: dict[str, Any]) -> None:
     rs = [r for _, r in cols]
     for k in STAGES:
         table.add_row(k, *(f"{_fmt(r['stages'][k])} ({_fmt(r['stages_p99'][k])})" for r in rs))
-    for k in PLATFORM_PARTS:
-        table.add_row(f"  platform: {k}", *(_fmt(r["platform_parts"][k]) for r in rs))
+    for k in PLATFORM_PARTS:  # the parts of the path the ticks took
+        if any(r["platform_parts"][k] > 0 for r in rs):
+            table.add_row(f"  platform: {k}", *(_fmt(r["platform_parts"][k]) for r in rs))
     rows = (
         ("tick", "tick_median_us", "tick_p99_us"),
         ("bare mj_step", "mj_step_median_us", "mj_step_p99_us"),

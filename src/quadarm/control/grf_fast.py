@@ -127,6 +127,34 @@ class _Buffers:
     finite: bool = True  # H and g finite (set by build)
 
 
+def solution(
+    buf: _Buffers,
+    x: FloatArray,
+    duals: FloatArray,
+    status: int,
+    residual: float,
+    wrench_error: FloatArray,
+    t0: float,
+) -> GrfSolution:
+    """The :class:`~quadarm.control.grf.GrfSolution` of DAQP's solution ``x`` (and its
+    ``duals``, exit flag, residual and wrench error) on the problem in ``buf``, whose margins
+    the diagnostics wrote; its solve time counted from ``t0`` (``time.perf_counter()``)."""
+    sol = object.__new__(GrfSolution)  # the frozen dataclass's fields, set at once
+    sol.__dict__.update(
+        forces=x.reshape(-1, 3),
+        status=status,
+        ok=True,
+        solve_time_s=time.perf_counter() - t0,
+        margins=buf.margins_of(buf.block_min.tolist()),
+        fallback_used=False,
+        residual=residual,
+        wrench_error=wrench_error,
+        duals=duals,
+        message=_MESSAGES.get(status) or _DAQP_STATUS[status],
+    )
+    return sol
+
+
 def _margins_maker(names: tuple[str, ...]) -> Callable[[list[float]], dict[str, float]]:
     """The margins dictionary of a stance set's blocks from their values, as a dict display
     for two or three blocks (the fast path's: ≈ 0.3 µs where ``dict(zip(…, strict=True))``
@@ -392,20 +420,7 @@ class GrfWorkspace:
         if x is None:
             with np.errstate(all="ignore"):
                 return _fallback(self.problem(buf), previous, status, t0)
-        sol = object.__new__(GrfSolution)  # the frozen dataclass's fields, set at once
-        sol.__dict__.update(
-            forces=x.reshape(-1, 3),
-            status=status,
-            ok=True,
-            solve_time_s=time.perf_counter() - t0,
-            margins=buf.margins_of(buf.block_min.tolist()),
-            fallback_used=False,
-            residual=residual,
-            wrench_error=wrench_error,
-            duals=duals,
-            message=_MESSAGES.get(status) or _DAQP_STATUS[status],
-        )
-        return sol
+        return solution(buf, x, duals, status, residual, wrench_error, t0)
 
     def problem(self, buf: _Buffers | None = None) -> GrfProblem:
         """The problem in ``buf`` (default: the last built) as a
@@ -422,4 +437,4 @@ class GrfWorkspace:
         )  # fmt: skip
 
 
-__all__ = ["GrfWorkspace"]
+__all__ = ["GrfWorkspace", "solution"]

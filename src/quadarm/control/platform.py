@@ -11,20 +11,24 @@ included).
 from __future__ import annotations
 
 import functools
+import time
 from dataclasses import dataclass, field
 
-import numba as nb
 import numpy as np
 import pinocchio as pin
 
+from quadarm.control import platform_tick
 from quadarm.control.centroidal import CentroidalGains, desired_accelerations
 from quadarm.control.contacts import Contact, append_contact, flat_ground_contacts
+from quadarm.control.daqp_direct import QUADPROG
 from quadarm.control.grf import GrfConfig, GrfSolution, build_grf_qp, solve_grf
 from quadarm.control.grf_constraints import ArmTorqueLimits, ConstraintBlock, LegTorqueLimits
-from quadarm.control.grf_fast import GrfWorkspace
+from quadarm.control.grf_fast import GrfWorkspace, solution
+from quadarm.control.grf_kernel import BUILD_BAD_SHAPES, BUILD_OK
 from quadarm.control.hand_contact import HandContactConfig, hand_jacobian
 from quadarm.control.leg_ik import LegIK
 from quadarm.control.platform_kernel import (
+    grf_leg_torques,
     joint_pd,
     joint_pd_torques,
     swing_feedforward,
@@ -33,7 +37,7 @@ from quadarm.control.platform_kernel import (
 )
 from quadarm.control.slip import SlipConfig, SlipDetector
 from quadarm.control.state import ModelState
-from quadarm.errors import ConfigError, check_range
+from quadarm.errors import ConfigError, SolverError, check_range
 from quadarm.interfaces import Reference
 from quadarm.model import native
 from quadarm.model.robot_model import RobotModel
@@ -187,11 +191,32 @@ class PlatformController:
             None if ratio is None else ratio * self.effort_legs,
         )  # fmt: skip
         self.fast_grf = True
+        #: the common path (gravity, joint PD, the QP's build, its solve and eq. (7)) as two
+        #: compiled calls (control/platform_tick.py) where the kernels allow; False: call by
+        #: call, its reference
+        self.fused_tick = True
+        self._tick = self._tick_buffers()
         self.slip = (
             SlipDetector(self.config.slip, self.config.grf, self.n_feet)
             if self.config.slip.enabled
             else None
         )
+
+    def _tick_buffers(self) -> tuple[tuple[int, int, int], np.ndarray, np.ndarray] | None:
+        """The fused tick's gravity call (the entry point, the kernel and the address of the
+        addresses of its ``q``, generalized gravity and leg gravity buffers) and the ``q`` and
+        leg gravity buffers; None where a piece is not compiled (the call-by-call path)."""
+        if self._gravity is None or not native.GRAVITY_CALL or QUADPROG is None:
+            return None
+        if self.ik.chain is None:
+            return None
+        r = self.robot
+        q, g_full, g_legs = np.empty(r.model.nq), np.empty(r.nv), np.empty(self.n_leg_joints)
+        addrs = native.addresses(
+            [("q", q, r.model.nq), ("g_full", g_full, r.nv), ("g_sel", g_legs, g_legs.size)]
+        )
+        self._tick_keep = (g_full, addrs)  # alive while the addresses are used
+        return (native.GRAVITY_CALL, self._gravity.address, addrs.ctypes.data), q, g_legs
 
     def reset(self, q_legs: np.ndarray) -> None:
         self._q_des = np.asarray(q_legs, dtype=float).reshape(self.n_feet, 3).copy()
@@ -206,6 +231,21 @@ class PlatformController:
         stance = ref.stance
         feet_ref = s.feet_W if ref.feet_W is None else ref.feet_W
         hand = ref.hand_contact
+        fused = (
+            self._tick is not None and self.fused_tick and cfg.leg_gravity and not hand
+            and self.fast_grf and self.slip is None and self.fused_joint_pd
+            and self.grf.direct_daqp
+        )  # fmt: skip
+        key = stance.tobytes()  # the stance set, compared as bytes (≈ 0.2 µs; array_equal ≈ 4)
+        if self._stance is None or key != self._stance_key or hand != self._hand:
+            self._previous = None  # a previous solution belongs to another set of contacts
+            self._stance = stance.copy()
+            self._stance_key = key
+            self._hand = hand
+            self._legs = np.flatnonzero(stance)
+            self._names = tuple(self._leg_names[i] for i in self._legs)
+        if fused:
+            return self._fused(s, ref, stance, key, feet_ref, q_legs, qd_legs)
         if cfg.leg_gravity and self._gravity is not None:
             g_full, g_legs = np.empty(self.robot.nv), np.empty(self.n_leg_joints)
             self._gravity.run(s.q, g_full, g_legs)
@@ -216,14 +256,6 @@ class PlatformController:
                 else np.zeros(self.robot.nv)
             )
             g_legs = g_full[self.leg_v] if cfg.leg_gravity else np.zeros(self.n_leg_joints)
-        key = stance.tobytes()  # the stance set, compared as bytes (≈ 0.2 µs; array_equal ≈ 4)
-        if self._stance is None or key != self._stance_key or hand != self._hand:
-            self._previous = None  # a previous solution belongs to another set of contacts
-            self._stance = stance.copy()
-            self._stance_key = key
-            self._hand = hand
-            self._legs = np.flatnonzero(stance)
-            self._names = tuple(self._leg_names[i] for i in self._legs)
         # the joint PD does not depend on the forces: computed first, so that the torque-limit
         # rows can bound the whole command (torque_limits_include_pd)
         tau_pd, q_des = self._joint_pd(s, ref, stance, key, feet_ref, q_legs, qd_legs)
@@ -256,10 +288,84 @@ class PlatformController:
         # no force, so their feed-forward is zero by construction (forces = 0)
         forces = np.zeros((self.n_feet, 3))
         tau = np.empty(self.n_leg_joints)
-        _grf_leg_torques(sol.forces, self._legs, s.Jc, self.leg_v, g_legs, tau_pd, forces, tau)
+        grf_leg_torques(sol.forces, self._legs, s.Jc, self.leg_v, g_legs, tau_pd, forces, tau)
         if self.slip is not None:  # a loaded stance foot that moves: lower μ (control/slip.py)
             self.slip.update(stance, self.slip.feet_velocities(s.Jc, s.v), forces[:, 2])
         return PlatformOutput(tau, forces, sol, q_des.copy())
+
+    def _fused(
+        self,
+        s: ModelState,
+        ref: Reference,
+        stance: np.ndarray,
+        key: bytes,
+        feet_ref: np.ndarray,
+        q_legs: np.ndarray,
+        qd_legs: np.ndarray,
+    ) -> PlatformOutput:
+        """:meth:`compute`'s common path in two compiled calls (control/platform_tick.py):
+        the same kernels on the same arrays in the same order, so the same bits; where a step
+        fails, the rest goes as on the call-by-call path."""
+        cfg = self.config
+        ik = self.ik
+        assert self._tick is not None
+        gravity, q_buf, g_legs = self._tick
+        stance3, kp, kd, all_stance = self._pd_gains(stance, key)
+        com_B0 = None if cfg.stance_ik_compensation else self._com_B0  # held: not recomputed
+        com_B = self._com_B if com_B0 is None else com_B0
+        use_rates = ref.feet_vel_W is not None and not all_stance
+        use_ff = cfg.swing_feedforward and ref.feet_acc_W is not None and not all_stance
+        q_des3 = self._q_des.copy()  # the IK's guess, stepped in place
+        tau_pd = np.empty(self.n_leg_joints)
+        feet_B_des = np.empty((self.n_feet, 3))
+        bias = np.empty(self.n_leg_joints)
+        grf = self.grf
+        buf = grf.buffers(stance, s.Jc.shape[1])
+        grf.last = buf
+        code = platform_tick.front(
+            *gravity, q_buf, s.q, s.R, s.com_W, com_B, com_B0 is not None, ref.com_W,
+            ref.R_base_W, feet_ref, stance, cfg.swing_in_measured_trunk and not all_stance,
+            ik.chain, q_des3, ik.lower, ik.upper, ik.damping, ik.iterations, ik._kq, ik._kfeet,
+            ik._J, ik._kJw, ik._kg, ik._kg0, q_legs, qd_legs, kp, kd, stance3,
+            ref.feet_vel_W if use_rates else self._no_feet, use_rates,
+            ref.feet_acc_W if use_ff else self._no_feet, use_ff, self.swing_inertia,
+            feet_B_des, tau_pd, g_legs, cfg.torque_limits_include_pd, bias,
+            buf.jac_src.size > 0, ref.com_vel_W, s.com_vel_W, ref.w_base_W, s.w_W,
+            cfg.gains._rows, s.feet_W, float(s.mass), s.I_G, s.Jc.reshape(-1), buf.fa, buf.ia,
+            buf.lay,
+        )  # fmt: skip
+        if code == platform_tick.GRAVITY_FAILED:
+            raise SolverError("the platform controller's gravity kernel failed (Pinocchio threw)")
+        if not cfg.stance_ik_compensation and self._com_B0 is None:
+            self._com_B0 = com_B.copy()  # the offset of the first tick after a reset
+        self._q_des = q_des3
+        grf._mass = float(s.mass)
+        buf.finite = code == BUILD_OK
+        if code == BUILD_BAD_SHAPES:  # a reference of other shapes: build_pd's own handling
+            buf = grf.build_pd(
+                stance, cfg.gains, ref, s.feet_W, s.com_W, s.com_vel_W, s.R, s.w_W, s.mass,
+                s.I_G, s.Jc, bias,
+            )  # fmt: skip
+        forces = np.zeros((self.n_feet, 3))
+        tau = np.empty(self.n_leg_joints)
+        call = buf.daqp_call
+        if buf.finite and call is not None:
+            t0 = time.perf_counter()
+            wrench_error = np.empty(6)
+            status, residual = platform_tick.back(
+                call.ptrs, call.words, call.sense, call.x, wrench_error, buf.fa, buf.ia,
+                buf.lay, self._legs, s.Jc, self.leg_v, g_legs, tau_pd, forces, tau,
+            )  # fmt: skip
+            if residual != -1.0:  # a finite solution, and eq. (7) with the joint PD done
+                sol = solution(
+                    buf, call.x.copy(), call.lam.copy(), status, residual, wrench_error, t0
+                )
+                self._previous = sol
+                return PlatformOutput(tau, forces, sol, q_des3.ravel().copy())
+        sol = grf.solve(buf, self._previous)  # no solution: the workspace's fallback
+        self._previous = sol
+        grf_leg_torques(sol.forces, self._legs, s.Jc, self.leg_v, g_legs, tau_pd, forces, tau)
+        return PlatformOutput(tau, forces, sol, q_des3.ravel().copy())
 
     def _leg_blocks(
         self, s: ModelState, bias: np.ndarray
@@ -424,34 +530,6 @@ class PlatformController:
 
 
 _ZERO_RATES = np.zeros(0)  # the all-stance PD's joint-rate reference (not read: zero)
-
-
-@nb.njit(cache=True)
-def _leg_torques(
-    JTf: np.ndarray, leg_v: np.ndarray, g: np.ndarray, tau_pd: np.ndarray, out: np.ndarray
-) -> None:
-    """``(−JTf[leg_v] + g) + τ_pd`` into ``out``: eq. (7)'s feed-forward and the joint PD."""
-    for i in range(out.shape[0]):
-        out[i] = (-JTf[leg_v[i]] + g[i]) + tau_pd[i]
-
-
-@nb.njit(cache=True)
-def _grf_leg_torques(
-    f: np.ndarray,  # (c, 3) the stance legs' forces
-    legs: np.ndarray,  # (c,) their legs, ascending
-    Jc: np.ndarray,  # (3 n_feet, nv)
-    leg_v: np.ndarray,
-    g: np.ndarray,
-    tau_pd: np.ndarray,
-    forces: np.ndarray,  # (n_feet, 3) zeros, out
-    out: np.ndarray,
-) -> None:
-    """``forces[legs] = f``, then :func:`_leg_torques` of ``Jcᵀ forces`` (``np.dot``: the
-    BLAS call of NumPy's ``Jc.T @ forces.ravel()``, see :mod:`quadarm.control.grf_kernel`)."""
-    for i in range(legs.shape[0]):
-        for a in range(3):
-            forces[legs[i], a] = f[i, a]
-    _leg_torques(np.dot(Jc.T, forces.reshape(-1)), leg_v, g, tau_pd, out)
 
 
 def swing_leg_inertia(robot: RobotModel) -> np.ndarray:

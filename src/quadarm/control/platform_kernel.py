@@ -131,3 +131,25 @@ def joint_pd(  # type: ignore[no-untyped-def]
         joint_pd_torques(flat, q_legs, qd_legs, qd_legs, kp, kd, stance3, False, tau_pd)
     if use_feedforward:
         swing_feedforward(J, feet_acc, R_des, damping, M, stance, tau_pd)
+
+
+@nb.njit(cache=True)
+def grf_leg_torques(
+    f: np.ndarray,  # (c, 3) the stance legs' forces
+    legs: np.ndarray,  # (c,) their legs, ascending
+    Jc: np.ndarray,  # (3 n_feet, nv)
+    leg_v: np.ndarray,
+    g: np.ndarray,
+    tau_pd: np.ndarray,
+    forces: np.ndarray,  # (n_feet, 3) zeros, out
+    out: np.ndarray,
+) -> None:
+    """``forces[legs] = f``, then eq. (7)'s feed-forward and the joint PD,
+    ``(−(Jcᵀ forces)[leg_v] + g) + τ_pd``, into ``out`` (``np.dot``: the BLAS call of NumPy's
+    ``Jc.T @ forces.ravel()``, see :mod:`quadarm.control.grf_kernel`)."""
+    for i in range(legs.shape[0]):
+        for a in range(3):
+            forces[legs[i], a] = f[i, a]
+    JTf = np.dot(Jc.T, forces.reshape(-1))
+    for i in range(out.shape[0]):
+        out[i] = (-JTf[leg_v[i]] + g[i]) + tau_pd[i]

@@ -32,7 +32,7 @@ from numba.extending import intrinsic
 
 ENV = "QUADARM_NATIVE"
 #: The interface of ``quadarm_native`` this module uses (its ``API_VERSION``).
-API_VERSION = 3
+API_VERSION = 4
 
 
 def _load() -> tuple[ModuleType | None, str]:
@@ -56,10 +56,11 @@ def _load() -> tuple[ModuleType | None, str]:
 
 NATIVE, STATUS = _load()
 #: The kernels' C entry points (0 without the extension): ``PAYLOAD_CALL`` is the payload
-#: estimator's fused update's; ``STATE_CALL`` the model state's, for a compiled caller
-#: (tests/test_native.py calls it).
+#: estimator's fused update's, ``GRAVITY_CALL`` the platform controller's fused tick's;
+#: ``STATE_CALL`` the model state's, for a compiled caller (tests/test_native.py calls it).
 STATE_CALL = 0 if NATIVE is None else int(NATIVE.STATE_CALL)
 PAYLOAD_CALL = 0 if NATIVE is None else int(NATIVE.PAYLOAD_CALL)
+GRAVITY_CALL = 0 if NATIVE is None else int(NATIVE.GRAVITY_CALL)
 
 
 def available() -> bool:
@@ -70,8 +71,9 @@ def available() -> bool:
 @intrinsic
 def call_kernel(typingctx, fn, kernel, addrs):  # type: ignore[no-untyped-def]
     """``((int (*)(void*, double* const*)) fn)(kernel, addrs)`` for integer addresses, in
-    compiled code: a kernel's C entry point (``STATE_CALL``, ``PAYLOAD_CALL``) on the arrays
-    whose addresses :func:`addresses` listed; returns 0, or 1 where Pinocchio threw."""
+    compiled code: a kernel's C entry point (``STATE_CALL``, ``PAYLOAD_CALL``,
+    ``GRAVITY_CALL``) on the arrays whose addresses :func:`addresses` listed; returns 0, or 1
+    where Pinocchio threw."""
     if not all(isinstance(t, types.Integer) for t in (fn, kernel, addrs)):
         return None
     sig = types.int32(fn, kernel, addrs)

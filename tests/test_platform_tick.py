@@ -1,0 +1,132 @@
+"""The platform controller's fused tick (control/platform_tick.py) against its call-by-call
+path, to the bit: on walking runs (stance and swing ticks, the IK's guess and the previous
+solution carried from tick to tick) of every robot the fused tick serves, and on the ticks
+where a step fails (a non-finite problem, a reference of other shapes)."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+import pytest
+
+from quadarm.bench import run_scenario, stand_scenario, walk_scenario
+from quadarm.control.daqp_direct import QUADPROG
+from quadarm.control.platform import PlatformController, PlatformOutput
+from quadarm.control.state import model_state
+from quadarm.model import native
+
+pytestmark = pytest.mark.skipif(
+    not native.available() or QUADPROG is None,
+    reason="the fused tick needs the compiled kernels (native/) and DAQP's direct call",
+)
+
+
+def _state(pc: PlatformController) -> tuple[Any, ...]:
+    """What the controller carries from tick to tick (copies; the previous solution is the
+    output's, compared with it)."""
+    com_B0 = None if pc._com_B0 is None else pc._com_B0.copy()
+    return pc._q_des.copy(), pc._com_B.copy(), com_B0, pc.ik._J.copy(), pc._previous
+
+
+def _restore(pc: PlatformController, state: tuple[Any, ...]) -> None:
+    q_des, com_B, com_B0, J, previous = state
+    pc._q_des = q_des.copy()
+    pc._com_B[:] = com_B
+    pc._com_B0 = None if com_B0 is None else com_B0.copy()
+    pc._previous = previous
+    pc.ik._J[:] = J
+
+
+def _same_output(a: PlatformOutput, b: PlatformOutput) -> None:
+    for name in ("tau_legs", "forces_W", "q_legs_des"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    sa, sb = a.solution, b.solution
+    assert sa is not None and sb is not None
+    for f in dataclasses.fields(sa):
+        if f.name == "solve_time_s":  # a wall-clock quantity
+            continue
+        x, y = getattr(sa, f.name), getattr(sb, f.name)
+        if isinstance(x, np.ndarray):
+            np.testing.assert_array_equal(x, y, err_msg=f.name)
+        else:
+            assert x == y or (x != x and y != y), (f.name, x, y)
+
+
+def _both_paths(pc: PlatformController, captured: list[bool]) -> None:
+    """Make ``pc.compute`` run the call-by-call path, then (from the same state) the fused
+    tick, compare outputs and carried state, and go on with the fused tick's."""
+    compute = pc.compute
+
+    def both(s, ref, q_legs, qd_legs):  # type: ignore[no-untyped-def]
+        before = _state(pc)
+        pc.fused_tick = False
+        want = compute(s, ref, q_legs, qd_legs)
+        want_state = _state(pc)
+        _restore(pc, before)
+        pc.fused_tick = True
+        got = compute(s, ref, q_legs, qd_legs)
+        _same_output(got, want)
+        for a, b in zip(_state(pc)[:4], want_state[:4], strict=True):
+            if a is None or b is None:
+                assert a is b
+            else:
+                np.testing.assert_array_equal(a, b)
+        captured.append(bool(ref.stance.all()))
+        return got
+
+    pc.compute = both  # type: ignore[method-assign]
+
+
+@pytest.mark.parametrize(
+    ("robot", "world"),
+    [("hyq-hyarm", "realistic"), ("hyq-hyarm", "oracle"), ("b1-z1", "realistic"),
+     ("anymal-kinova", "oracle")],
+)  # fmt: skip
+def test_fused_tick_equals_call_by_call(robot: str, world: str) -> None:
+    sc = walk_scenario(robot, world)
+    pc = sc.controller.platform
+    assert pc._tick is not None, "the fused tick is not in use"
+    captured: list[bool] = []
+    _both_paths(pc, captured)
+    run_scenario(sc, 700, 100)  # the scenario's wait for the crawl, then its ticks
+    swing = sum(not all_stance for all_stance in captured)
+    assert len(captured) >= 700 and 150 < swing < len(captured) - 150, swing
+
+
+def _standing_tick() -> tuple[PlatformController, Any, Any, np.ndarray, np.ndarray]:
+    sc = stand_scenario("hyq-hyarm", "oracle")
+    ctrl = sc.controller
+    meas = sc.plant.measure()
+    ctrl.reset(meas)
+    ref = sc.reference(sc.plant.time, meas)
+    s = model_state(ctrl.robot, meas)
+    return ctrl.platform, s, ref, meas.q[ctrl.legs], meas.qd[ctrl.legs]
+
+
+def test_a_non_finite_problem_takes_the_same_fallback() -> None:
+    pc, s, ref, q, qd = _standing_tick()
+    s = dataclasses.replace(s, I_G=np.full((3, 3), np.nan))
+    outs = []
+    for fused in (False, True):
+        pc.reset(q)
+        pc.fused_tick = fused
+        outs.append(pc.compute(s, ref, q, qd))
+    _same_output(outs[1], outs[0])
+    sol = outs[1].solution
+    assert sol is not None and sol.fallback_used and not sol.ok
+
+
+def test_a_reference_of_other_shapes_builds_as_the_python_path() -> None:
+    """A CoM velocity reference of one entry (broadcast by NumPy's PD law): the build's
+    ``BUILD_BAD_SHAPES`` hands over to build_pd's own handling, as on the call-by-call path."""
+    pc, s, ref, q, qd = _standing_tick()
+    ref = dataclasses.replace(ref, com_vel_W=np.zeros(1))
+    outs = []
+    for fused in (False, True):
+        pc.reset(q)
+        pc.fused_tick = fused
+        outs.append(pc.compute(s, ref, q, qd))
+    _same_output(outs[1], outs[0])
+    assert outs[1].solution is not None and outs[1].solution.ok
