@@ -26,6 +26,8 @@ from quadarm.analysis.workspace import MountWorkspace, Obstacles
 VIEWS: tuple[tuple[int, int, str], ...] = ((0, 2, "X-Z"), (1, 2, "Y-Z"), (0, 1, "X-Y"))
 _AXIS = "xyz"
 _LEG_COLOURS = {"LF": "tab:green", "RF": "tab:red", "LH": "0.5", "RH": "0.5"}
+#: The PNGs' resolution [dots per inch] (the experiments' figures' too).
+PNG_DPI = 120
 
 
 def _projection(ax: Axes, ws: MountWorkspace, h: int, v: int, title: str) -> None:
@@ -172,8 +174,13 @@ def write_figures(
     if len(results) > 1:
         figures.append(("workspace_comparison", plot_comparison(results)))
     for stem, fig in figures:
+        # the constrained layout run once, at the PNG's resolution, for every format (savefig
+        # would run it again for each file: one draw of four saved)
+        fig.set_dpi(PNG_DPI)
+        fig.draw_without_rendering()
+        fig.set_layout_engine("none")
         for fmt in formats:
             path = out / f"{stem}.{fmt}"
-            fig.savefig(path, dpi=120)
+            fig.savefig(path, dpi=PNG_DPI)
             written.append(path)
     return written
