@@ -1,6 +1,7 @@
 """The platform controller's fused tick (control/platform_tick.py) against its call-by-call
 path, to the bit: on walking runs (stance and swing ticks, the IK's guess and the previous
-solution carried from tick to tick) of every robot the fused tick serves, and on the ticks
+solution carried from tick to tick) of every registered robot (all have four 3-joint legs,
+which the fused tick serves), and on the ticks
 where a step fails (a non-finite problem, a reference of other shapes)."""
 
 from __future__ import annotations
@@ -82,7 +83,7 @@ def _both_paths(pc: PlatformController, captured: list[bool]) -> None:
 @pytest.mark.parametrize(
     ("robot", "world"),
     [("hyq-hyarm", "realistic"), ("hyq-hyarm", "oracle"), ("b1-z1", "realistic"),
-     ("anymal-kinova", "oracle")],
+     ("anymal-kinova", "oracle"), ("go2+z1", "realistic"), ("go2", "oracle")],
 )  # fmt: skip
 def test_fused_tick_equals_call_by_call(robot: str, world: str) -> None:
     sc = walk_scenario(robot, world)

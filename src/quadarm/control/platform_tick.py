@@ -5,10 +5,9 @@ compiled kernels in use, calls five compiled pieces one after another from Pytho
 gravity (the C++ ``GravityKernel``), the joint PD (:func:`~quadarm.control.platform_kernel.
 joint_pd`), the QP's build (:func:`~quadarm.control.grf_kernel.build_problem`), DAQP's solve
 with its diagnostics (:func:`~quadarm.control.grf_kernel.solve_direct`) and eq. (7) with the
-joint PD (``grf_leg_torques``). Measured in a walking tick, the pieces take ≈ 39 µs and the
-Python between them (arguments, lookups, small arrays, the calls themselves) ≈ 34 µs more.
-Here the same calls run in the same order, on the same arrays, inside two compiled
-functions:
+joint PD (``grf_leg_torques``). Timed one by one in a walking tick, the pieces took ≈ 39 µs of
+the stage's ≈ 70. Here the same calls run in the same order, on the same arrays, inside two
+compiled functions (the stage: 61–66 µs, docs/architecture.md):
 
 * :func:`front`: the leg gravity through the kernel's C entry point
   (:data:`quadarm.model.native.GRAVITY_CALL`; ``q`` copied into the buffer whose address the
@@ -17,8 +16,8 @@ functions:
   controller times this call alone, as it timed the solve (``GrfSolution.solve_time_s``).
 
 Nothing is computed differently: each step is the kernel it was, so the torques, forces and
-diagnostics are the call-by-call path's bits (tests/test_platform_tick.py, on walking and
-standing runs of every robot with four 3-joint legs). Where a step fails (Pinocchio threw, the
+diagnostics are the call-by-call path's bits (tests/test_platform_tick.py: walks of every
+registered robot, tick by tick, and the fallbacks). Where a step fails (Pinocchio threw, the
 reference has other shapes, a non-finite problem, DAQP found no solution) the controller goes
 on from there with the Python path's own handling.
 """
