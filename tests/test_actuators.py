@@ -63,3 +63,43 @@ def test_compiled_step_gives_the_numpy_expressions_bits() -> None:
         assert np.array_equal(out, tau) and np.array_equal(loop.tau_dot, tau_dot)
         saturated += int(np.any(np.abs(tau) == effort))
     assert saturated > 100  # the limits were reached, and left again
+
+
+def test_the_plants_compiled_apply_gives_the_python_paths_bits() -> None:
+    """``Plant.apply`` with the hydraulic loop's compiled update-and-write (``apply_into``)
+    against the update and NumPy's write into MuJoCo's controls, on two plants fed the same
+    commands (saturating ones, and a torque-sensor offset under the loop): the same outputs,
+    loop states and controls to the bit; a command of another length takes the Python path
+    (which broadcasts it)."""
+    from quadarm.sim.plant import Plant
+
+    plants = [Plant(), Plant()]
+    plants[1]._apply_into = None  # the reference: actuator.update, then the write
+    rng = np.random.default_rng(3)
+    for p in plants:
+        p.torque_error = np.linspace(-2.0, 2.0, p.n)
+    calls = 0
+    apply_into = plants[0]._apply_into
+    assert apply_into is not None
+
+    def counted(*args):  # type: ignore[no-untyped-def]
+        nonlocal calls
+        done = apply_into(*args)
+        calls += int(done)
+        return done
+
+    plants[0]._apply_into = counted
+    saturated = 0
+    for k in range(500):
+        command = rng.normal(0.0, 1.5, plants[0].n) * plants[0].effort
+        if k == 250:
+            command = np.full(1, 30.0)  # one value for every joint
+        got, want = (p.apply(command.copy()) for p in plants)
+        np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(plants[0].data.ctrl, plants[1].data.ctrl)
+        a, b = plants[0].actuator, plants[1].actuator
+        for name in ("tau", "tau_dot", "_buffer", "_head"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+        saturated += int((np.abs(want) == plants[0].effort).any())
+    assert calls == 499  # every tick but the broadcast one was the compiled call
+    assert saturated > 50  # the limit was reached on many ticks

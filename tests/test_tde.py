@@ -365,3 +365,52 @@ def test_compiled_law_gives_the_numpy_expressions_bits(pd_only: bool, limited: b
         if limited:
             tau = np.clip(tau, -20.0, 20.0)
         assert np.array_equal(out, tau) and np.array_equal(c.h_hat, h)
+
+
+@pytest.mark.parametrize(
+    "config",
+    [
+        TdeConfig(),
+        TdeConfig(pd_only=True),
+        TdeConfig(accel_cutoff_hz=None),
+        TdeConfig(filter_torque=False),
+        TdeConfig(accel_filter_order=1),
+        TdeConfig(tau_limit=(5.0,) * 6),
+    ],
+    ids=["default", "pd-only", "unfiltered", "raw-torque", "first-order", "limited"],
+)
+def test_the_compiled_step_gives_the_python_paths_bits(config: TdeConfig) -> None:
+    """``TimeDelayController.compute`` as one compiled call (``fused``) against its call-by-call
+    path on the same inputs, 2000 ticks of random walks of q and the torques: the same torques,
+    disturbance estimates and filter states to the bit; an input of another shape (a scalar
+    reference, which the Python path broadcasts) takes the Python path and gives its result."""
+    rng = np.random.default_rng(7)
+    ctrls = [TimeDelayController(config) for _ in range(2)]
+    ctrls[1].fused = False
+    q, tau = Q0.copy(), rng.normal(0.0, 20.0, 6)
+    for c in ctrls:
+        c.reset(q, tau)
+    python_steps = 0  # the fused controller's calls of the Python path's differentiator step
+    update = ctrls[0]._diff.update
+
+    def counted(x):  # type: ignore[no-untyped-def]
+        nonlocal python_steps
+        python_steps += 1
+        return update(x)
+
+    ctrls[0]._diff.update = counted  # type: ignore[method-assign]
+    for k in range(2000):
+        q = q + rng.normal(0.0, 1e-3, 6)
+        tau = tau + rng.normal(0.0, 0.5, 6)
+        qd, q_des, qd_des, qdd_des = (rng.normal(size=6) for _ in range(4))
+        if k % 500 == 249:
+            q_des = np.float64(0.3)  # type: ignore[assignment]  # not an array
+        if k % 500 == 499:
+            q_des = np.full(1, 0.3)  # an array of another length: refused by the kernel
+        got, want = (c.compute(q, qd, tau, q_des, qd_des, qdd_des) for c in ctrls)
+        np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(ctrls[0].h_hat, ctrls[1].h_hat)
+        np.testing.assert_array_equal(ctrls[0].qdd_estimate, ctrls[1].qdd_estimate)
+    assert python_steps == 8  # the eight odd references; every other tick was compiled
+    if config.tau_limit is not None:
+        assert np.abs(got).max() == 5.0  # the limit was reached and applied

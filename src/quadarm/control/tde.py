@@ -49,6 +49,8 @@ from quadarm.estimation.filters import (
     DifferentiatorConfig,
     FilteredDifferentiator,
     LowPassConfig,
+    _diff_step,
+    _iir_step,
     make_lowpass,
 )
 from quadarm.robots import hyarm
@@ -163,6 +165,12 @@ class TimeDelayController:
         )
         self._h_hat = np.zeros(n)
         self._started = False
+        #: one compiled call per tick (:func:`_tde_step`: the differentiator's step, the torque
+        #: filter's and eqs. 17–19) for float64 inputs of the arm's length after the first
+        #: tick; False: the calls one by one, its reference (tests/test_tde.py)
+        self.fused = True
+        tf = self._tau_filter
+        self._step_filter = (tf._c, tf._z, tf._y) if tf is not None else _NO_FILTER
 
     def reset(self, q: ArrayLike, tau0: ArrayLike) -> None:
         """Start at rest at ``q`` [rad] with ``tau0`` [N·m] as the previous measured torque.
@@ -197,6 +205,21 @@ class TimeDelayController:
             q_des, qd_des, qdd_des: desired position [rad], velocity [rad/s] and
                 acceleration [rad/s²], (6,).
         """
+        if (
+            self.fused
+            and self._started
+            and _all_f64(q, qd, tau_measured_prev, q_des, qd_des, qdd_des)
+        ):
+            limit = self._limit
+            tau = np.empty(self.n)
+            pd_only = self.config.pd_only
+            if _tde_step(
+                q, *self._diff.step_state(), tau_measured_prev,
+                *self._step_filter, not pd_only and self._tau_filter is not None, self.m_bar,
+                q_des, qd_des, qd, qdd_des, self._kp, self._kd, pd_only,
+                _NO_LIMIT if limit is None else limit, limit is not None, self._h_hat, tau,
+            ):  # fmt: skip
+                return tau
         qv = np.asarray(q, dtype=float)
         tau_prev = np.asarray(tau_measured_prev, dtype=float)
         if not self._started:
@@ -230,6 +253,16 @@ class TimeDelayController:
 
 
 _NO_LIMIT = np.zeros(0)  # no torque limit (not read)
+_F64 = np.dtype(np.float64)
+_NO_FILTER = (np.zeros(3), np.zeros((1, 1)), np.zeros(1))  # no torque filter (not read)
+
+
+def _all_f64(*xs: object) -> bool:
+    """Whether every argument is a float64 ndarray (the compiled step checks the lengths)."""
+    for x in xs:
+        if type(x) is not np.ndarray or x.dtype != _F64:
+            return False
+    return True
 
 
 def _f64(x: ArrayLike, n: int) -> FloatArray:
@@ -270,6 +303,33 @@ def _tde_law(
             t = t if (t != t or t > lo) else lo
             t = t if (t != t or t < hi) else hi
         out[i] = t
+
+
+@nb.njit(cache=True)
+def _tde_step(  # type: ignore[no-untyped-def]
+    q, q1, q2, inv_dt, inv_dt2, vc, vz, vy, ac, az, ay, filtered, vel, acc, tau_prev, tc, tz, ty,
+    filter_tau, m_bar, q_des, qd_des, qd, qdd_des, kp, kd, pd_only, limit, has_limit, h_hat,
+    out,
+):  # fmt: skip
+    """:meth:`TimeDelayController.compute` after its first tick in one call, the calls its
+    Python path makes in their order: the differentiator's step (:func:`~quadarm.estimation.
+    filters._diff_step`: ``q̈(t − T_s)`` into ``acc``), the torque low-pass's
+    (``_iir_step``, with ``filter_tau``; its output ``ty`` is ``τ_f``, else ``τ(t − T_s)``)
+    and :func:`_tde_law`. Returns False, having changed nothing, where an input is not of the
+    arm's length (the Python path then broadcasts it)."""
+    n = out.shape[0]
+    for x in (q, tau_prev, q_des, qd_des, qd, qdd_des):
+        if x.ndim != 1 or x.shape[0] != n:
+            return False
+    _diff_step(q, q1, q2, inv_dt, inv_dt2, vc, vz, vy, ac, az, ay, filtered, vel, acc)
+    if filter_tau:
+        _iir_step(tau_prev, tc, tz, ty)
+        _tde_law(ty, acc, m_bar, q_des, q, qd_des, qd, qdd_des, kp, kd, pd_only, limit,
+                 has_limit, h_hat, out)  # fmt: skip
+    else:
+        _tde_law(tau_prev, acc, m_bar, q_des, q, qd_des, qd, qdd_des, kp, kd, pd_only, limit,
+                 has_limit, h_hat, out)  # fmt: skip
+    return True
 
 
 def _as_batch(m22: ArrayLike) -> FloatArray:

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -364,16 +365,22 @@ class FilteredDifferentiator:
         qv = np.asarray(q, dtype=float)
         if qv.shape != self._q1.shape:
             qv = np.broadcast_to(qv, self._q1.shape)
+        _diff_step(qv, *self.step_state())
+        return self._vel.copy(), self._acc.copy()
+
+    def step_state(self) -> tuple[Any, ...]:
+        """:func:`_diff_step`'s arguments after the sample: the history, ``1/T`` and ``1/T²``,
+        both low-passes' coefficients, states and outputs, whether they run, and the velocity
+        and acceleration buffers (the arrays themselves, updated in place by every step and
+        reset, for a compiled caller: :class:`~quadarm.control.tde.TimeDelayController`)."""
         inv_dt = 1.0 / self.dt
         fv, fa = self._vel_filter, self._acc_filter
-        filtered = fv is not None and fa is not None
         v = _UNFILTERED if fv is None else fv
         a = _UNFILTERED if fa is None else fa
-        _diff_step(
-            qv, self._q1, self._q2, inv_dt, inv_dt * inv_dt, v._c, v._z, v._y, a._c, a._z, a._y,
-            filtered, self._vel, self._acc,
+        return (
+            self._q1, self._q2, inv_dt, inv_dt * inv_dt, v._c, v._z, v._y, a._c, a._z, a._y,
+            fv is not None and fa is not None, self._vel, self._acc,
         )  # fmt: skip
-        return self._vel.copy(), self._acc.copy()
 
     @property
     def velocity(self) -> FloatArray:

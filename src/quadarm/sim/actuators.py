@@ -56,6 +56,38 @@ def _loop_step(
         output[i] = x
 
 
+@nb.njit(cache=True)
+def _delayed_apply(
+    command: np.ndarray,  # (n,) this tick's command
+    buffer: np.ndarray,  # (delay_steps, n) the commands in flight
+    head: np.ndarray,  # (1,) int: the oldest row
+    E: np.ndarray,
+    effort: np.ndarray,
+    tau: np.ndarray,
+    tau_dot: np.ndarray,
+    output: np.ndarray,
+    ctrl: np.ndarray,  # MuJoCo's ctrl
+    u_idx: np.ndarray,  # the joints' actuators in ctrl
+    torque_error: np.ndarray,
+) -> bool:
+    """:meth:`HydraulicTorqueLoop.update` with a transport delay and the plant's write of its
+    output into MuJoCo's controls in one call (:meth:`quadarm.sim.plant.Plant.apply`): the
+    oldest command out of the delay line and this one in, :func:`_loop_step`, then
+    ``ctrl[u_idx] = output − torque_error``. Returns False, having changed nothing, where the
+    command is not of the joints' length."""
+    n = tau.shape[0]
+    if command.ndim != 1 or command.shape[0] != n:
+        return False
+    h = head[0]
+    u = buffer[h].copy()
+    buffer[h] = command
+    head[0] = (h + 1) % buffer.shape[0]
+    _loop_step(E, u, effort, tau, tau_dot, output)
+    for i in range(n):
+        ctrl[u_idx[i]] = output[i] - torque_error[i]
+    return True
+
+
 @runtime_checkable
 class TorqueActuator(Protocol):
     """What the plant needs of an actuator model of ``n`` joints (actuated order).
@@ -101,7 +133,7 @@ class HydraulicTorqueLoop:
         self._E = np.array([self._a11, self._a12, self._b1, self._a21, self._a22, self._b2])
         self.delay_steps = round(config.delay_s / dt) if config.enabled else 0
         self._buffer = np.zeros((max(self.delay_steps, 1), self.n))
-        self._head = 0
+        self._head = np.zeros(1, dtype=np.intp)  # the delay line's oldest row
         self.tau = np.zeros(self.n)
         self.tau_dot = np.zeros(self.n)
         self.output = np.zeros(self.n)
@@ -124,9 +156,10 @@ class HydraulicTorqueLoop:
             np.clip(command, -self.effort, self.effort, out=self.output)
             return self.output
         if self.delay_steps > 0:
-            u = self._buffer[self._head].copy()
-            self._buffer[self._head] = command
-            self._head = (self._head + 1) % self.delay_steps
+            h = int(self._head[0])
+            u = self._buffer[h].copy()
+            self._buffer[h] = command
+            self._head[0] = (h + 1) % self.delay_steps
         else:
             u = np.asarray(command, dtype=float)
             if u.shape != self.tau.shape:
@@ -134,6 +167,23 @@ class HydraulicTorqueLoop:
         # the pressure limit saturates the torque itself: the state is clipped too (no wind-up)
         _loop_step(self._E, u, self.effort, self.tau, self.tau_dot, self.output)
         return self.output
+
+    def apply_into(
+        self, command: np.ndarray, ctrl: np.ndarray, u_idx: np.ndarray, torque_error: np.ndarray
+    ) -> bool:
+        """:meth:`update` and ``ctrl[u_idx] = output − torque_error`` in one compiled call
+        (:func:`_delayed_apply`), for an enabled loop with a delay and a float64 command;
+        False (nothing done) otherwise: the caller then takes :meth:`update`."""
+        if not self.config.enabled or self.delay_steps == 0:
+            return False
+        if type(command) is not np.ndarray or command.dtype != np.float64:
+            return False
+        return bool(
+            _delayed_apply(
+                command, self._buffer, self._head, self._E, self.effort, self.tau,
+                self.tau_dot, self.output, ctrl, u_idx, torque_error,
+            )
+        )  # fmt: skip
 
 
 class CompositeActuator:
