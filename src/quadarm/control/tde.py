@@ -213,7 +213,7 @@ class TimeDelayController:
             limit = self._limit
             tau = np.empty(self.n)
             pd_only = self.config.pd_only
-            if _tde_step(
+            if _tde_step(  # type: ignore[call-arg]
                 q, *self._diff.step_state(), tau_measured_prev,
                 *self._step_filter, not pd_only and self._tau_filter is not None, self.m_bar,
                 q_des, qd_des, qd, qdd_des, self._kp, self._kd, pd_only,
