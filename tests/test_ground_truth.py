@@ -1,9 +1,13 @@
-"""The plant's trunk-on-ground test (the loop's fall check) against MuJoCo's contact list."""
+"""The plant's ground truth: the trunk-on-ground test (the loop's fall check) against MuJoCo's
+contact list, the oracle world's noise stream, and the compiled gather against NumPy's copies."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
+import pytest
 
 from conftest import desc
 from quadarm.sim.config import PlantConfig
@@ -63,3 +67,28 @@ def test_oracle_noise_is_generator_normals_stream() -> None:
         assert np.array_equal(m.q, q) and np.array_equal(m.qd, qd)
         assert np.array_equal(m.tau, tau) and np.array_equal(m.w_base_B, gyro)
         assert np.array_equal(m.quat_base_xyzw, np.r_[quat[1:], quat[0]])
+
+
+@pytest.mark.parametrize("robot", ["hyq-hyarm", "b1-z1"])
+def test_the_compiled_gather_gives_numpys_copies(robot: str) -> None:
+    """``Plant.ground_truth`` gathered in one compiled call (sim/truth_kernel.py) against
+    NumPy's copies, every field to the bit, on a plant moving under random torques (the feet
+    and the trunk moving, the trunk's contacts asked for on some ticks)."""
+    plant = Plant(desc(robot=robot))
+    rng = np.random.default_rng(0)
+    for k in range(300):
+        plant.apply(rng.normal(0.0, 0.3, plant.n) * plant.effort)
+        plant.step()
+        contacts = k % 7 == 0
+        plant.compiled_truth = True
+        got = plant.ground_truth(contacts)
+        plant.compiled_truth = False
+        want = plant.ground_truth(contacts)
+        for f in dataclasses.fields(want):
+            a, b = getattr(got, f.name), getattr(want, f.name)
+            if isinstance(b, np.ndarray):
+                assert a.shape == b.shape, f.name
+                np.testing.assert_array_equal(a, b, err_msg=f.name)
+            else:
+                assert a == b, f.name
+    assert np.abs(got.p_base_W - plant.data.qpos[:3]).max() == 0.0

@@ -36,7 +36,7 @@ import pinocchio as pin
 import pytest
 
 from quadarm.bench import stand_scenario, walk_scenario
-from quadarm.control import platform_tick
+from quadarm.control import platform_tick, state
 from quadarm.estimation import online_payload
 from quadarm.model import native
 
@@ -82,6 +82,10 @@ class _CountedKernel:
         self.calls[self.key] += 1
         self.kernel.run(*args)
 
+    @property
+    def address(self) -> int:  # for a call from compiled code, counted where it is made
+        return int(self.kernel.address)
+
 
 def _count_kernels(
     sc: Any, calls: Counter[tuple[str, str]], monkeypatch: pytest.MonkeyPatch
@@ -92,6 +96,13 @@ def _count_kernels(
     )
     p = ctrl.platform
     p._gravity = _CountedKernel(p._gravity, ("GravityKernel", "controller"), calls)
+    fused_state = state._fused_state  # the model state's kernel, called from compiled code
+
+    def counted_state(*args: Any) -> Any:
+        calls[("StateKernel", "controller")] += 1
+        return fused_state(*args)
+
+    monkeypatch.setattr(state, "_fused_state", counted_state)
     front = platform_tick.front  # the fused tick calls the gravity kernel from compiled code
 
     def counted_front(*args: Any) -> Any:

@@ -17,6 +17,7 @@ import pinocchio as pin
 import pytest
 
 from conftest import ARM_ROBOTS, ROBOTS
+from quadarm.control import state
 from quadarm.control.state import _model_state_py, model_state
 from quadarm.errors import ConfigError
 from quadarm.estimation.online_payload import OnlinePayloadEstimator
@@ -54,8 +55,15 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
 
 
 @needs_native
+@pytest.mark.parametrize("fused", [True, False], ids=["one-compiled-call", "kernel-run"])
 @pytest.mark.parametrize("name", ROBOTS)
-def test_model_state_kernel_gives_the_python_bits(name: str) -> None:
+def test_model_state_kernel_gives_the_python_bits(
+    name: str, fused: bool, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """model_state with the C++ kernel, called from compiled code through its C entry point
+    (``state.FUSED``) or through its ``run``, against the bindings' path: every field and the
+    Data behind it to the bit."""
+    monkeypatch.setattr(state, "FUSED", fused)
     desc = build_description(None, robot=name)
     nat, ref = RobotModel(desc), RobotModel(desc)
     ref.state_kernel = None

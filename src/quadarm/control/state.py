@@ -4,12 +4,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 import pinocchio as pin
 
+from quadarm.errors import SolverError
 from quadarm.interfaces import Measurement
+from quadarm.model import native
 from quadarm.model.frame_jacobian import frame_jacobians
 from quadarm.model.robot_model import RobotModel
+from quadarm.model.state_vectors import assemble_qv
+
+#: :func:`model_state` in one compiled call where the kernels are compiled (a free-flyer
+#: model); False: ``qv_from`` and the kernel's ``run``, its reference (tests/test_native.py)
+FUSED = True
 
 
 @dataclass
@@ -38,11 +46,47 @@ class ModelState:
     mass: float
 
 
+@nb.njit(cache=True)
+def _fused_state(  # type: ignore[no-untyped-def]
+    fn, kernel, q_neutral, q_idx, v_idx, joints, p_W, quat, qd, R, v_W, w_B, mass, q, v, com,
+    I_G, com_vel, feet, Jc, w_W,
+):  # fmt: skip
+    """:func:`model_state` with the compiled kernels in one compiled call, the calls its path
+    makes in their order: ``q``, ``v`` (``assemble_qv``), the C++ kernel on them through its C
+    entry point (``native.STATE_CALL``: ccrba, the Jacobians, the feet; its arrays' addresses
+    made here, in ``run``'s order) and ``w_W = R w_B`` (``np.dot``: the BLAS call of NumPy's
+    ``R @ w``). Returns the kernel's status (0, or 1 where Pinocchio threw)."""
+    assemble_qv(q_neutral, q_idx, v_idx, joints, p_W, quat, qd, R, v_W, w_B, q, v)
+    m = np.empty(1)
+    m[0] = mass
+    addrs = np.empty(8, dtype=np.int64)
+    addrs[0], addrs[1], addrs[2] = q.ctypes.data, v.ctypes.data, m.ctypes.data
+    addrs[3], addrs[4], addrs[5] = com.ctypes.data, I_G.ctypes.data, com_vel.ctypes.data
+    addrs[6], addrs[7] = feet.ctypes.data, Jc.ctypes.data
+    status: int = native.call_kernel(fn, kernel, addrs.ctypes.data)  # type: ignore[call-arg]
+    w_W[:] = np.dot(R, w_B)
+    return status
+
+
 def model_state(robot: RobotModel, meas: Measurement) -> ModelState:
     """Compute every model quantity of the tick with one kinematics pass (``ccrba``'s)."""
     R = meas.R_base_to_world
-    q, v = robot.qv_from(meas)  # q_from and v_from (with Rᵀ v_W) in one call
     kernel = robot.state_kernel
+    if kernel is not None and robot.free_flyer and FUSED:  # one compiled call
+        n_feet = len(robot.foot_frame_ids)
+        q, v, w_W = np.empty(robot.nq), np.empty(robot.nv), np.empty(3)
+        com, com_vel, I_G = np.empty(3), np.empty(3), np.empty((3, 3))
+        feet, Jc = np.empty((n_feet, 3)), np.empty((3 * n_feet, robot.nv))
+        mass = robot.total_mass
+        status = _fused_state(
+            native.STATE_CALL, kernel.address, robot._q_neutral, robot.q_idx, robot.v_idx,
+            meas.q, meas.p_base_W, meas.quat_base_xyzw, meas.qd, R, meas.v_base_W,
+            meas.w_base_B, mass, q, v, com, I_G, com_vel, feet, Jc, w_W,
+        )  # fmt: skip
+        if status != 0:
+            raise SolverError("the model state's Pinocchio kernel failed")
+        return ModelState(q, v, com, com_vel, R, w_W, feet, Jc, I_G, mass)
+    q, v = robot.qv_from(meas)  # q_from and v_from (with Rᵀ v_W) in one call
     if kernel is not None:  # the same Pinocchio calls on the same data, in one C++ call
         n_feet = len(robot.foot_frame_ids)
         com, com_vel, I_G = np.empty(3), np.empty(3), np.empty((3, 3))

@@ -55,9 +55,9 @@ def _load() -> tuple[ModuleType | None, str]:
 
 
 NATIVE, STATUS = _load()
-#: The kernels' C entry points (0 without the extension): ``PAYLOAD_CALL`` is the payload
-#: estimator's fused update's, ``GRAVITY_CALL`` the platform controller's fused tick's;
-#: ``STATE_CALL`` the model state's, for a compiled caller (tests/test_native.py calls it).
+#: The kernels' C entry points (0 without the extension), for compiled callers:
+#: ``PAYLOAD_CALL`` the payload estimator's fused update's, ``GRAVITY_CALL`` the platform
+#: controller's fused tick's, ``STATE_CALL`` the model state's (control/state.py).
 STATE_CALL = 0 if NATIVE is None else int(NATIVE.STATE_CALL)
 PAYLOAD_CALL = 0 if NATIVE is None else int(NATIVE.PAYLOAD_CALL)
 GRAVITY_CALL = 0 if NATIVE is None else int(NATIVE.GRAVITY_CALL)

@@ -18,7 +18,7 @@ from quadarm.interfaces import GroundTruth, Measurement
 from quadarm.model.robot_model import RobotModel
 from quadarm.robots.description import RobotDescription, build_description
 from quadarm.robots.visuals import robot_visuals
-from quadarm.sim import measure_kernel
+from quadarm.sim import measure_kernel, truth_kernel
 from quadarm.sim.actuators import make_actuator
 from quadarm.sim.config import PlantConfig
 from quadarm.sim.fault_runtime import (
@@ -130,6 +130,8 @@ class Plant:
         #: measure in one compiled call (sim/measure_kernel.py) where MuJoCo's functions were
         #: found and no sensor fault applies; False: the Python path, the reference
         self.compiled_measure = measure_kernel.available()
+        #: ground_truth's copies in one compiled call (sim/truth_kernel.py); False: NumPy's
+        self.compiled_truth = True
         # faults (quadarm.sim.fault_runtime): none by default, then nothing below runs per tick
         set_foot_friction(m, dict(self.desc.foot_frames), faults.foot_friction)
         pushed = body_id(m, faults.push_body, self.trunk_id)
@@ -288,6 +290,21 @@ class Plant:
         ``None``): the experiment loop reads it only on its fall checks, every 20 ticks."""
         d = self.data
         tid = self.trunk_id
+        if self.compiled_truth:  # one compiled gather into one buffer the fields view
+            out = np.empty(truth_kernel.FEET + 3 * len(self.foot_site_ids))
+            truth_kernel.gather(
+                d.subtree_com, d.qpos, d.xmat, d.site_xpos, tid, self.foot_site_ids, out
+            )
+            k = truth_kernel
+            return GroundTruth(
+                t=float(d.time),
+                com_W=out[k.COM : k.COM + 3],
+                p_base_W=out[k.P : k.P + 3],
+                R_base_to_world=out[k.R : k.R + 9].reshape(3, 3),
+                feet_W=out[k.FEET :].reshape(-1, 3),
+                payload_kg=self.payload_kg,
+                trunk_on_ground=self._trunk_touches_floor() if contacts else None,
+            )
         return GroundTruth(
             t=float(d.time),
             com_W=d.subtree_com[tid].copy(),
