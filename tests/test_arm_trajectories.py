@@ -12,6 +12,7 @@ from quadarm.experiments.arm_tracking import DEFAULT_MOTIONS
 from quadarm.planning.arm_trajectories import (
     FIT_MARGIN_RAD,
     FIT_SPEED_FRACTION,
+    Approach,
     ArmTrajectory,
     JointSine,
     fit_sine,
@@ -113,3 +114,20 @@ def test_sinusoids_through_math_give_numpys_bits() -> None:
         c = float(np.cos(wt))
         assert q[1] == 0.3 * (1 - c) and qd[1] == 0.3 * (2 * np.pi * 0.6) * float(np.sin(wt))
         assert qdd[1] == 0.3 * (2 * np.pi * 0.6) * (2 * np.pi * 0.6) * c
+
+
+def test_the_compiled_path_gives_the_python_paths_bits() -> None:
+    """ArmTrajectory after its approach as one compiled call against its Python path: every
+    paper motion at once (two sinusoids on one joint, starts at 1 s), an approach of 0.8 s
+    (the Python path's, both ways), over 20 s at 1 kHz and at odd times."""
+    approach = Approach(tuple(np.linspace(-0.3, 0.3, 6)), 0.8)
+    hold = np.array([-1.2, 0.4, -0.9, 0.1, 0.2, -0.3])
+    trajs = [ArmTrajectory(hold, PAPER, approach) for _ in range(2)]
+    trajs[1].compiled = False
+    times = np.concatenate(
+        [np.arange(0.0, 20.0, 0.001), np.random.default_rng(1).uniform(0, 40, 999)]
+    )
+    for t in times:
+        for a, b in zip(trajs[0](float(t)), trajs[1](float(t)), strict=True):
+            np.testing.assert_array_equal(a, b)
+    assert len({s.joint for s in PAPER}) < len(PAPER)  # a joint with two sinusoids

@@ -79,7 +79,8 @@ class OnlinePayloadEstimator:
         )
         self.arm_v = self.model.v_idx[self.model.arm_slice]
         self.arm = self.model.arm_slice
-        self.last: PayloadEstimate | None = None
+        self._last: PayloadEstimate | None = None
+        self._last_fused: tuple[float, float, float] | None = None  # made into _last when read
         self._J_B = np.zeros((6, len(self.arm_v)))
         self._zero_a = np.zeros(self.model.nv)  # rnea's joint accelerations (read only)
         self._zero_a.flags.writeable = False
@@ -108,6 +109,17 @@ class OnlinePayloadEstimator:
         self.estimator.reset(mass_kg)
         self._clear_tare()
 
+    @property
+    def last(self) -> PayloadEstimate | None:
+        """The last update's :class:`PayloadEstimate` (None before the first). The fused
+        update keeps its three numbers and makes the estimate when it is read (its wrench:
+        the estimator's, as the last update left it), not every tick."""
+        if self._last_fused is not None:
+            mass, raw, sigma_min = self._last_fused
+            self._last = self.estimator._result(mass, raw, sigma_min)
+            self._last_fused = None
+        return self._last
+
     def _clear_tare(self) -> None:
         self.bias_kg = 0.0  # subtracted once the tare window has ended
         self._tare_sum = 0.0
@@ -135,7 +147,7 @@ class OnlinePayloadEstimator:
             )  # fmt: skip
             if not ok:
                 raise SolverError("the payload estimator's Pinocchio kernel failed")
-            self.last = e._result(mass, raw, sigma_min)
+            self._last_fused = (mass, raw, sigma_min)
             return self._tared_mass(meas.t, mass)
         q, v = r.qv_from(meas)  # q_from and v_from (with Rᵀ v_W) in one call
         if self.kernel is not None:  # the same Pinocchio calls, in one C++ call
@@ -149,10 +161,11 @@ class OnlinePayloadEstimator:
             # result is F-ordered and would make the compiled products copy their rows first)
             J_W = pin.getFrameJacobian(r.model, r.data, r.ee_frame_id, LWA).take(self.arm_v, axis=1)
         # the arm-base-frame Jacobian (into _J_B), eq. (20) and its filter
-        self.last = self.estimator.update_world(
+        last = self._last = self.estimator.update_world(
             J_W[:3], J_W[3:], R, tau_id, meas.tau[self.arm], self._J_B
         )
-        return self._tared_mass(meas.t, float(self.last.mass_kg))
+        self._last_fused = None
+        return self._tared_mass(meas.t, float(last.mass_kg))
 
     def _tared_mass(self, t: float, mass: float) -> float:
         """The tare's bookkeeping at time ``t`` [s]; the filtered mass less the bias [kg]."""

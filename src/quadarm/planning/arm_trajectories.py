@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from quadarm.errors import ConfigError
@@ -79,12 +80,22 @@ class ArmTrajectory:
                     "start times ≥ the approach's end"
                 )
             self._dq = self.q_hold - np.asarray(approach.q_start, dtype=float)
+        #: the terms as one array for the compiled path (:func:`_hold_and_sines`)
+        self._term_rows = np.array(self._terms, dtype=float).reshape(-1, 6)
+        #: after the approach, one compiled call where a sinusoid moves the arm (the same
+        #: operations; a held pose is cheaper in NumPy; False: the Python path, its reference,
+        #: tests/test_arm_trajectories.py)
+        self.compiled = bool(self._terms)
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity and acceleration at ``t`` [s] (new arrays, n_arm each)."""
-        q = self.q_hold.copy()
-        n = q.shape[0]
         a = self.approach
+        n = self.q_hold.shape[0]
+        if self.compiled and (a is None or t >= a.t_end):
+            q, qd, qdd = np.empty(n), np.empty(n), np.empty(n)
+            _hold_and_sines(float(t), self.q_hold, self._term_rows, q, qd, qdd)
+            return q, qd, qdd
+        q = self.q_hold.copy()
         if a is not None and t < a.t_end:
             tau = max(t, 0.0) / a.t_end
             p = tau**3 * (10 - 15 * tau + 6 * tau**2)
@@ -106,6 +117,33 @@ class ArmTrajectory:
             qd[j] += amp_w * math.sin(wt)
             qdd[j] += amp_ww * c
         return q, qd, qdd
+
+
+@nb.njit(cache=True)
+def _hold_and_sines(
+    t: float,
+    q_hold: np.ndarray,
+    terms: np.ndarray,  # (k, 6): joint, start, A, ω, A ω, A ω ω
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+) -> None:
+    """:meth:`ArmTrajectory.__call__` after the approach: the hold pose, zero rates, then each
+    started sinusoid added as the Python path adds it (libm's ``cos`` and ``sin``, the same
+    products and sums in the same order)."""
+    q[:] = q_hold
+    qd[:] = 0.0
+    qdd[:] = 0.0
+    for k in range(terms.shape[0]):
+        t0 = terms[k, 1]
+        if t < t0:
+            continue
+        j = int(terms[k, 0])
+        wt = terms[k, 3] * (t - t0)
+        c = math.cos(wt)
+        q[j] += terms[k, 2] * (1 - c)
+        qd[j] += terms[k, 4] * math.sin(wt)
+        qdd[j] += terms[k, 5] * c
 
 
 #: :func:`fit_sine` keeps this distance from a joint limit [rad] …
