@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import h5py
 import numpy as np
+import pytest
 
 from quadarm.control.so3 import exp_map
+from quadarm.experiments import loop
 from quadarm.experiments.loop import rpy_from_matrix, torque_ratios
 
 
@@ -48,3 +53,50 @@ def test_crawl_reference_rows_are_np_where() -> None:
         assert np.array_equal(out[0], np.where(stance[:, None], feet, swing_feet))
         assert np.array_equal(out[1], np.where(stance[:, None], 0.0, swing_vel))
         assert np.array_equal(out[2], np.where(stance[:, None], 0.0, swing_acc))
+
+
+@pytest.mark.parametrize("world", ["realistic", "oracle"])
+def test_the_compiled_log_row_gives_the_per_signal_writes_bits(
+    world: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The closed loop's log written row by row in one compiled call (``COMPILED_ROW``) and
+    signal by signal from :func:`tick_values`: the same datasets to the bit (a walk into its
+    first swings, the estimator's signals in the realistic world)."""
+    from quadarm.bench import walk_scenario
+
+    logs = []
+    for compiled in (True, False):
+        monkeypatch.setattr(loop, "COMPILED_ROW", compiled)
+        sc = walk_scenario("hyq-hyarm", world)
+        path = tmp_path / f"{compiled}.h5"
+        loop.run_closed_loop(
+            sc.plant, sc.controller, sc.reference, (sc.start + 1500) * sc.plant.dt, path,
+            stability_margin=sc.stability_margin, sensing=sc.sensing, progress=False,
+        )  # fmt: skip
+        with h5py.File(path) as f:
+            logs.append({k: f[k][()] for k in f})
+    assert logs[0].keys() == logs[1].keys() and ("contact_est" in logs[0]) == (world == "realistic")
+    for k in logs[0].keys() - {"qp_time_s"}:  # the solver's wall-clock time differs by run
+        assert (
+            logs[0][k].shape == logs[1][k].shape and logs[0][k].tobytes() == logs[1][k].tobytes()
+        ), k
+    assert (logs[0]["stance"] == 0).any()  # swing ticks were logged
+
+
+def test_a_row_of_other_values_is_refused(tmp_path: Path) -> None:
+    """Values that do not fill the log's row (the estimator's signals for a log without them)
+    end in one clear error, nothing stored."""
+    from quadarm.bench import walk_scenario
+    from quadarm.io.recorder import Recorder
+
+    sc = walk_scenario("hyq-hyarm", "realistic")
+    assert sc.sensing is not None
+    meas = sc.sensing.reset(sc.plant)
+    sc.controller.reset(meas)
+    ref = sc.reference(sc.plant.time, meas)
+    out = sc.controller.compute(meas, ref)
+    gt = sc.plant.ground_truth()
+    with Recorder(tmp_path / "log.h5", loop.signals(sc.plant)) as rec:
+        with pytest.raises(ValueError, match="columns"):
+            loop.record_tick(rec, 0.0, meas, ref, out, gt, 0.0, 0.0, sc.plant, sc.sensing)
+        assert rec._fill == 0

@@ -72,3 +72,29 @@ def test_whole_chunks_written_directly_equal_the_selection_writes(tmp_path) -> N
             np.testing.assert_array_equal(b[k][()], expected)
             if all(shape):
                 assert a[k].chunks == b[k].chunks == (100, *shape)
+
+
+def test_a_row_filled_whole_is_the_tick_recorded_signal_by_signal(tmp_path) -> None:
+    """``row()`` and ``commit()`` (the closed loop's compiled writer fills the row) store what
+    ``record`` stores: the signals' values flattened side by side in their order."""
+    signals = {"t": (), "q": (5,), "m": (2, 3), "none": (0,), "b": (4,)}
+    rng = np.random.default_rng(5)
+    rows = []
+    for _ in range(333):
+        rows.append({"t": float(rng.standard_normal()), "q": rng.standard_normal(5),
+                     "m": rng.standard_normal((2, 3)), "none": np.zeros(0),
+                     "b": rng.random(4) < 0.5})  # fmt: skip
+    paths = tmp_path / "record.h5", tmp_path / "row.h5"
+    with Recorder(paths[0], signals, chunk=100) as rec:
+        for r in rows:
+            rec.record(**r)
+    with Recorder(paths[1], signals, chunk=100) as rec:
+        assert rec.width == 1 + 5 + 6 + 0 + 4
+        for r in rows:
+            row = rec.row()
+            row[:] = np.concatenate([np.ravel(r[k]) for k in signals]).astype(float)
+            rec.commit()
+    with h5py.File(paths[0]) as a, h5py.File(paths[1]) as b:
+        for k in signals:
+            assert a[k][()].tobytes() == b[k][()].tobytes(), k
+        assert a.attrs["rows"] == b.attrs["rows"] == len(rows)

@@ -202,7 +202,7 @@ def run_ticks(
     under the experiment loop (tests/test_bench.py checks it). ``sensing``: the realistic
     world's estimator (reset here, as the loop does); ``None``: the plant's measurement.
     """
-    from quadarm.experiments.loop import FALL_CHECK_TICKS, rpy_from_matrix, signals, torque_ratios
+    from quadarm.experiments.loop import FALL_CHECK_TICKS, record_tick, signals, torque_ratios
 
     n_stages = len(STAGES)
     stages = np.zeros((ticks, n_stages), dtype=np.int64)
@@ -226,7 +226,6 @@ def run_ticks(
     qp_failures = 0
     ctrl.reset(plant.measure() if sensing is None else sensing.reset(plant))
     stance: np.ndarray | None = None
-    est: dict[str, Any] = {}
     with (
         tempfile.TemporaryDirectory(prefix="quadarm-bench-") as tmp,
         Recorder(Path(tmp) / "log.h5", signals(plant, sensing is not None)) as rec,
@@ -282,23 +281,8 @@ def run_ticks(
             stamps[11] = clock()
             margin = np.nan if stability_margin is None else stability_margin(ref, gt)
             stamps[12] = clock()
-            if sensing is not None:
-                est = {
-                    "base_pos_est_W": meas.p_base_W,
-                    "base_vel_est_W": meas.v_base_W,
-                    "base_rpy_est": rpy_from_matrix(meas.R_base_to_world),
-                    "contact_est": sensing.contact,
-                }
-            rec.record(
-                **est, t=t, com_W=gt.com_W, com_des_W=ref.com_W, com_model_W=out.com_W,
-                base_pos_W=gt.p_base_W, base_rpy=rpy_from_matrix(gt.R_base_to_world),
-                q=meas.q, qd=meas.qd, arm_q_des=ref.arm_q, tau_cmd=out.tau, tau_meas=meas.tau,
-                forces_W=out.forces_W.ravel(), feet_W=gt.feet_W.ravel(), stance=ref.stance,
-                qp_ok=out.qp_ok, qp_fallback=out.qp_fallback, qp_time_s=out.qp_time_s,
-                cone_margin_N=out.cone_margin_N, payload_true_kg=gt.payload_kg,
-                payload_est_kg=ctrl.payload_estimate_kg, stability_margin_m=margin,
-                qpos_true=data.qpos, base_vel_W=data.qvel[:3],
-            )  # fmt: skip
+            record_tick(rec, t, meas, ref, out, gt, margin, ctrl.payload_estimate_kg, plant,
+                        sensing)  # fmt: skip
             stamps[13] = clock()
             plant.step()
             stamps[14] = clock()

@@ -102,6 +102,68 @@ def _rpy(R: np.ndarray, out: np.ndarray) -> None:
 
 
 @nb.njit(cache=True)
+def _put(row: np.ndarray, k: int, a: np.ndarray) -> int:
+    """``a``'s values (C order; booleans as 0/1) into ``row`` from ``k``; the next free
+    index, or −1 where they do not fit (nothing written)."""
+    if k < 0 or k + a.size > row.shape[0]:
+        return -1
+    i = k
+    for x in a.flat:
+        row[i] = x
+        i += 1
+    return i
+
+
+@nb.njit(cache=True)
+def _tick_row(  # type: ignore[no-untyped-def]
+    row, t, com_W, com_des_W, com_model_W, base_pos_W, R_base, q, qd, arm_q_des, tau_cmd,
+    tau_meas, forces_W, feet_W, stance, qp_ok, qp_fallback, qp_time_s, cone_margin_N,
+    payload_true_kg, payload_est_kg, margin, qpos, qvel, est, p_est, v_est, R_est, contact_est,
+):  # fmt: skip
+    """One tick's log row, the :func:`signals` in their order (the values :func:`tick_values`
+    gives, as the recorder's per-signal writes store them: booleans as 0/1, ``base_rpy`` by
+    :func:`_rpy`); with ``est`` the estimator's four. Returns the values written, or −1 where
+    they do not fit the row (the caller refuses the tick)."""
+    if row.shape[0] < 1:
+        return -1
+    row[0] = t
+    k = _put(row, 1, com_W)
+    k = _put(row, k, com_des_W)
+    k = _put(row, k, com_model_W)
+    k = _put(row, k, base_pos_W)
+    if k < 0 or k + 3 > row.shape[0]:
+        return -1
+    _rpy(R_base, row[k : k + 3])
+    k = _put(row, k + 3, q)
+    k = _put(row, k, qd)
+    k = _put(row, k, arm_q_des)
+    k = _put(row, k, tau_cmd)
+    k = _put(row, k, tau_meas)
+    k = _put(row, k, forces_W)
+    k = _put(row, k, feet_W)
+    k = _put(row, k, stance)
+    if k < 0 or k + 7 > row.shape[0]:
+        return -1
+    row[k] = qp_ok
+    row[k + 1] = qp_fallback
+    row[k + 2] = qp_time_s
+    row[k + 3] = cone_margin_N
+    row[k + 4] = payload_true_kg
+    row[k + 5] = payload_est_kg
+    row[k + 6] = margin
+    k = _put(row, k + 7, qpos)
+    k = _put(row, k, qvel[:3])
+    if est:
+        k = _put(row, k, p_est)
+        k = _put(row, k, v_est)
+        if k < 0 or k + 3 > row.shape[0]:
+            return -1
+        _rpy(R_est, row[k : k + 3])
+        k = _put(row, k + 3, contact_est)
+    return k
+
+
+@nb.njit(cache=True)
 def torque_ratios(tau: np.ndarray, effort: np.ndarray, n_legs: int) -> tuple[float, float]:
     """The largest ``|τ| / τ_max`` of every joint and of the first ``n_legs`` (the legs'):
     ``(np.abs(tau) / effort).max()`` and its legs' slice's, NaN when one is NaN."""
@@ -214,40 +276,8 @@ def run_closed_loop(
             fall_check = k % FALL_CHECK_TICKS == 0
             gt = plant.ground_truth(contacts=fall_check)  # the trunk's contacts: fall checks
             margin = np.nan if stability_margin is None else stability_margin(ref, gt)
-            est: dict[str, Any] = {}
-            if sensing is not None:
-                est = {
-                    "base_pos_est_W": meas.p_base_W,
-                    "base_vel_est_W": meas.v_base_W,
-                    "base_rpy_est": rpy_from_matrix(meas.R_base_to_world),
-                    "contact_est": sensing.contact,
-                }
-            rec.record(
-                **est,
-                t=t,
-                com_W=gt.com_W,
-                com_des_W=ref.com_W,
-                com_model_W=out.com_W,
-                base_pos_W=gt.p_base_W,
-                base_rpy=rpy_from_matrix(gt.R_base_to_world),
-                q=meas.q,
-                qd=meas.qd,
-                arm_q_des=ref.arm_q,
-                tau_cmd=out.tau,
-                tau_meas=meas.tau,
-                forces_W=out.forces_W.ravel(),
-                feet_W=gt.feet_W.ravel(),
-                stance=ref.stance,
-                qp_ok=out.qp_ok,
-                qp_fallback=out.qp_fallback,
-                qp_time_s=out.qp_time_s,
-                cone_margin_N=out.cone_margin_N,
-                payload_true_kg=gt.payload_kg,
-                payload_est_kg=controller.payload_estimate_kg,
-                stability_margin_m=margin,
-                qpos_true=plant.data.qpos,
-                base_vel_W=plant.data.qvel[:3],
-            )
+            record_tick(rec, t, meas, ref, out, gt, margin, controller.payload_estimate_kg,
+                        plant, sensing)  # fmt: skip
             plant.step()
             stats.ticks = k + 1
             if fall_check:
@@ -262,6 +292,98 @@ def run_closed_loop(
     stats.wall_time_s = time.perf_counter() - t_wall
     stats.sim_time_s = stats.ticks * plant.dt
     return stats
+
+
+#: the log row in one compiled call (:func:`_tick_row`); False: the recorder's per-signal
+#: writes of :func:`tick_values`, its reference (tests/test_loop.py)
+COMPILED_ROW = True
+
+
+def tick_values(
+    t: float,
+    meas: Measurement,
+    ref: Reference,
+    out: ControlOutput,
+    gt: GroundTruth,
+    margin: float,
+    payload_est_kg: float,
+    plant: Plant,
+    sensing: EstimatedSensing | None,
+) -> dict[str, Any]:
+    """One tick's logged values by signal name (:func:`signals`)."""
+    est: dict[str, Any] = {}
+    if sensing is not None:
+        est = {
+            "base_pos_est_W": meas.p_base_W,
+            "base_vel_est_W": meas.v_base_W,
+            "base_rpy_est": rpy_from_matrix(meas.R_base_to_world),
+            "contact_est": sensing.contact,
+        }
+    return {
+        **est,
+        "t": t,
+        "com_W": gt.com_W,
+        "com_des_W": ref.com_W,
+        "com_model_W": out.com_W,
+        "base_pos_W": gt.p_base_W,
+        "base_rpy": rpy_from_matrix(gt.R_base_to_world),
+        "q": meas.q,
+        "qd": meas.qd,
+        "arm_q_des": ref.arm_q,
+        "tau_cmd": out.tau,
+        "tau_meas": meas.tau,
+        "forces_W": out.forces_W.ravel(),
+        "feet_W": gt.feet_W.ravel(),
+        "stance": ref.stance,
+        "qp_ok": out.qp_ok,
+        "qp_fallback": out.qp_fallback,
+        "qp_time_s": out.qp_time_s,
+        "cone_margin_N": out.cone_margin_N,
+        "payload_true_kg": gt.payload_kg,
+        "payload_est_kg": payload_est_kg,
+        "stability_margin_m": margin,
+        "qpos_true": plant.data.qpos,
+        "base_vel_W": plant.data.qvel[:3],
+    }
+
+
+def record_tick(
+    rec: Recorder,
+    t: float,
+    meas: Measurement,
+    ref: Reference,
+    out: ControlOutput,
+    gt: GroundTruth,
+    margin: float,
+    payload_est_kg: float,
+    plant: Plant,
+    sensing: EstimatedSensing | None,
+) -> None:
+    """Log one tick into ``rec`` (whose signals are :func:`signals`' of the plant, with the
+    estimator's where ``sensing`` is given): its row in one compiled call, or
+    :func:`tick_values` signal by signal (:data:`COMPILED_ROW`)."""
+    if not COMPILED_ROW:
+        rec.record(**tick_values(t, meas, ref, out, gt, margin, payload_est_kg, plant, sensing))
+        return
+    d = plant.data
+    est = sensing is not None
+    contact = _NO_CONTACT if sensing is None else sensing.contact
+    n = _tick_row(
+        rec.row(), t, gt.com_W, ref.com_W, out.com_W, gt.p_base_W, gt.R_base_to_world, meas.q,
+        meas.qd, ref.arm_q, out.tau, meas.tau, out.forces_W, gt.feet_W, ref.stance,
+        out.qp_ok, out.qp_fallback, out.qp_time_s, out.cone_margin_N, gt.payload_kg,
+        payload_est_kg, margin, d.qpos, d.qvel, est, meas.p_base_W, meas.v_base_W,
+        meas.R_base_to_world, contact,
+    )  # fmt: skip
+    if n != rec.width:
+        raise ValueError(
+            f"a tick's values fill {n} of the log's {rec.width} columns (−1: too many); "
+            "valid: the shapes of signals()"
+        )
+    rec.commit()
+
+
+_NO_CONTACT = np.zeros(0, dtype=bool)  # the oracle world's (not read)
 
 
 class _Progress:

@@ -1,13 +1,15 @@
 """Chunked HDF5 log of a run: one resizable dataset per signal, flushed every ``chunk`` ticks.
 
-Per tick, :meth:`Recorder.record` only copies values into preallocated numpy buffers; the HDF5
-write happens once per chunk. A full chunk that starts on a chunk boundary (every one but a
-partial last) is written whole with ``write_direct_chunk``, its bytes as they are (the datasets
-have no filters), skipping h5py's selection machinery, and the datasets are extended with
-``set_extent``, the call ``Dataset.resize`` makes: ≈ 7 → 0.7 ms a flush for a walk's 27
-signals, the same file content (tests/test_recorder.py). A run that fails midway still leaves
-a readable file: every flush ends with ``h5py.File.flush()`` and :meth:`Recorder.close` (also
-called by the context manager on an exception) writes the partial last chunk and the row count.
+Per tick, :meth:`Recorder.record` only copies values into a preallocated numpy buffer (one row
+per tick, the signals side by side; :meth:`Recorder.row` hands a compiled writer the row
+whole); the HDF5 write happens once per chunk. A full chunk that starts on a chunk boundary
+(every one but a partial last) is written whole with ``write_direct_chunk``, its bytes as they
+are (the datasets have no filters), skipping h5py's selection machinery, and the datasets
+are extended with ``set_extent``, the call ``Dataset.resize`` makes: ≈ 7 → 0.7 ms a flush for
+a walk's 27 signals, the same file content (tests/test_recorder.py). A run that fails midway
+still leaves a readable file: every flush ends with ``h5py.File.flush()`` and
+:meth:`Recorder.close` (also called by the context manager on an exception) writes the partial
+last chunk and the row count.
 """
 
 from __future__ import annotations
@@ -49,7 +51,20 @@ class Recorder:
         self._file = h5py.File(self.path, "w", rdcc_nbytes=0)
         for key, value in (attrs or {}).items():
             self._file.attrs[key] = value
-        self._buffers = {k: np.zeros((self.chunk, *shape)) for k, shape in signals.items()}
+        # every signal's columns side by side in one (chunk, width) buffer, in the order given:
+        # a tick is one row, which a compiled writer can fill whole (:meth:`row`); each
+        # signal's buffer is a view of its columns, shaped (chunk, *shape)
+        sizes = [int(np.prod(shape, dtype=int)) for shape in signals.values()]
+        starts = np.cumsum([0, *sizes])
+        self.width = int(starts[-1])
+        self._rows = np.zeros((self.chunk, self.width))
+        self._buffers = {
+            k: self._rows[:, a:b].reshape(self.chunk, *shape)
+            for (k, shape), a, b in zip(signals.items(), starts[:-1], starts[1:], strict=True)
+        }
+        for k, buf in self._buffers.items():  # views, never copies (a copy would lose writes)
+            if buf.size and not np.shares_memory(buf, self._rows):
+                raise ValueError(f"signal {k!r}: its shape cannot view the row buffer")
         self._datasets = {
             k: self._file.create_dataset(
                 k,
@@ -75,6 +90,17 @@ class Recorder:
         if self._fill == self.chunk:
             self.flush()
 
+    def row(self) -> np.ndarray:
+        """The next tick's row (``width`` values: the signals' in their order, flattened),
+        for a writer that fills it whole; :meth:`commit` stores it."""
+        return self._rows[self._fill]
+
+    def commit(self) -> None:
+        """Store the row :meth:`row` gave, as :meth:`record` stores a tick."""
+        self._fill += 1
+        if self._fill == self.chunk:
+            self.flush()
+
     def flush(self) -> None:
         n = self._fill
         if n == 0:
@@ -85,6 +111,7 @@ class Recorder:
             # Dataset.resize's own call, without its Python checks (≈ 50 → 6 µs a dataset)
             ds.id.set_extent((self.rows + n, *buf.shape[1:]))
             if whole and buf.size and ds.chunks == buf.shape:
+                # tobytes: the view's values in C order, which a chunk's bytes are
                 ds.id.write_direct_chunk((self.rows,) + (0,) * (buf.ndim - 1), buf.tobytes())
                 self.direct_chunks += 1
             else:
