@@ -74,13 +74,12 @@ def test_the_plants_compiled_apply_gives_the_python_paths_bits() -> None:
     from quadarm.sim.plant import Plant
 
     plants = [Plant(), Plant()]
-    plants[1]._apply_into = None  # the reference: actuator.update, then the write
+    plants[1].compiled_apply = False  # the reference: actuator.update, then the write
     rng = np.random.default_rng(3)
     for p in plants:
         p.torque_error = np.linspace(-2.0, 2.0, p.n)
     calls = 0
-    apply_into = plants[0]._apply_into
-    assert apply_into is not None
+    apply_into = plants[0].actuator.apply_into
 
     def counted(*args):  # type: ignore[no-untyped-def]
         nonlocal calls
@@ -88,7 +87,7 @@ def test_the_plants_compiled_apply_gives_the_python_paths_bits() -> None:
         calls += int(done)
         return done
 
-    plants[0]._apply_into = counted
+    plants[0].actuator.apply_into = counted  # type: ignore[method-assign]
     saturated = 0
     for k in range(500):
         command = rng.normal(0.0, 1.5, plants[0].n) * plants[0].effort

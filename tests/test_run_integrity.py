@@ -59,13 +59,13 @@ def test_sigterm_leaves_a_readable_log_marked_not_completed(tmp_path: Path) -> N
 KILL_SCRIPT = """
 import sys, time
 from quadarm.io.recorder import Recorder
-record = Recorder.record
-def paused(self, **values):
-    record(self, **values)
+commit = Recorder.commit  # the loop stores each tick's row with commit
+def paused(self):
+    commit(self)
     if self.rows + self._fill == {tick}:
         print("at", {tick}, flush=True)
         time.sleep(60)
-Recorder.record = paused
+Recorder.commit = paused
 from quadarm.cli import main
 sys.exit(main({argv!r}))
 """

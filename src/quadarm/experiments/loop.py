@@ -295,7 +295,7 @@ def run_closed_loop(
 
 
 #: the log row in one compiled call (:func:`_tick_row`); False: the recorder's per-signal
-#: writes of :func:`tick_values`, its reference (tests/test_loop.py)
+#: writes of :func:`tick_values`, its reference (tests/test_loop_kernels.py)
 COMPILED_ROW = True
 
 

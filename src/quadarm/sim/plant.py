@@ -88,9 +88,10 @@ class Plant:
         self.actuator = make_actuator(
             self.drives, self.effort, self.dt, self.config.actuator, self.config.electric
         )
-        #: the actuator's update with the write into ``ctrl`` in one compiled call, where it
-        #: has one (the hydraulic loop; None: update, then the write, as :meth:`apply` shows)
-        self._apply_into = getattr(self.actuator, "apply_into", None)
+        #: apply through the actuator's update with the write into ``ctrl`` in one compiled
+        #: call, where it has one (the hydraulic loop's ``apply_into``); False: the update,
+        #: then NumPy's write, the reference (tests/test_actuators.py)
+        self.compiled_apply = True
         self._rng = np.random.default_rng(self.config.seed)
         self.trunk_id = m.body(self.desc.trunk_link).id
         self.payload_geom = m.geom("payload").id
@@ -259,9 +260,10 @@ class Plant:
     def apply(self, tau_command: np.ndarray) -> np.ndarray:
         """Send torque commands [Nm] (actuated order); returns the actuator output torques
         (the joints get the output − :attr:`torque_error`)."""
-        if self._apply_into is not None and self._commands is None:
+        into = getattr(self.actuator, "apply_into", None) if self.compiled_apply else None
+        if into is not None and self._commands is None:
             # the hydraulic loop and the write into MuJoCo's controls in one compiled call
-            if self._apply_into(tau_command, self.data.ctrl, self.map.mj_u_idx, self.torque_error):
+            if into(tau_command, self.data.ctrl, self.map.mj_u_idx, self.torque_error):
                 return self.actuator.output
         qd = self.data.qvel[self.map.mj_v_idx]  # the motors' speed (torque–speed envelope)
         command = np.asarray(tau_command, dtype=float)
