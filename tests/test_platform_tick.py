@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from conftest import ROBOTS
 from quadarm.bench import run_scenario, stand_scenario, walk_scenario
 from quadarm.control.daqp_direct import QUADPROG
 from quadarm.control.platform import PlatformController, PlatformOutput
@@ -82,9 +83,8 @@ def _both_paths(pc: PlatformController, captured: list[bool]) -> None:
 
 @pytest.mark.parametrize(
     ("robot", "world"),
-    [("hyq-hyarm", "realistic"), ("hyq-hyarm", "oracle"), ("b1-z1", "realistic"),
-     ("anymal-kinova", "oracle"), ("go2+z1", "realistic"), ("go2", "oracle")],
-)  # fmt: skip
+    [(ROBOTS[0], "oracle")] + [(r, ("realistic", "oracle")[i % 2]) for i, r in enumerate(ROBOTS)],
+)  # every registered robot, the worlds alternating; the first (hyq-hyarm) in both
 def test_fused_tick_equals_call_by_call(robot: str, world: str) -> None:
     sc = walk_scenario(robot, world)
     pc = sc.controller.platform
@@ -106,16 +106,24 @@ def _standing_tick() -> tuple[PlatformController, Any, Any, np.ndarray, np.ndarr
     return ctrl.platform, s, ref, meas.q[ctrl.legs], meas.qd[ctrl.legs]
 
 
-def test_a_non_finite_problem_takes_the_same_fallback() -> None:
-    pc, s, ref, q, qd = _standing_tick()
-    s = dataclasses.replace(s, I_G=np.full((3, 3), np.nan))
+def _fused_against_reference(
+    pc: PlatformController, s: Any, ref: Any, q: np.ndarray, qd: np.ndarray
+) -> PlatformOutput:
+    """One tick from a reset on the call-by-call path, then on the fused tick: the outputs
+    compared; the fused tick's returned."""
     outs = []
     for fused in (False, True):
         pc.reset(q)
         pc.fused_tick = fused
         outs.append(pc.compute(s, ref, q, qd))
     _same_output(outs[1], outs[0])
-    sol = outs[1].solution
+    return outs[1]
+
+
+def test_a_non_finite_problem_takes_the_same_fallback() -> None:
+    pc, s, ref, q, qd = _standing_tick()
+    s = dataclasses.replace(s, I_G=np.full((3, 3), np.nan))
+    sol = _fused_against_reference(pc, s, ref, q, qd).solution
     assert sol is not None and sol.fallback_used and not sol.ok
 
 
@@ -124,10 +132,5 @@ def test_a_reference_of_other_shapes_builds_as_the_python_path() -> None:
     ``BUILD_BAD_SHAPES`` hands over to build_pd's own handling, as on the call-by-call path."""
     pc, s, ref, q, qd = _standing_tick()
     ref = dataclasses.replace(ref, com_vel_W=np.zeros(1))
-    outs = []
-    for fused in (False, True):
-        pc.reset(q)
-        pc.fused_tick = fused
-        outs.append(pc.compute(s, ref, q, qd))
-    _same_output(outs[1], outs[0])
-    assert outs[1].solution is not None and outs[1].solution.ok
+    sol = _fused_against_reference(pc, s, ref, q, qd).solution
+    assert sol is not None and sol.ok

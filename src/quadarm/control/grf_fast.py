@@ -232,12 +232,14 @@ class GrfWorkspace:
 
     # ------------------------------------------------------------------ buffers
 
-    def buffers(self, stance: NDArray[np.bool_], nv: int) -> _Buffers:
-        """The buffers of ``stance`` (made at its first use) for a Jacobian of ``nv`` columns."""
+    def buffers(self, stance: NDArray[np.bool_], nv: int, key: bytes | None = None) -> _Buffers:
+        """The buffers of ``stance`` (made at its first use) for a Jacobian of ``nv`` columns;
+        ``key``: ``stance.tobytes()`` where the caller has it."""
         sets = self._buffers.get(nv)
         if sets is None:
             sets = self._buffers[nv] = {}
-        key = stance.tobytes()
+        if key is None:
+            key = stance.tobytes()
         buf = sets.get(key)
         if buf is None:
             buf = sets[key] = self._make(np.flatnonzero(stance), nv)

@@ -320,7 +320,7 @@ class PlatformController:
         feet_B_des = np.empty((self.n_feet, 3))
         bias = np.empty(self.n_leg_joints)
         grf = self.grf
-        buf = grf.buffers(stance, s.Jc.shape[1])
+        buf = grf.buffers(stance, s.Jc.shape[1], key)
         grf.last = buf
         code = platform_tick.front(
             *gravity, q_buf, s.q, s.R, s.com_W, com_B, com_B0 is not None, ref.com_W,

@@ -171,6 +171,7 @@ class TimeDelayController:
         self.fused = True
         tf = self._tau_filter
         self._step_filter = (tf._c, tf._z, tf._y) if tf is not None else _NO_FILTER
+        self._step_diff = self._diff.step_state()  # its arrays, updated in place by each step
 
     def reset(self, q: ArrayLike, tau0: ArrayLike) -> None:
         """Start at rest at ``q`` [rad] with ``tau0`` [N·m] as the previous measured torque.
@@ -214,7 +215,7 @@ class TimeDelayController:
             tau = np.empty(self.n)
             pd_only = self.config.pd_only
             if _tde_step(  # type: ignore[call-arg]
-                q, *self._diff.step_state(), tau_measured_prev,
+                q, *self._step_diff, tau_measured_prev,
                 *self._step_filter, not pd_only and self._tau_filter is not None, self.m_bar,
                 q_des, qd_des, qd, qdd_des, self._kp, self._kd, pd_only,
                 _NO_LIMIT if limit is None else limit, limit is not None, self._h_hat, tau,
