@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -23,7 +24,7 @@ from quadarm.control.contacts import Contact, append_contact, flat_ground_contac
 from quadarm.control.daqp_direct import QUADPROG
 from quadarm.control.grf import GrfConfig, GrfSolution, build_grf_qp, solve_grf
 from quadarm.control.grf_constraints import ArmTorqueLimits, ConstraintBlock, LegTorqueLimits
-from quadarm.control.grf_fast import GrfWorkspace, solution
+from quadarm.control.grf_fast import GrfWorkspace, _Buffers, solution
 from quadarm.control.grf_kernel import BUILD_BAD_SHAPES, BUILD_OK
 from quadarm.control.hand_contact import HandContactConfig, hand_jacobian
 from quadarm.control.leg_ik import LegIK
@@ -41,6 +42,7 @@ from quadarm.errors import ConfigError, SolverError, check_range
 from quadarm.interfaces import Reference
 from quadarm.model import native
 from quadarm.model.robot_model import RobotModel
+from quadarm.packs import Pack
 
 
 @dataclass(frozen=True)
@@ -137,6 +139,18 @@ class PlatformOutput:
     tau_arm_ff: np.ndarray | None = None  # (n_arm,) [Nm]: −J_handᵀ f_hand (eq. 7's analogue)
 
 
+class _TickPlan(NamedTuple):
+    """:meth:`PlatformController._fused`'s arrays of one stance set (``_plan``): whether every
+    foot is in stance, the QP's buffers, the stance legs and the packs of
+    :func:`~quadarm.control.platform_tick.front` and ``back`` (None: no direct DAQP call)."""
+
+    all_stance: bool
+    buf: _Buffers
+    legs: np.ndarray
+    front: Pack
+    back: Pack | None
+
+
 class PlatformController:
     """Section IV's controller for the leg joints (3 per leg)."""
 
@@ -196,6 +210,13 @@ class PlatformController:
         #: call, its reference
         self.fused_tick = True
         self._tick = self._tick_buffers()
+        #: the fused tick's arrays per stance set (see _plan) and the configuration they are of
+        self._plans: dict[bytes, _TickPlan] = {}
+        self._plan_config: PlatformConfig | None = None
+        # the fused tick's joint PD outputs and torque bias, written every tick (packed)
+        self._tau_pd = np.zeros(self.n_leg_joints)
+        self._feet_B_des = np.zeros((self.n_feet, 3))
+        self._bias = np.zeros(self.n_leg_joints)
         self.slip = (
             SlipDetector(self.config.slip, self.config.grf, self.n_feet)
             if self.config.slip.enabled
@@ -307,32 +328,29 @@ class PlatformController:
         the same kernels on the same arrays in the same order, so the same bits; where a step
         fails, the rest goes as on the call-by-call path."""
         cfg = self.config
-        ik = self.ik
         assert self._tick is not None
-        gravity, q_buf, g_legs = self._tick
-        stance3, kp, kd, all_stance = self._pd_gains(stance, key)
+        gravity = self._tick[0]
+        plan = self._plans.get(key) if cfg is self._plan_config else None
+        if plan is None:
+            plan = self._plan(stance, key, s.Jc.shape[1])
+        ik = self.ik
+        all_stance = plan.all_stance
         com_B0 = None if cfg.stance_ik_compensation else self._com_B0  # held: not recomputed
         com_B = self._com_B if com_B0 is None else com_B0
         use_rates = ref.feet_vel_W is not None and not all_stance
         use_ff = cfg.swing_feedforward and ref.feet_acc_W is not None and not all_stance
         q_des3 = self._q_des.copy()  # the IK's guess, stepped in place
-        tau_pd = np.empty(self.n_leg_joints)
-        feet_B_des = np.empty((self.n_feet, 3))
-        bias = np.empty(self.n_leg_joints)
         grf = self.grf
-        buf = grf.buffers(stance, s.Jc.shape[1], key)
+        buf = plan.buf
         grf.last = buf
         code = platform_tick.front(
-            *gravity, q_buf, s.q, s.R, s.com_W, com_B, com_B0 is not None, ref.com_W,
+            *gravity, plan.front.slots, s.q, s.R, s.com_W, com_B, com_B0 is not None, ref.com_W,
             ref.R_base_W, feet_ref, stance, cfg.swing_in_measured_trunk and not all_stance,
-            ik.chain, q_des3, ik.lower, ik.upper, ik.damping, ik.iterations, ik._kq, ik._kfeet,
-            ik._J, ik._kJw, ik._kg, ik._kg0, q_legs, qd_legs, kp, kd, stance3,
+            ik.damping, ik.iterations, q_des3, q_legs, qd_legs,
             ref.feet_vel_W if use_rates else self._no_feet, use_rates,
-            ref.feet_acc_W if use_ff else self._no_feet, use_ff, self.swing_inertia,
-            feet_B_des, tau_pd, g_legs, cfg.torque_limits_include_pd, bias,
-            buf.jac_src.size > 0, ref.com_vel_W, s.com_vel_W, ref.w_base_W, s.w_W,
-            cfg.gains._rows, s.feet_W, float(s.mass), s.I_G, s.Jc.reshape(-1), buf.fa, buf.ia,
-            buf.lay,
+            ref.feet_acc_W if use_ff else self._no_feet, use_ff, cfg.torque_limits_include_pd,
+            buf.jac_src.size > 0, ref.com_vel_W, s.com_vel_W, ref.w_base_W, s.w_W, s.feet_W,
+            float(s.mass), s.I_G, s.Jc,
         )  # fmt: skip
         if code == platform_tick.GRAVITY_FAILED:
             raise SolverError("the platform controller's gravity kernel failed (Pinocchio threw)")
@@ -344,18 +362,18 @@ class PlatformController:
         if code == BUILD_BAD_SHAPES:  # a reference of other shapes: build_pd's own handling
             buf = grf.build_pd(
                 stance, cfg.gains, ref, s.feet_W, s.com_W, s.com_vel_W, s.R, s.w_W, s.mass,
-                s.I_G, s.Jc, bias,
+                s.I_G, s.Jc, self._bias,
             )  # fmt: skip
         forces = np.zeros((self.n_feet, 3))
         tau = np.empty(self.n_leg_joints)
         call = buf.daqp_call
         if buf.finite and call is not None:
+            back = plan.back if buf is plan.buf and plan.back is not None else None
+            if back is None:
+                back = self._back_pack(buf, plan.legs)
             t0 = time.perf_counter()
             wrench_error = np.empty(6)
-            status, residual = platform_tick.back(
-                call.ptrs, call.words, call.sense, call.x, wrench_error, buf.fa, buf.ia,
-                buf.lay, self._legs, s.Jc, self.leg_v, g_legs, tau_pd, forces, tau,
-            )  # fmt: skip
+            status, residual = platform_tick.back(back.slots, wrench_error, s.Jc, forces, tau)
             if residual != -1.0:  # a finite solution, and eq. (7) with the joint PD done
                 sol = solution(
                     buf, call.x.copy(), call.lam.copy(), status, residual, wrench_error, t0
@@ -364,8 +382,45 @@ class PlatformController:
                 return PlatformOutput(tau, forces, sol, q_des3.ravel().copy())
         sol = grf.solve(buf, self._previous)  # no solution: the workspace's fallback
         self._previous = sol
-        grf_leg_torques(sol.forces, self._legs, s.Jc, self.leg_v, g_legs, tau_pd, forces, tau)
+        grf_leg_torques(
+            sol.forces, self._legs, s.Jc, self.leg_v, self._tick[2], self._tau_pd, forces, tau
+        )
         return PlatformOutput(tau, forces, sol, q_des3.ravel().copy())
+
+    def _plan(self, stance: np.ndarray, key: bytes, nv: int) -> _TickPlan:
+        """The fused tick's arrays of a stance set (``key``: ``stance.tobytes()``) for a foot
+        Jacobian of ``nv`` columns: the joint PD's gains (:meth:`_pd_gains`), the QP's buffers
+        and the two packs of :mod:`~quadarm.control.platform_tick`; made at the set's first
+        tick and again after the configuration was replaced."""
+        cfg = self.config
+        if cfg is not self._plan_config:
+            self._plans.clear()
+            self._plan_config = cfg
+        stance3, kp, kd, all_stance = self._pd_gains(stance, key)
+        buf = self.grf.buffers(stance, nv, key)
+        assert self._tick is not None
+        _, q_buf, g_legs = self._tick
+        ik = self.ik
+        assert ik.chain is not None  # _tick_buffers: four 3-joint legs
+        front = Pack([
+            q_buf, ik.chain, ik.lower, ik.upper, ik._kq, ik._kfeet, ik._J, ik._kJw, ik._kg,
+            ik._kg0, self.swing_inertia, self._feet_B_des, self._tau_pd, g_legs, self._bias,
+            cfg.gains._rows, buf.fa, buf.ia, buf.lay, kp, kd, stance3,
+        ])  # fmt: skip
+        legs = np.flatnonzero(stance)
+        back = None if buf.daqp_call is None else self._back_pack(buf, legs)
+        plan = self._plans[key] = _TickPlan(all_stance, buf, legs, front, back)
+        return plan
+
+    def _back_pack(self, buf: _Buffers, legs: np.ndarray) -> Pack:
+        """:func:`~quadarm.control.platform_tick.back`'s pack of ``buf`` (a direct DAQP
+        call's) and the stance ``legs``."""
+        call = buf.daqp_call
+        assert call is not None and self._tick is not None
+        return Pack([
+            call.ptrs, call.words, call.sense, call.x, buf.fa, buf.ia, buf.lay, legs, self.leg_v,
+            self._tick[2], self._tau_pd,
+        ])  # fmt: skip
 
     def _leg_blocks(
         self, s: ModelState, bias: np.ndarray

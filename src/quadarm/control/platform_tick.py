@@ -30,37 +30,49 @@ import numpy as np
 from quadarm.control.grf_kernel import BUILD_OK, build_problem, solve_direct
 from quadarm.control.platform_kernel import grf_leg_torques, joint_pd
 from quadarm.model import native
+from quadarm.packs import b1, c1, f1, f2, f3, i1, u1
 
 #: :func:`front`'s result where the gravity kernel failed (Pinocchio threw)
 GRAVITY_FAILED = -1
 _EMPTY = np.zeros(0)
 
 
+#: :func:`front`'s pack (:class:`~quadarm.packs.Pack`): the arrays that live as long as the
+#: controller's stance set, in this order (the IK's limits and work arrays, the swing inertia,
+#: the joint PD's outputs and gains, the leg gravity, the torque bias, the CoM PD's gains, the
+#: QP's buffers)
+FRONT_PACK = (
+    "q_buf", "chain", "lower", "upper", "q_work", "feet_work", "J", "Jw", "g_work", "g0", "M",
+    "feet_B_des", "tau_pd", "g_legs", "bias", "gains", "fa", "ia", "lay", "kp", "kd", "stance3",
+)  # fmt: skip
+#: :func:`back`'s pack, in this order
+BACK_PACK = ("ptrs", "words", "sense", "x", "fa", "ia", "lay", "legs", "leg_v", "g_legs", "tau_pd")
+
+
 @nb.njit(cache=True)
 def front(  # type: ignore[no-untyped-def]
-    gravity_call, gravity_kernel, gravity_addrs, q_buf, q,
-    R, com_W, com_B, fixed, ref_com, R_des, feet_ref, stance, measured,
-    chain, q_des, lower, upper, damping, iterations, q_work, feet_work, J, Jw, g_work, g0,
-    q_legs, qd_legs, kp, kd, stance3, feet_vel, use_rates, feet_acc, use_feedforward, M,
-    feet_B_des, tau_pd,
-    g_legs, include_pd, bias, torque_rows,
-    ref_com_vel, com_vel, w_des, w, gains, feet_W, mass, I_G, Jc_flat, fa, ia, lay,
+    gravity_call, gravity_kernel, gravity_addrs, P, q, R, com_W, com_B, fixed, ref_com, R_des,
+    feet_ref, stance, measured, damping, iterations, q_des, q_legs, qd_legs, feet_vel,
+    use_rates, feet_acc, use_feedforward, include_pd, torque_rows, ref_com_vel, com_vel, w_des,
+    w, feet_W, mass, I_G, Jc,
 ):  # fmt: skip
-    """The leg gravity (``q`` into ``q_buf``; the kernel writes the generalized gravity and
-    its leg entries ``g_legs`` at the addresses ``gravity_addrs`` lists), then
+    """The leg gravity (``q`` into the pack's ``q_buf``; the kernel writes the generalized
+    gravity and its leg entries ``g_legs`` at the addresses ``gravity_addrs`` lists), then
     :func:`~quadarm.control.platform_kernel.joint_pd` (its arguments, the trunk position
     ``q[:3]``), then ``bias = g_legs + τ_pd`` (``include_pd``; else ``g_legs``) and
     :func:`~quadarm.control.grf_kernel.build_problem` with eqs. (3)–(4) (the torque rows'
-    Jacobian and bias only with ``torque_rows``). Returns the build's code, or
-    :data:`GRAVITY_FAILED`."""
+    Jacobian, ``Jc`` flat, and bias only with ``torque_rows``). ``P``: the pack of
+    :data:`FRONT_PACK`. Returns the build's code, or :data:`GRAVITY_FAILED`."""
+    q_buf = f1(P, 0)
     q_buf[:] = q
     if native.call_kernel(gravity_call, gravity_kernel, gravity_addrs) != 0:  # type: ignore[call-arg]
         return GRAVITY_FAILED
+    tau_pd, g_legs, bias = f1(P, 12), f1(P, 13), f1(P, 14)
     joint_pd(
-        R, com_W, q[:3], com_B, fixed, ref_com, R_des, feet_ref, stance, measured, chain,
-        q_des, lower, upper, damping, iterations, q_work, feet_work, J, Jw, g_work, g0, q_legs,
-        qd_legs, kp, kd, stance3, feet_vel, use_rates, feet_acc, use_feedforward, M,
-        feet_B_des, tau_pd,
+        R, com_W, q[:3], com_B, fixed, ref_com, R_des, feet_ref, stance, measured, f3(P, 1),
+        q_des, f2(P, 2), f2(P, 3), damping, iterations, f1(P, 4), f2(P, 5), f3(P, 6), f3(P, 7),
+        f1(P, 8), f1(P, 9), q_legs, qd_legs, f1(P, 19), f1(P, 20), b1(P, 21), feet_vel,
+        use_rates, feet_acc, use_feedforward, f3(P, 10), f2(P, 11), tau_pd,
     )  # fmt: skip
     if include_pd:
         for i in range(bias.shape[0]):
@@ -68,23 +80,26 @@ def front(  # type: ignore[no-untyped-def]
     else:
         bias[:] = g_legs
     return build_problem(
-        True, ref_com, ref_com_vel, com_vel, R_des, R, w_des, w, gains, feet_W, com_W, mass,
-        I_G, Jc_flat if torque_rows else _EMPTY, bias if torque_rows else _EMPTY, fa, ia, lay,
+        True, ref_com, ref_com_vel, com_vel, R_des, R, w_des, w, f2(P, 15), feet_W, com_W, mass,
+        I_G, Jc.reshape(Jc.size) if torque_rows else _EMPTY, bias if torque_rows else _EMPTY,
+        f1(P, 16), i1(P, 17), i1(P, 18),
     )  # fmt: skip
 
 
 @nb.njit(cache=True)
-def back(  # type: ignore[no-untyped-def]
-    ptrs, words, sense, x, wrench_error, fa, ia, lay, legs, Jc, leg_v, g_legs, tau_pd, forces,
-    tau,
-):  # fmt: skip
+def back(P, wrench_error, Jc, forces, tau):  # type: ignore[no-untyped-def]
     """:func:`~quadarm.control.grf_kernel.solve_direct` and, for a finite solution (residual
     not −1), eq. (7) with the joint PD into ``forces`` (zeros) and ``tau``
-    (``grf_leg_torques`` of ``x``). Returns the exit flag and the residual."""
-    status, residual = solve_direct(ptrs, words, sense, x, wrench_error, fa, ia, lay)
+    (``grf_leg_torques`` of ``x``); the stance set's arrays are the pack ``P``
+    (:data:`BACK_PACK`). Returns the exit flag and the residual."""
+    x = f1(P, 3)
+    fa, ia, lay = f1(P, 4), i1(P, 5), i1(P, 6)
+    status, residual = solve_direct(i1(P, 0), u1(P, 1), c1(P, 2), x, wrench_error, fa, ia, lay)
     if residual != -1.0:
-        grf_leg_torques(x.reshape((-1, 3)), legs, Jc, leg_v, g_legs, tau_pd, forces, tau)
+        grf_leg_torques(
+            x.reshape((-1, 3)), i1(P, 7), Jc, i1(P, 8), f1(P, 9), f1(P, 10), forces, tau
+        )
     return status, residual
 
 
-__all__ = ["BUILD_OK", "GRAVITY_FAILED", "back", "front"]
+__all__ = ["BACK_PACK", "BUILD_OK", "FRONT_PACK", "GRAVITY_FAILED", "back", "front"]

@@ -53,6 +53,7 @@ from quadarm.estimation.filters import (
     _iir_step,
     make_lowpass,
 )
+from quadarm.packs import Pack, f1, f2
 from quadarm.robots import hyarm
 
 FloatArray = NDArray[np.float64]
@@ -172,6 +173,14 @@ class TimeDelayController:
         tf = self._tau_filter
         self._step_filter = (tf._c, tf._z, tf._y) if tf is not None else _NO_FILTER
         self._step_diff = self._diff.step_state()  # its arrays, updated in place by each step
+        # the compiled step's arrays that live as long as the controller (_tde_step's ``P``)
+        (q1, q2, self._inv_dt, self._inv_dt2, vc, vz, vy, ac, az, ay, self._filtered, vel,
+         acc) = self._step_diff  # fmt: skip
+        limit = _NO_LIMIT if self._limit is None else self._limit
+        self._pack = Pack(
+            [q1, q2, vc, vz, vy, ac, az, ay, vel, acc, *self._step_filter, self.m_bar, limit,
+             self._h_hat]
+        )  # fmt: skip
 
     def reset(self, q: ArrayLike, tau0: ArrayLike) -> None:
         """Start at rest at ``q`` [rad] with ``tau0`` [N·m] as the previous measured torque.
@@ -211,14 +220,12 @@ class TimeDelayController:
             and self._started
             and _all_f64(q, qd, tau_measured_prev, q_des, qd_des, qdd_des)
         ):
-            limit = self._limit
             tau = np.empty(self.n)
             pd_only = self.config.pd_only
             if _tde_step(  # type: ignore[call-arg]
-                q, *self._step_diff, tau_measured_prev,
-                *self._step_filter, not pd_only and self._tau_filter is not None, self.m_bar,
-                q_des, qd_des, qd, qdd_des, self._kp, self._kd, pd_only,
-                _NO_LIMIT if limit is None else limit, limit is not None, self._h_hat, tau,
+                self._pack.slots, q, self._inv_dt, self._inv_dt2, self._filtered,
+                tau_measured_prev, not pd_only and self._tau_filter is not None, q_des, qd_des,
+                qd, qdd_des, self._kp, self._kd, pd_only, self._limit is not None, tau,
             ):  # fmt: skip
                 return tau
         qv = np.asarray(q, dtype=float)
@@ -308,16 +315,22 @@ def _tde_law(
 
 @nb.njit(cache=True)
 def _tde_step(  # type: ignore[no-untyped-def]
-    q, q1, q2, inv_dt, inv_dt2, vc, vz, vy, ac, az, ay, filtered, vel, acc, tau_prev, tc, tz, ty,
-    filter_tau, m_bar, q_des, qd_des, qd, qdd_des, kp, kd, pd_only, limit, has_limit, h_hat,
-    out,
+    P, q, inv_dt, inv_dt2, filtered, tau_prev, filter_tau, q_des, qd_des, qd, qdd_des, kp, kd,
+    pd_only, has_limit, out,
 ):  # fmt: skip
     """:meth:`TimeDelayController.compute` after its first tick in one call, the calls its
     Python path makes in their order: the differentiator's step (:func:`~quadarm.estimation.
     filters._diff_step`: ``q̈(t − T_s)`` into ``acc``), the torque low-pass's
     (``_iir_step``, with ``filter_tau``; its output ``ty`` is ``τ_f``, else ``τ(t − T_s)``)
-    and :func:`_tde_law`. Returns False, having changed nothing, where an input is not of the
-    arm's length (the Python path then broadcasts it)."""
+    and :func:`_tde_law`. ``P``: the controller's pack (:class:`~quadarm.packs.Pack`) of the
+    differentiator's history, both low-passes' coefficients, states and outputs, the velocity
+    and acceleration buffers, the torque filter's arrays, ``M̄``, the limit and ``Ĥ``, in that
+    order. Returns False, having changed nothing, where an input is not of the arm's length
+    (the Python path then broadcasts it)."""
+    q1, q2, vc, vz, vy = f1(P, 0), f1(P, 1), f1(P, 2), f2(P, 3), f1(P, 4)
+    ac, az, ay, vel, acc = f1(P, 5), f2(P, 6), f1(P, 7), f1(P, 8), f1(P, 9)
+    tc, tz, ty = f1(P, 10), f2(P, 11), f1(P, 12)
+    m_bar, limit, h_hat = f1(P, 13), f1(P, 14), f1(P, 15)
     n = out.shape[0]
     for x in (q, tau_prev, q_des, qd_des, qd, qdd_des):
         if x.ndim != 1 or x.shape[0] != n:

@@ -27,6 +27,7 @@ from quadarm.interfaces import Measurement
 from quadarm.model import native
 from quadarm.model.robot_model import RobotModel
 from quadarm.model.state_vectors import assemble_qv
+from quadarm.packs import Pack, f1, f2, i1
 from quadarm.robots.description import RobotDescription
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -34,16 +35,22 @@ LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 @nb.njit(cache=True)
 def _fused_update(  # type: ignore[no-untyped-def]
-    fn, kernel, addrs, q_neutral, q_idx, v_idx, joints, p_W, quat, qd, R, v_W, w_B, q, v,
-    tau_id, J_W, tau_arm, sigma_threshold, damping_max, J_B, wrench_B, wrench_W, g, hold, c, z,
-    y,
+    fn, kernel, addrs, P, joints, p_W, quat, qd, R, v_W, w_B, tau_arm, sigma_threshold,
+    damping_max, g, hold,
 ):  # fmt: skip
     """One tick of :meth:`OnlinePayloadEstimator.update` in one compiled call, the calls its
     Python path makes in their order: ``q``, ``v`` (``assemble_qv``, into the buffers the
     kernel's addresses name), the C++ kernel's ``τ_ID`` and Jacobian (``native.call_kernel``),
     eq. (20) (``_arm_wrench6``) and the 1 Hz filter's sample (``_iir_channel``; held near a
-    singularity when ``hold``). Returns ``(σ_min, raw mass, filtered mass, ok)``; ``ok``
-    False where Pinocchio threw."""
+    singularity when ``hold``). ``P``: the estimator's pack (:class:`~quadarm.packs.Pack`) of
+    the model's neutral ``q`` and index arrays, the ``q``, ``v``, ``τ_ID`` and Jacobian
+    buffers, the arm-base Jacobian, both wrenches and the filter's coefficients, state and
+    output, in that order. Returns ``(σ_min, raw mass, filtered mass, ok)``; ``ok`` False
+    where Pinocchio threw."""
+    q_neutral, q_idx, v_idx = f1(P, 0), i1(P, 1), i1(P, 2)
+    q, v, tau_id, J_W = f1(P, 3), f1(P, 4), f1(P, 5), f2(P, 6)
+    J_B, wrench_B, wrench_W = f2(P, 7), f1(P, 8), f1(P, 9)
+    c, z, y = f1(P, 10), f2(P, 11), f1(P, 12)
     assemble_qv(q_neutral, q_idx, v_idx, joints, p_W, quat, qd, R, v_W, w_B, q, v)
     if native.call_kernel(fn, kernel, addrs) != 0:  # type: ignore[call-arg]
         return np.nan, np.nan, np.nan, False
@@ -103,6 +110,11 @@ class OnlinePayloadEstimator:
                 ("tau_id", self._tau_id, n), ("J_W", self._J_W, 6 * n),
             ])  # fmt: skip
             self._call = (native.PAYLOAD_CALL, self.kernel.address, self._addrs.ctypes.data)
+            f, r = e._filter, self.model
+            self._pack = Pack([
+                r._q_neutral, r.q_idx, r.v_idx, self._q, self._v, self._tau_id, self._J_W,
+                self._J_B, e._wrench_B, e._wrench_W, f._c, f._z, f._y,
+            ])  # fmt: skip
             self.fused = True
 
     def reset(self, mass_kg: float = 0.0) -> None:
@@ -136,14 +148,11 @@ class OnlinePayloadEstimator:
         r = self.model
         R = meas.R_base_to_world
         if self.fused:
-            e, f = self.estimator, self.estimator._filter
-            c = e.config
+            c = self.estimator.config
             sigma_min, raw, mass, ok = _fused_update(
-                *self._call, r._q_neutral, r.q_idx, r.v_idx, meas.q, meas.p_base_W,
-                meas.quat_base_xyzw, meas.qd, R, meas.v_base_W, meas.w_base_B, self._q,
-                self._v, self._tau_id, self._J_W, meas.tau[self.arm], c.sigma_threshold,
-                c.damping_max, self._J_B, e._wrench_B, e._wrench_W, c.gravity,
-                c.hold_when_singular, f._c, f._z, f._y,
+                *self._call, self._pack.slots, meas.q, meas.p_base_W, meas.quat_base_xyzw,
+                meas.qd, R, meas.v_base_W, meas.w_base_B, meas.tau[self.arm], c.sigma_threshold,
+                c.damping_max, c.gravity, c.hold_when_singular,
             )  # fmt: skip
             if not ok:
                 raise SolverError("the payload estimator's Pinocchio kernel failed")
