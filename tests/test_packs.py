@@ -68,3 +68,13 @@ def _sum1(slots):  # type: ignore[no-untyped-def]
 def test_arrays_a_view_cannot_be_made_of_are_refused(array: np.ndarray) -> None:
     with pytest.raises(ValueError, match=r"array 1: .*valid: float64, int64, int32"):
         Pack([np.zeros(2), array])
+
+
+def test_a_pack_of_other_kinds_than_its_reader_expects_is_refused() -> None:
+    """An index array of MuJoCo's (int32) where the reader takes int64 would be read as other
+    memory: the pack refuses it where it is made."""
+    Pack([np.zeros(3), np.zeros(2, dtype=np.int64)], "f1 i1")  # as expected
+    with pytest.raises(ValueError, match="pack of kinds f1 c1; the reader expects f1 i1"):
+        Pack([np.zeros(3), np.zeros(2, dtype=np.int32)], "f1 i1")
+    with pytest.raises(ValueError, match="expects f1"):
+        Pack([np.zeros(3), np.zeros(3)], "f1")

@@ -38,9 +38,12 @@ _KINDS = {
 class Pack:
     """The addresses and shapes of ``arrays`` in order (C-contiguous; float64, int64, int32,
     uint64 or bool; 1 to 3 dimensions), as :attr:`slots`; ``kinds`` names each one's dtype and
-    dimensions (``"f2"``: float64, 2-D) for the compiled side's reader of that slot."""
+    dimensions (``"f2"``: float64, 2-D), the reader the compiled side must use for that slot.
 
-    def __init__(self, arrays: Sequence[np.ndarray]) -> None:
+    ``expect``: the kinds the compiled side reads, space-separated (``"f1 i1 f3"``); a pack of
+    other kinds is refused here (a reader of the wrong kind would read other memory)."""
+
+    def __init__(self, arrays: Sequence[np.ndarray], expect: str | None = None) -> None:
         slots = np.zeros(SLOT * len(arrays), dtype=np.int64)
         kinds = []
         for i, a in enumerate(arrays):
@@ -53,6 +56,8 @@ class Pack:
             slots[SLOT * i] = a.ctypes.data
             slots[SLOT * i + 1 : SLOT * i + 1 + a.ndim] = a.shape
             kinds.append(f"{kind}{a.ndim}")
+        if expect is not None and tuple(expect.split()) != tuple(kinds):
+            raise ValueError(f"pack of kinds {' '.join(kinds)}; the reader expects {expect}")
         self.slots = slots
         self.kinds = tuple(kinds)
         self._keep = tuple(arrays)  # alive while the addresses are used

@@ -77,6 +77,13 @@ class LegIK:
         self._kg0 = np.zeros(3)
         self._kJ2 = np.zeros((n, 3, 3))  # foot_positions_B's, so that joint_rates keeps _J
         self._kfeet_B = np.zeros((n, 3))  # foot_positions_W's trunk-frame feet
+        if self.chain is not None:  # foot_positions_W's arrays in one argument
+            from quadarm.packs import Pack
+
+            self._feet_pack = Pack(
+                [self.chain, self._kq, self._kfeet_B, self._kJ2, self._kJw, self._kg, self._kg0],
+                leg_ik_kernel.FEET_PACK,
+            )
 
     def foot_positions_W(self, leg_q: np.ndarray, R: np.ndarray, p: np.ndarray) -> np.ndarray:
         """Foot positions (4, 3) in the world frame for leg angles (4, 3) and the trunk pose
@@ -86,10 +93,7 @@ class LegIK:
         if self.chain is None:
             return p + self.foot_positions_B(leg_q) @ R.T
         out = np.empty((len(self.legs), 3))
-        self._kernel.feet_world(
-            self.chain, leg_q, R, p, self._kq, self._kfeet_B, self._kJ2, self._kJw, self._kg,
-            self._kg0, out,
-        )  # fmt: skip
+        self._kernel.feet_world_packed(self._feet_pack.slots, leg_q, R, p, out)
         return out
 
     def foot_positions_B(self, leg_q: np.ndarray) -> np.ndarray:

@@ -17,6 +17,7 @@ import numba as nb
 import numpy as np
 
 from quadarm.estimation.ekf_kernel import _legs
+from quadarm.packs import f1, f2, f3
 
 
 @nb.njit(cache=True)
@@ -114,4 +115,18 @@ def feet_world(chain, leg_q, R, p, q, feet_B, J, Jw, g_leg, g0, out):
     out[:, :] = p + np.dot(feet_B, R.T)
 
 
-__all__ = ["feet", "feet_world", "rates", "solve"]
+#: :func:`feet_world_packed`'s pack, as the kinds it reads (:class:`~quadarm.packs.Pack`)
+FEET_PACK = "f3 f1 f2 f3 f3 f1 f1"
+
+
+@nb.njit(cache=True)
+def feet_world_packed(P, leg_q, R, p, out):  # type: ignore[no-untyped-def]
+    """:func:`feet_world` with the IK's arrays from its pack ``P`` (:class:`~quadarm.packs.
+    Pack` of the chains and the work arrays ``q``, ``feet_B``, ``J``, ``Jw``, ``g_leg``,
+    ``g0``, in that order)."""
+    feet_world(
+        f3(P, 0), leg_q, R, p, f1(P, 1), f2(P, 2), f3(P, 3), f3(P, 4), f1(P, 5), f1(P, 6), out
+    )
+
+
+__all__ = ["feet", "feet_world", "feet_world_packed", "rates", "solve"]

@@ -406,7 +406,7 @@ class PlatformController:
             q_buf, ik.chain, ik.lower, ik.upper, ik._kq, ik._kfeet, ik._J, ik._kJw, ik._kg,
             ik._kg0, self.swing_inertia, self._feet_B_des, self._tau_pd, g_legs, self._bias,
             cfg.gains._rows, buf.fa, buf.ia, buf.lay, kp, kd, stance3,
-        ])  # fmt: skip
+        ], platform_tick.FRONT_PACK)  # fmt: skip
         legs = np.flatnonzero(stance)
         back = None if buf.daqp_call is None else self._back_pack(buf, legs)
         plan = self._plans[key] = _TickPlan(all_stance, buf, legs, front, back)
@@ -420,7 +420,7 @@ class PlatformController:
         return Pack([
             call.ptrs, call.words, call.sense, call.x, buf.fa, buf.ia, buf.lay, legs, self.leg_v,
             self._tick[2], self._tau_pd,
-        ])  # fmt: skip
+        ], platform_tick.BACK_PACK)  # fmt: skip
 
     def _leg_blocks(
         self, s: ModelState, bias: np.ndarray

@@ -38,15 +38,14 @@ _EMPTY = np.zeros(0)
 
 
 #: :func:`front`'s pack (:class:`~quadarm.packs.Pack`): the arrays that live as long as the
-#: controller's stance set, in this order (the IK's limits and work arrays, the swing inertia,
-#: the joint PD's outputs and gains, the leg gravity, the torque bias, the CoM PD's gains, the
-#: QP's buffers)
-FRONT_PACK = (
-    "q_buf", "chain", "lower", "upper", "q_work", "feet_work", "J", "Jw", "g_work", "g0", "M",
-    "feet_B_des", "tau_pd", "g_legs", "bias", "gains", "fa", "ia", "lay", "kp", "kd", "stance3",
-)  # fmt: skip
-#: :func:`back`'s pack, in this order
-BACK_PACK = ("ptrs", "words", "sense", "x", "fa", "ia", "lay", "legs", "leg_v", "g_legs", "tau_pd")
+#: controller's stance set, as the kinds the call reads them: q_buf, the IK's chains, lower and
+#: upper limits and work arrays (q, feet, J, Jw, g, g0), the swing inertia, the joint PD's
+#: feet_B_des and τ_pd, the leg gravity, the torque bias, the CoM PD's gains, the QP's fa, ia
+#: and lay, the joint PD's kp, kd and stance mask
+FRONT_PACK = "f1 f3 f2 f2 f1 f2 f3 f3 f1 f1 f3 f2 f1 f1 f1 f2 f1 i1 i1 f1 f1 b1"
+#: :func:`back`'s pack: DAQP's call (ptrs, words, sense, x), the QP's fa, ia and lay, the stance
+#: legs, the legs' columns, the leg gravity and τ_pd
+BACK_PACK = "i1 u1 c1 f1 f1 i1 i1 i1 i1 f1 f1"
 
 
 @nb.njit(cache=True)

@@ -179,7 +179,8 @@ class TimeDelayController:
         limit = _NO_LIMIT if self._limit is None else self._limit
         self._pack = Pack(
             [q1, q2, vc, vz, vy, ac, az, ay, vel, acc, *self._step_filter, self.m_bar, limit,
-             self._h_hat]
+             self._h_hat],
+            _STEP_PACK,
         )  # fmt: skip
 
     def reset(self, q: ArrayLike, tau0: ArrayLike) -> None:
@@ -261,6 +262,8 @@ class TimeDelayController:
 
 
 _NO_LIMIT = np.zeros(0)  # no torque limit (not read)
+#: :func:`_tde_step`'s pack, as the kinds it reads (:class:`~quadarm.packs.Pack`)
+_STEP_PACK = "f1 f1 f1 f2 f1 f1 f2 f1 f1 f1 f1 f2 f1 f1 f1 f1"
 _F64 = np.dtype(np.float64)
 _NO_FILTER = (np.zeros(3), np.zeros((1, 1)), np.zeros(1))  # no torque filter (not read)
 

@@ -31,6 +31,8 @@ from quadarm.packs import Pack, f1, f2, i1
 from quadarm.robots.description import RobotDescription
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+#: :func:`_fused_update`'s pack, as the kinds it reads (:class:`~quadarm.packs.Pack`)
+_UPDATE_PACK = "f1 i1 i1 f1 f1 f1 f2 f2 f1 f1 f1 f2 f1"
 
 
 @nb.njit(cache=True)
@@ -114,7 +116,7 @@ class OnlinePayloadEstimator:
             self._pack = Pack([
                 r._q_neutral, r.q_idx, r.v_idx, self._q, self._v, self._tau_id, self._J_W,
                 self._J_B, e._wrench_B, e._wrench_W, f._c, f._z, f._y,
-            ])  # fmt: skip
+            ], _UPDATE_PACK)  # fmt: skip
             self.fused = True
 
     def reset(self, mass_kg: float = 0.0) -> None:

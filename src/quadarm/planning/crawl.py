@@ -43,6 +43,7 @@ import numpy as np
 
 from quadarm.errors import ConfigError, check_range
 from quadarm.interfaces import Reference
+from quadarm.packs import Pack
 from quadarm.planning import crawl_kernel
 from quadarm.planning.support import project_into
 
@@ -334,6 +335,13 @@ class CrawlPlanner:
         self._meas = self.feet.copy()  # the latest measured feet
         self._pending: list[int] = []  # legs of the current pair not yet landed
         self.terrain_log: list[tuple[float, float, float]] = []  # (t, h, slope°) per fit
+        #: crawl_kernel.tick's pack: the arrays above that the compiled tick reads and writes
+        #: (each one written in place from here on, never rebound)
+        self._pack = Pack([
+            self._shift_from, self._shift_d, self.com, self.com_vel, self._filt,
+            self._swing_from, self._footholds, self.swing_feet, self.swing_vel, self.swing_acc,
+            self.stance, self.feet,
+        ], crawl_kernel.PACK)  # fmt: skip
 
     # ---------------------------------------------------------------- schedule
     def _schedule(self) -> Iterator[_Phase]:
@@ -376,7 +384,7 @@ class CrawlPlanner:
         self._pending = list(legs)
         planned = self.feet.copy()
         planned[list(legs)] = self._planned[list(legs)]
-        self._footholds = planned
+        self._footholds[:] = planned  # in place: the planner's pack holds the arrays
         first, second = legs
         tri1 = np.delete(self.feet, first, axis=0)
         after_first = self.feet.copy()
@@ -384,9 +392,9 @@ class CrawlPlanner:
         tri2 = np.delete(after_first, second, axis=0)
         nominal = planned.mean(axis=0)
         target_xy = project_into(nominal[:2], [tri1[:, :2], tri2[:, :2]], c.margin_m)
-        self._shift_from = self.com.copy()
+        self._shift_from[:] = self.com
         self._shift_to = np.array([target_xy[0], target_xy[1], self.com[2]])
-        self._shift_d = self._shift_to - self._shift_from
+        self._shift_d[:] = self._shift_to - self._shift_from
 
     def _next_phase(self, t: float) -> None:
         self._phase = next(self._phases)
@@ -457,29 +465,28 @@ class CrawlPlanner:
         if ph.kind != "stand":
             self._walk_t += dt
         g0, g1 = self.ground.gradient
-        event, ph.late = crawl_kernel.advance(
-            _KINDS[ph.kind], t - ph.t0, ph.duration, ph.leg, ph.late, follow,
-            self._shift_from, self._shift_d, self.com, self.com_vel, self.ground.h, g0, g1,
-            self._com_height, self._filt, c.terrain_filter_s, dt, self._swing_from,
-            self._footholds, c.clearance_m, self.swing_feet, self.swing_vel, self.swing_acc,
-            feet_meas_W, c.touchdown_threshold_m, c.blocked_touchdown_m, c.max_late_s,
-            self.ground_z, crawl_kernel.POW,
-        )  # fmt: skip
-        if event == crawl_kernel.TOUCHDOWN:
-            self._touchdown(t, ph.leg, feet_meas_W[ph.leg])
-            self._next_phase(t)
-        elif event == crawl_kernel.NEXT:
-            self._next_phase(t)
         shape = self.feet.shape
         feet_ref, vel_ref, acc_ref = np.empty(shape), np.empty(shape), np.empty(shape)
         R_ref, w_ref = np.empty((3, 3)), np.empty(3)
-        yaw_rate = c.yaw_rate_rps if ph.kind != "stand" else 0.0  # the tick's phase, as below
-        g0, g1 = self.ground.gradient  # a touchdown may have fitted the plane again
-        crawl_kernel.orient(
-            follow, self._heading(), yaw_rate, g0, g1, self._filt, c.terrain_filter_s, dt,
-            self.stance, self.feet, self.swing_feet, self.swing_vel, self.swing_acc, feet_ref,
-            vel_ref, acc_ref, R_ref, w_ref,
+        event, ph.late = crawl_kernel.tick(
+            self._pack.slots, _KINDS[ph.kind], t - ph.t0, ph.duration, ph.leg, ph.late, follow,
+            self.ground.h, g0, g1, self._com_height, c.terrain_filter_s, dt, c.clearance_m,
+            feet_meas_W, c.touchdown_threshold_m, c.blocked_touchdown_m, c.max_late_s,
+            self.ground_z, crawl_kernel.POW, self._heading(),
+            c.yaw_rate_rps if ph.kind != "stand" else 0.0, feet_ref, vel_ref, acc_ref, R_ref,
+            w_ref,
         )  # fmt: skip
+        if event != crawl_kernel.NONE:  # the gait's event, then the orientation alone
+            if event == crawl_kernel.TOUCHDOWN:
+                self._touchdown(t, ph.leg, feet_meas_W[ph.leg])
+            self._next_phase(t)
+            yaw_rate = c.yaw_rate_rps if ph.kind != "stand" else 0.0  # the tick's phase
+            g0, g1 = self.ground.gradient  # a touchdown may have fitted the plane again
+            crawl_kernel.orient(
+                follow, self._heading(), yaw_rate, g0, g1, self._filt, c.terrain_filter_s, dt,
+                self.stance, self.feet, self.swing_feet, self.swing_vel, self.swing_acc,
+                feet_ref, vel_ref, acc_ref, R_ref, w_ref,
+            )  # fmt: skip
         return self._reference(t, R_ref, w_ref, feet_ref, vel_ref, acc_ref)
 
     def _reference(
@@ -520,10 +527,10 @@ class CrawlPlanner:
             self._walk_t += dt
         if ph.kind == "shift":
             s, ds, _ = min_jerk(elapsed / ph.duration)
-            self.com = self._shift_from + self._shift_d * s
-            self.com_vel = self._shift_d * ds / ph.duration
+            self.com[:] = self._shift_from + self._shift_d * s  # in place (the pack's)
+            self.com_vel[:] = self._shift_d * ds / ph.duration
         else:
-            self.com_vel = np.zeros(3)
+            self.com_vel[:] = 0.0
         if follow:  # height above the plane under the CoM, through the filter
             target = self.ground.height(self.com[:2]) + self._com_height
             rate = self.ground.rate(self.com_vel)  # the target moves with the CoM

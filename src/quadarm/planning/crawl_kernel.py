@@ -22,6 +22,8 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
+from quadarm.packs import b1, f1, f2
+
 #: libm's ``pow``, the call CPython's ``x ** n`` on a float makes, by address: compiled code
 #: calls it through :func:`_pow` (an opaque call: LLVM would turn ``x ** 2.0`` into ``x * x``,
 #: which differs from it in the last bit on ≈ 0.1 % of inputs, measured). The address is an
@@ -194,4 +196,38 @@ def orient(  # type: ignore[no-untyped-def]
     w_out[2] = yaw_rate
 
 
-__all__ = ["NEXT", "NONE", "SHIFT", "STAND", "SWING", "TOUCHDOWN", "advance", "orient"]
+#: :func:`tick`'s pack (:class:`~quadarm.packs.Pack`), as the kinds it reads: the planner's
+#: shift_from, shift_d, com, com_vel, filt, swing_from, footholds, swing_feet, swing_vel,
+#: swing_acc, stance and feet
+PACK = "f1 f1 f1 f1 f2 f2 f2 f2 f2 f2 b1 f2"
+
+
+@nb.njit(cache=True)
+def tick(  # type: ignore[no-untyped-def]
+    P, kind, elapsed, duration, leg, late, follow, h, g0, g1, com_height, filter_s, dt,
+    clearance, feet_meas, threshold, blocked, max_late, ground_z, pw, yaw, yaw_rate, p_out,
+    v_out, a_out, R_out, w_out,
+):  # fmt: skip
+    """A tick's :func:`advance` and, where it ends in no event, :func:`orient` in one call
+    (after an event the planner changes the state :func:`orient` reads — the phase, the
+    stance, the plane — and calls it alone). ``P``: the planner's pack of :data:`PACK`.
+    Returns ``(event, late)``."""
+    shift_from, shift_d, com, com_vel = f1(P, 0), f1(P, 1), f1(P, 2), f1(P, 3)
+    filt, swing_from, footholds = f2(P, 4), f2(P, 5), f2(P, 6)
+    swing_feet, swing_vel, swing_acc = f2(P, 7), f2(P, 8), f2(P, 9)
+    event, late = advance(
+        kind, elapsed, duration, leg, late, follow, shift_from, shift_d, com, com_vel, h, g0,
+        g1, com_height, filt, filter_s, dt, swing_from, footholds, clearance, swing_feet,
+        swing_vel, swing_acc, feet_meas, threshold, blocked, max_late, ground_z, pw,
+    )  # fmt: skip
+    if event == NONE:
+        orient(
+            follow, yaw, yaw_rate, g0, g1, filt, filter_s, dt, b1(P, 10), f2(P, 11), swing_feet,
+            swing_vel, swing_acc, p_out, v_out, a_out, R_out, w_out,
+        )  # fmt: skip
+    return event, late
+
+
+__all__ = [
+    "NEXT", "NONE", "PACK", "SHIFT", "STAND", "SWING", "TOUCHDOWN", "advance", "orient", "tick",
+]  # fmt: skip

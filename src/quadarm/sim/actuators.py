@@ -28,6 +28,7 @@ import numpy as np
 from scipy.linalg import expm
 
 from quadarm.errors import ConfigError
+from quadarm.packs import Pack, f1, f2, i1
 from quadarm.robots.drives import GearMotorSpec, HydraulicDrive, JointDrive
 from quadarm.sim.config import ActuatorConfig, ElectricActuatorConfig
 from quadarm.sim.electric import GearMotorActuator
@@ -88,6 +89,22 @@ def _delayed_apply(
     return True
 
 
+#: :func:`_delayed_apply_packed`'s pack, as the kinds it reads (:class:`~quadarm.packs.Pack`)
+_APPLY_PACK = "f2 i1 f1 f1 f1 f1 f1 f1 i1 f1"
+
+
+@nb.njit(cache=True)
+def _delayed_apply_packed(P, command):  # type: ignore[no-untyped-def]
+    """:func:`_delayed_apply` with the loop's and the plant's arrays from the pack ``P``
+    (:class:`~quadarm.packs.Pack` of the delay line, its head, ``E``, the effort, ``τ``,
+    ``τ̇``, the output, MuJoCo's ``ctrl``, the joints' actuators and the torque error, in
+    that order)."""
+    return _delayed_apply(
+        command, f2(P, 0), i1(P, 1), f1(P, 2), f1(P, 3), f1(P, 4), f1(P, 5), f1(P, 6), f1(P, 7),
+        i1(P, 8), f1(P, 9),
+    )  # fmt: skip
+
+
 @runtime_checkable
 class TorqueActuator(Protocol):
     """What the plant needs of an actuator model of ``n`` joints (actuated order).
@@ -137,6 +154,8 @@ class HydraulicTorqueLoop:
         self.tau = np.zeros(self.n)
         self.tau_dot = np.zeros(self.n)
         self.output = np.zeros(self.n)
+        #: apply_into's arrays: the plant's (ctrl, u_idx, torque_error) and the pack of all
+        self._bound: tuple[np.ndarray, np.ndarray, np.ndarray, Pack] | None = None
 
     def reset(self, tau0: np.ndarray | None = None) -> None:
         """Steady state at ``tau0`` (commanded = output)."""
@@ -178,12 +197,20 @@ class HydraulicTorqueLoop:
             return False
         if type(command) is not np.ndarray or command.dtype != np.float64:
             return False
-        return bool(
-            _delayed_apply(
-                command, self._buffer, self._head, self._E, self.effort, self.tau,
-                self.tau_dot, self.output, ctrl, u_idx, torque_error,
-            )
-        )  # fmt: skip
+        bound = self._bound
+        if (
+            bound is None
+            or bound[0] is not ctrl
+            or bound[1] is not u_idx
+            or bound[2] is not (torque_error)
+        ):  # the plant's arrays with the loop's, in one pack (made once per plant)
+            pack = Pack(
+                [self._buffer, self._head, self._E, self.effort, self.tau, self.tau_dot,
+                 self.output, ctrl, np.asarray(u_idx, dtype=np.int64), torque_error],
+                _APPLY_PACK,
+            )  # fmt: skip
+            bound = self._bound = (ctrl, u_idx, torque_error, pack)
+        return bool(_delayed_apply_packed(bound[3].slots, command))
 
 
 class CompositeActuator:

@@ -22,6 +22,8 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
+from quadarm.packs import f1, i1
+
 
 def _address(name: str) -> int:
     """The address of MuJoCo's C function ``name`` in the loaded ``libmujoco`` (0: not found)."""
@@ -160,3 +162,23 @@ def oracle_reading(  # type: ignore[no-untyped-def]
     for j in range(9):
         e[R + j] = mat[j]
     e[QUAT], e[QUAT + 1], e[QUAT + 2], e[QUAT + 3] = quat[1], quat[2], quat[3], quat[0]
+
+
+#: :func:`oracle_reading_packed`'s pack, as the kinds it reads (:class:`~quadarm.packs.Pack`)
+READING_PACK = "f1 f1 f1 i1 i1 f1 f1"
+
+
+@nb.njit(cache=True)
+def oracle_reading_packed(  # type: ignore[no-untyped-def]
+    P, quat_adr, gyro_adr, noise, z, enc_std, rate_std, gyro_std, orientation_std,
+    integrate_fn, quat2mat_fn, out,
+):  # fmt: skip
+    """:func:`oracle_reading` with the plant's arrays from its pack ``P``
+    (:class:`~quadarm.packs.Pack` of MuJoCo's ``qpos``, ``qvel`` and ``sensordata``, the
+    joints' indices into the first two, the actuator's output and the torque noise's σ, in
+    that order)."""
+    oracle_reading(
+        f1(P, 0), f1(P, 1), f1(P, 2), i1(P, 3), i1(P, 4), quat_adr, gyro_adr, f1(P, 5), noise,
+        z, enc_std, rate_std, gyro_std, orientation_std, f1(P, 6), integrate_fn, quat2mat_fn,
+        out,
+    )  # fmt: skip

@@ -16,6 +16,7 @@ import numpy as np
 from quadarm.errors import check_range
 from quadarm.interfaces import GroundTruth, Measurement
 from quadarm.model.robot_model import RobotModel
+from quadarm.packs import Pack
 from quadarm.robots.description import RobotDescription, build_description
 from quadarm.robots.visuals import robot_visuals
 from quadarm.sim import measure_kernel, truth_kernel
@@ -133,6 +134,7 @@ class Plant:
         self.compiled_measure = measure_kernel.available()
         #: ground_truth's copies in one compiled call (sim/truth_kernel.py); False: NumPy's
         self.compiled_truth = True
+        self._packs: tuple[mujoco.MjData, Pack, Pack] | None = None  # see _mj_packs
         # faults (quadarm.sim.fault_runtime): none by default, then nothing below runs per tick
         set_foot_friction(m, dict(self.desc.foot_frames), faults.foot_friction)
         pushed = body_id(m, faults.push_body, self.trunk_id)
@@ -238,9 +240,8 @@ class Plant:
         z = self._next_normals() if self._noise else self._no_normals
         out = np.empty(3 * n + measure_kernel.EXTRA)  # one buffer per tick; the fields view it
         a_quat, a_gyro = self._sens["imu_quat"][0], self._sens["imu_gyro"][0]
-        measure_kernel.oracle_reading(
-            d.qpos, d.qvel, d.sensordata, self.map.mj_q_idx, self.map.mj_v_idx, a_quat, a_gyro,
-            self.actuator.output, self._noise, z, *self._std, self._torque_std,
+        measure_kernel.oracle_reading_packed(
+            self._mj_packs()[1].slots, a_quat, a_gyro, self._noise, z, *self._std,
             measure_kernel.QUAT_INTEGRATE, measure_kernel.QUAT2MAT, out,
         )  # fmt: skip
         e = 3 * n
@@ -256,6 +257,26 @@ class Plant:
             v_base_W=out[e + k.V : e + k.V + 3],
             w_base_B=out[e + k.GYRO : e + k.GYRO + 3],
         )
+
+    def _mj_packs(self) -> tuple[mujoco.MjData, Pack, Pack]:
+        """The packs (:class:`~quadarm.packs.Pack`) of the compiled reading and ground truth:
+        MuJoCo's arrays keep their memory for the life of ``data``, so they are made once per
+        ``MjData``."""
+        d, m = self.data, self.map
+        packs = self._packs
+        if packs is None or packs[0] is not d:
+            q_idx, v_idx = (np.asarray(i, dtype=np.int64) for i in (m.mj_q_idx, m.mj_v_idx))
+            reading = Pack(
+                [d.qpos, d.qvel, d.sensordata, q_idx, v_idx, self.actuator.output,
+                 self._torque_std],
+                measure_kernel.READING_PACK,
+            )  # fmt: skip
+            feet = np.asarray(self.foot_site_ids, dtype=np.int64)
+            truth = Pack(
+                [d.subtree_com, d.qpos, d.xmat, d.site_xpos, feet], truth_kernel.GATHER_PACK
+            )
+            packs = self._packs = (d, reading, truth)
+        return packs
 
     def apply(self, tau_command: np.ndarray) -> np.ndarray:
         """Send torque commands [Nm] (actuated order); returns the actuator output torques
@@ -294,9 +315,7 @@ class Plant:
         tid = self.trunk_id
         if self.compiled_truth:  # one compiled gather into one buffer the fields view
             out = np.empty(truth_kernel.FEET + 3 * len(self.foot_site_ids))
-            truth_kernel.gather(
-                d.subtree_com, d.qpos, d.xmat, d.site_xpos, tid, self.foot_site_ids, out
-            )
+            truth_kernel.gather_packed(self._mj_packs()[2].slots, tid, out)
             k = truth_kernel
             return GroundTruth(
                 t=float(d.time),

@@ -8,6 +8,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from quadarm.packs import f1, f2, i1
+
 #: The buffer's segments: CoM (3), base position (3), rotation (9), then the feet (3 each).
 COM, P, R, FEET = 0, 3, 6, 15
 
@@ -32,3 +34,15 @@ def gather(
     for k in range(feet.shape[0]):
         for i in range(3):
             out[FEET + 3 * k + i] = site_xpos[feet[k], i]
+
+
+#: :func:`gather_packed`'s pack, as the kinds it reads (:class:`~quadarm.packs.Pack`)
+GATHER_PACK = "f2 f1 f2 f2 i1"
+
+
+@nb.njit(cache=True)
+def gather_packed(P, trunk, out):  # type: ignore[no-untyped-def]
+    """:func:`gather` with the plant's arrays from its pack ``P`` (:class:`~quadarm.packs.Pack`
+    of MuJoCo's ``subtree_com``, ``qpos``, ``xmat`` and ``site_xpos`` and the feet's site ids,
+    in that order)."""
+    gather(f2(P, 0), f1(P, 1), f2(P, 2), f2(P, 3), trunk, i1(P, 4), out)
