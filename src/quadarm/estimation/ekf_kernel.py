@@ -41,6 +41,7 @@ from quadarm.errors import SolverError
 from quadarm.estimation.base_ekf import DIM, N_FEET, InvariantEkf
 from quadarm.estimation.legs import GRAVITY_W, ContactEstimator, LegKinematics
 from quadarm.interfaces import ImuMeasurement, Measurement
+from quadarm.packs import Pack, b1, f1, f2, f3
 
 # parameter vector
 _THR, _FORCE, _RADIUS, _SLIDE, _ACC2, _BG2, _BA2, _SLIP2, _GYR2, _SIG = range(10)
@@ -541,6 +542,21 @@ def tick(q, qd, tau, gyro, acc, w_meas, dt, sched, T, b, P, quat, Rf, cont, out_
         out[7 + i] = Rf[i]
 
 
+#: :func:`tick_packed`'s pack, as the kinds it reads (:class:`~quadarm.packs.Pack`): the
+#: filter's T, b, P, quaternion, flat R and contact set, the estimate's buffer, the legs'
+#: chains and the parameters
+TICK_PACK = "f2 f1 f2 f1 f1 b1 f1 f3 f1"
+
+
+@nb.njit(cache=True)
+def tick_packed(P, q, qd, tau, gyro, acc, w_meas, dt, sched, out_c):  # type: ignore[no-untyped-def]
+    """:func:`tick` with the filter's arrays from its pack ``P`` (:data:`TICK_PACK`)."""
+    tick(
+        q, qd, tau, gyro, acc, w_meas, dt, sched, f2(P, 0), f1(P, 1), f2(P, 2), f1(P, 3),
+        f1(P, 4), b1(P, 5), out_c, f1(P, 6), f3(P, 7), f1(P, 8),
+    )  # fmt: skip
+
+
 class FastTick:
     """The compiled tick on an :class:`InvariantEkf`'s arrays and a
     :class:`ContactEstimator`'s model (see the module docstring).
@@ -582,6 +598,9 @@ class FastTick:
         self.prm = prm
         self._sigma: np.ndarray | None = None
         self.out = np.zeros(22)
+        #: tick_packed's pack, with the filter's P and contact arrays it was made of (the
+        #: filter's Python path replaces them)
+        self._pack: tuple[np.ndarray, np.ndarray, Pack] | None = None
 
     def step(self, raw: ImuMeasurement, sched: np.ndarray, out_contact: np.ndarray) -> Measurement:
         """One tick on the reading ``raw`` with the schedule's stance ``sched`` (4,) bool; the
@@ -591,11 +610,18 @@ class FastTick:
             self._sigma = ekf._sigma_s2
             self.prm[_SIG:] = self._sigma
         imu = raw.imu
+        pack = self._pack
+        if pack is None or pack[0] is not ekf.P or pack[1] is not ekf.contact:
+            arrays = [ekf.T, ekf.b, ekf.P, ekf._quat, ekf._R_flat, ekf.contact, self.out]
+            pack = self._pack = (
+                ekf.P,
+                ekf.contact,
+                Pack([*arrays, self.chain, self.prm], TICK_PACK),
+            )
         try:
-            tick(
-                raw.q, raw.qd, raw.tau, imu.gyro_B, imu.acc_B, raw.w_base_B, imu.dt, sched,
-                ekf.T, ekf.b, ekf.P, ekf._quat, ekf._R_flat, ekf.contact, out_contact, self.out,
-                self.chain, self.prm,
+            tick_packed(
+                pack[2].slots, raw.q, raw.qd, raw.tau, imu.gyro_B, imu.acc_B, raw.w_base_B,
+                imu.dt, sched, out_contact,
             )  # fmt: skip
         except ValueError as exc:  # the Cholesky factorisation's refusal
             raise SolverError(f"FastTick: {exc}") from exc
@@ -606,4 +632,4 @@ class FastTick:
         )  # fmt: skip
 
 
-__all__ = ["MIN_FEET", "FastTick", "leg_chains", "tick"]
+__all__ = ["MIN_FEET", "TICK_PACK", "FastTick", "leg_chains", "tick", "tick_packed"]

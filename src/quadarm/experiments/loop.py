@@ -22,6 +22,7 @@ from quadarm.control.wholebody import WholeBodyController
 from quadarm.experiments.events import EventQueue, PlantEvent
 from quadarm.interfaces import ControlOutput, GroundTruth, Measurement, Reference
 from quadarm.io.recorder import Recorder
+from quadarm.packs import f1
 from quadarm.sim.plant import Plant
 from quadarm.sim.sensing import EstimatedSensing
 
@@ -118,12 +119,13 @@ def _put(row: np.ndarray, k: int, a: np.ndarray) -> int:
 def _tick_row(  # type: ignore[no-untyped-def]
     row, t, com_W, com_des_W, com_model_W, base_pos_W, R_base, q, qd, arm_q_des, tau_cmd,
     tau_meas, forces_W, feet_W, stance, qp_ok, qp_fallback, qp_time_s, cone_margin_N,
-    payload_true_kg, payload_est_kg, margin, qpos, qvel, est, p_est, v_est, R_est, contact_est,
+    payload_true_kg, payload_est_kg, margin, mj, est, p_est, v_est, R_est, contact_est,
 ):  # fmt: skip
     """One tick's log row, the :func:`signals` in their order (the values :func:`tick_values`
     gives, as the recorder's per-signal writes store them: booleans as 0/1, ``base_rpy`` by
-    :func:`_rpy`); with ``est`` the estimator's four. Returns the values written, or −1 where
-    they do not fit the row (the caller refuses the tick)."""
+    :func:`_rpy`); with ``est`` the estimator's four. ``mj``: the pack of MuJoCo's ``qpos`` and
+    ``qvel`` (:meth:`Plant.packs <quadarm.sim.plant.Plant.packs>`). Returns the values
+    written, or −1 where they do not fit the row (the caller refuses the tick)."""
     if row.shape[0] < 1:
         return -1
     row[0] = t
@@ -151,8 +153,8 @@ def _tick_row(  # type: ignore[no-untyped-def]
     row[k + 4] = payload_true_kg
     row[k + 5] = payload_est_kg
     row[k + 6] = margin
-    k = _put(row, k + 7, qpos)
-    k = _put(row, k, qvel[:3])
+    k = _put(row, k + 7, f1(mj, 0))
+    k = _put(row, k, f1(mj, 1)[:3])
     if est:
         k = _put(row, k, p_est)
         k = _put(row, k, v_est)
@@ -365,14 +367,13 @@ def record_tick(
     if not COMPILED_ROW:
         rec.record(**tick_values(t, meas, ref, out, gt, margin, payload_est_kg, plant, sensing))
         return
-    d = plant.data
     est = sensing is not None
     contact = _NO_CONTACT if sensing is None else sensing.contact
     n = _tick_row(
         rec.row(), t, gt.com_W, ref.com_W, out.com_W, gt.p_base_W, gt.R_base_to_world, meas.q,
         meas.qd, ref.arm_q, out.tau, meas.tau, out.forces_W, gt.feet_W, ref.stance,
         out.qp_ok, out.qp_fallback, out.qp_time_s, out.cone_margin_N, gt.payload_kg,
-        payload_est_kg, margin, d.qpos, d.qvel, est, meas.p_base_W, meas.v_base_W,
+        payload_est_kg, margin, plant.packs().state.slots, est, meas.p_base_W, meas.v_base_W,
         meas.R_base_to_world, contact,
     )  # fmt: skip
     if n != rec.width:

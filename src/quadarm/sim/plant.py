@@ -10,6 +10,8 @@ sensors give) and torque commands in actuated order; it never reads MuJoCo's str
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import mujoco
 import numpy as np
 
@@ -49,6 +51,17 @@ RATED_PAYLOAD_KG = 10.0
 
 #: Ticks of the oracle world's measurement noise drawn per call of the generator.
 NOISE_BLOCK = 1000
+
+
+class PlantPacks(NamedTuple):
+    """:meth:`Plant.packs`: the ``MjData`` they are of; the oracle reading's arrays
+    (:data:`~quadarm.sim.measure_kernel.READING_PACK`), the ground truth's
+    (:data:`~quadarm.sim.truth_kernel.GATHER_PACK`) and ``qpos``, ``qvel``."""
+
+    data: mujoco.MjData
+    reading: Pack
+    truth: Pack
+    state: Pack
 
 
 class Plant:
@@ -134,7 +147,7 @@ class Plant:
         self.compiled_measure = measure_kernel.available()
         #: ground_truth's copies in one compiled call (sim/truth_kernel.py); False: NumPy's
         self.compiled_truth = True
-        self._packs: tuple[mujoco.MjData, Pack, Pack] | None = None  # see _mj_packs
+        self._packs: PlantPacks | None = None  # see packs
         # faults (quadarm.sim.fault_runtime): none by default, then nothing below runs per tick
         set_foot_friction(m, dict(self.desc.foot_frames), faults.foot_friction)
         pushed = body_id(m, faults.push_body, self.trunk_id)
@@ -241,7 +254,7 @@ class Plant:
         out = np.empty(3 * n + measure_kernel.EXTRA)  # one buffer per tick; the fields view it
         a_quat, a_gyro = self._sens["imu_quat"][0], self._sens["imu_gyro"][0]
         measure_kernel.oracle_reading_packed(
-            self._mj_packs()[1].slots, a_quat, a_gyro, self._noise, z, *self._std,
+            self.packs().reading.slots, a_quat, a_gyro, self._noise, z, *self._std,
             measure_kernel.QUAT_INTEGRATE, measure_kernel.QUAT2MAT, out,
         )  # fmt: skip
         e = 3 * n
@@ -258,13 +271,12 @@ class Plant:
             w_base_B=out[e + k.GYRO : e + k.GYRO + 3],
         )
 
-    def _mj_packs(self) -> tuple[mujoco.MjData, Pack, Pack]:
-        """The packs (:class:`~quadarm.packs.Pack`) of the compiled reading and ground truth:
-        MuJoCo's arrays keep their memory for the life of ``data``, so they are made once per
-        ``MjData``."""
+    def packs(self) -> PlantPacks:
+        """MuJoCo's arrays for compiled calls (:class:`~quadarm.packs.Pack`): they keep their
+        memory for the life of ``data``, so the packs are made once per ``MjData``."""
         d, m = self.data, self.map
         packs = self._packs
-        if packs is None or packs[0] is not d:
+        if packs is None or packs.data is not d:
             q_idx, v_idx = (np.asarray(i, dtype=np.int64) for i in (m.mj_q_idx, m.mj_v_idx))
             reading = Pack(
                 [d.qpos, d.qvel, d.sensordata, q_idx, v_idx, self.actuator.output,
@@ -275,7 +287,7 @@ class Plant:
             truth = Pack(
                 [d.subtree_com, d.qpos, d.xmat, d.site_xpos, feet], truth_kernel.GATHER_PACK
             )
-            packs = self._packs = (d, reading, truth)
+            packs = self._packs = PlantPacks(d, reading, truth, Pack([d.qpos, d.qvel], "f1 f1"))
         return packs
 
     def apply(self, tau_command: np.ndarray) -> np.ndarray:
@@ -315,7 +327,7 @@ class Plant:
         tid = self.trunk_id
         if self.compiled_truth:  # one compiled gather into one buffer the fields view
             out = np.empty(truth_kernel.FEET + 3 * len(self.foot_site_ids))
-            truth_kernel.gather_packed(self._mj_packs()[2].slots, tid, out)
+            truth_kernel.gather_packed(self.packs().truth.slots, tid, out)
             k = truth_kernel
             return GroundTruth(
                 t=float(d.time),

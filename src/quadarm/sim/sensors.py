@@ -59,6 +59,7 @@ import numpy as np
 from quadarm.errors import ConfigError, check_range
 from quadarm.estimation.filters import _UNFILTERED, LowPassConfig, _iir_channel, make_lowpass
 from quadarm.interfaces import ImuMeasurement, ImuSample
+from quadarm.packs import Pack, f1, f2, i1
 from quadarm.sim.fault_runtime import sensor_stage
 from quadarm.sim.imu import ImuModel, ImuSpec, default_imu, imu_spec
 from quadarm.sim.plant import Plant
@@ -308,6 +309,26 @@ def _reading(  # type: ignore[no-untyped-def]
         out[e + _ACC + j] = ring_imu[o, 4 + j]
 
 
+#: :func:`_reading_packed`'s pack, as the kinds it reads (:class:`~quadarm.packs.Pack`): MuJoCo's
+#: qpos, qvel and sensordata, the encoders' qpos indices, the previous angles, the rate
+#: low-pass's coefficients, state and output, the actuator's output, the torque offset and the
+#: four delay rings (angles, rates, torques, IMU)
+_READING_PACK = "f1 f1 f1 i1 f1 f1 f2 f1 f1 f1 f2 f2 f2 f2"
+
+
+@nb.njit(cache=True)
+def _reading_packed(  # type: ignore[no-untyped-def]
+    P, acc_adr, t, enc_noise, enc_std, step, inv_dt, filtered, tau_noise, h, o, imu_err, out
+):  # fmt: skip
+    """:func:`_reading` with the arrays that live as long as the sensors from their pack ``P``
+    (:data:`_READING_PACK`)."""
+    _reading(
+        f1(P, 0), f1(P, 1), f1(P, 2), acc_adr, t, i1(P, 3), enc_noise, enc_std, step, f1(P, 4),
+        inv_dt, filtered, f1(P, 5), f2(P, 6), f1(P, 7), f1(P, 8), f1(P, 9), tau_noise,
+        f2(P, 10), f2(P, 11), f2(P, 12), f2(P, 13), h, o, imu_err, out,
+    )  # fmt: skip
+
+
 class RealSensors:
     """What a real robot's sensors read from one :class:`Plant` (see the module docstring).
 
@@ -367,6 +388,8 @@ class RealSensors:
         self._head = -1
         self._filled = 0
         self._q_prev = np.zeros(n)
+        #: the compiled reading's pack, with the MjData and angle buffer it was made of
+        self._pack_key: tuple[object, np.ndarray, Pack] | None = None
         groups = ["encoders"] * (2 * n) + ["torque"] * n + ["imu"] * 7
         self._faults = sensor_stage(faults, groups, plant.dt, cfg.seed)  # delays, dropouts
         #: measure in one compiled call where no fault applies (:func:`_reading`); False: the
@@ -465,11 +488,18 @@ class RealSensors:
         n = self.n
         out = np.empty(3 * n + _EXTRA)  # one buffer per tick; the fields view it
         t = float(d.time)
-        _reading(
-            d.qpos, d.qvel, d.sensordata, self._acc_adr, t, self._q_idx, enc_noise, self._enc_std,
-            self._step, self._q_prev, 1.0 / self.dt, lp is not None, f._c, f._z, f._y,
-            plant.actuator.output, self._offset_n, tau_noise, self._ring_q, self._ring_qd,
-            self._ring_tau, self._ring_imu, h, o, imu_err, out,
+        key = self._pack_key
+        if key is None or key[0] is not d or key[1] is not self._q_prev:
+            pack = Pack(
+                [d.qpos, d.qvel, d.sensordata, np.asarray(self._q_idx, dtype=np.int64),
+                 self._q_prev, f._c, f._z, f._y, plant.actuator.output, self._offset_n,
+                 self._ring_q, self._ring_qd, self._ring_tau, self._ring_imu],
+                _READING_PACK,
+            )  # fmt: skip
+            key = self._pack_key = (d, self._q_prev, pack)
+        _reading_packed(
+            key[2].slots, self._acc_adr, t, enc_noise, self._enc_std, self._step, 1.0 / self.dt,
+            lp is not None, tau_noise, h, o, imu_err, out,
         )  # fmt: skip
         e = 3 * n
         t_imu = t if h == o else float(self._ring_imu[o, 0])
