@@ -414,3 +414,22 @@ def test_the_compiled_step_gives_the_python_paths_bits(config: TdeConfig) -> Non
     assert python_steps == 8  # the eight odd references; every other tick was compiled
     if config.tau_limit is not None:
         assert np.abs(got).max() == 5.0  # the limit was reached and applied
+
+
+def test_a_replaced_m_bar_is_used_by_the_compiled_step() -> None:
+    """The compiled step reads M̄ from its pack; a new ``m_bar`` array (a user retuning the
+    controller between ticks) is packed at the next tick, as the Python path reads it."""
+    fused, ref = TimeDelayController(), TimeDelayController()
+    ref.fused = False
+    q = np.array([0.1, -0.2, 0.3, 0.0, 0.5, -0.1])
+    for c in (fused, ref):
+        c.reset(q, np.zeros(6))
+    zero = np.zeros(6)
+    for k in range(5):
+        if k == 2:
+            for c in (fused, ref):
+                c.m_bar = 2.0 * c.m_bar
+        qk = q + 0.01 * k
+        a = fused.compute(qk, zero, zero + 0.3, q, zero, zero)
+        b = ref.compute(qk, zero, zero + 0.3, q, zero, zero)
+        assert np.array_equal(a, b), k

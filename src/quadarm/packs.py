@@ -60,10 +60,11 @@ class Pack:
             raise ValueError(f"pack of kinds {' '.join(kinds)}; the reader expects {expect}")
         self.slots = slots
         self.kinds = tuple(kinds)
-        self._keep = tuple(arrays)  # alive while the addresses are used
+        #: the arrays, in order (held alive while the addresses are used)
+        self.arrays = tuple(arrays)
 
     def __len__(self) -> int:
-        return len(self._keep)
+        return len(self.arrays)
 
 
 def _pointer_to(dtype: types.Type):  # type: ignore[no-untyped-def]

@@ -173,11 +173,16 @@ class TimeDelayController:
         tf = self._tau_filter
         self._step_filter = (tf._c, tf._z, tf._y) if tf is not None else _NO_FILTER
         self._step_diff = self._diff.step_state()  # its arrays, updated in place by each step
-        # the compiled step's arrays that live as long as the controller (_tde_step's ``P``)
-        (q1, q2, self._inv_dt, self._inv_dt2, vc, vz, vy, ac, az, ay, self._filtered, vel,
-         acc) = self._step_diff  # fmt: skip
+        # the compiled step's scalars, and its arrays that live as long as the controller
+        _, _, self._inv_dt, self._inv_dt2, *_, self._filtered, _, _ = self._step_diff
+        self._pack = self._step_pack()
+
+    def _step_pack(self) -> Pack:
+        """:func:`_tde_step`'s pack of the arrays above, with :attr:`m_bar` as it is now (a new
+        ``m_bar`` array is packed at the next tick)."""
+        q1, q2, _, _, vc, vz, vy, ac, az, ay, _, vel, acc = self._step_diff
         limit = _NO_LIMIT if self._limit is None else self._limit
-        self._pack = Pack(
+        return Pack(
             [q1, q2, vc, vz, vy, ac, az, ay, vel, acc, *self._step_filter, self.m_bar, limit,
              self._h_hat],
             _STEP_PACK,
@@ -223,6 +228,8 @@ class TimeDelayController:
         ):
             tau = np.empty(self.n)
             pd_only = self.config.pd_only
+            if self._pack.arrays[13] is not self.m_bar:  # M̄ replaced: pack the new one
+                self._pack = self._step_pack()
             if _tde_step(  # type: ignore[call-arg]
                 self._pack.slots, q, self._inv_dt, self._inv_dt2, self._filtered,
                 tau_measured_prev, not pd_only and self._tau_filter is not None, q_des, qd_des,
