@@ -103,6 +103,15 @@ def _count_kernels(
         return fused_state(*args)
 
     monkeypatch.setattr(state, "_fused_state", counted_state)
+    # the controller's own model state (into its buffers, by pack) on the counted kernel
+    ctrl.model_state = state.StateBuffers(ctrl.robot)
+    packed_state = state._packed_state
+
+    def counted_packed(*args: Any) -> Any:
+        calls[("StateKernel", "controller")] += 1
+        return packed_state(*args)
+
+    monkeypatch.setattr(state, "_packed_state", counted_packed)
     front = platform_tick.front  # the fused tick calls the gravity kernel from compiled code
 
     def counted_front(*args: Any) -> Any:
@@ -158,6 +167,8 @@ def _tick_passes(sc: Any, ticks: int, monkeypatch: pytest.MonkeyPatch) -> Counte
         for _ in range(ticks):
             tick()
     calls.update(kernel_calls)
+    if native.available() and ctrl.model_state.state is not None:  # the buffered path counted
+        assert ctrl.state is ctrl.model_state.state
     per_tick = Counter({k: v // ticks for k, v in calls.items()})
     assert all(v % ticks == 0 for v in calls.values()), calls
     return per_tick

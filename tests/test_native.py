@@ -18,7 +18,7 @@ import pytest
 
 from conftest import ARM_ROBOTS, ROBOTS
 from quadarm.control import state
-from quadarm.control.state import _model_state_py, model_state
+from quadarm.control.state import StateBuffers, _model_state_py, model_state
 from quadarm.errors import ConfigError
 from quadarm.estimation.online_payload import OnlinePayloadEstimator
 from quadarm.interfaces import Measurement
@@ -83,6 +83,51 @@ def test_model_state_kernel_gives_the_python_bits(
         assert _same(nat.data.J, ref.data.J)
         for fid in range(nat.model.nframes):
             assert _same(nat.data.oMf[fid].homogeneous, ref.data.oMf[fid].homogeneous)
+
+
+@needs_native
+@pytest.mark.parametrize("name", ROBOTS)
+def test_state_buffers_give_the_python_bits_in_place(name: str) -> None:
+    """StateBuffers (the controller's model state, into arrays made once, by pack) against
+    the bindings' path at every tick, through payload changes: every field and the Data
+    behind it to the bit, in the same arrays every tick."""
+    desc = build_description(None, robot=name)
+    nat, ref = RobotModel(desc), RobotModel(desc)
+    ref.state_kernel = None
+    buffers = StateBuffers(nat)
+    rng = np.random.default_rng(5)
+    first = None
+    for i in range(40):
+        meas = _measurement(nat, rng)
+        payload = 0.0 if i % 2 else rng.uniform(0, nat.max_payload_kg)
+        nat.set_payload(payload)
+        ref.set_payload(payload)
+        a = buffers(meas)
+        q, v = ref.qv_from(meas)
+        b = _model_state_py(ref, meas, meas.R_base_to_world, q, v)
+        for field in ("q", "v", "com_W", "com_vel_W", "R", "w_W", "feet_W", "Jc", "I_G"):
+            assert _same(getattr(a, field), getattr(b, field)), (name, i, field)
+        assert a.mass == b.mass
+        assert _same(nat.data.J, ref.data.J)
+        if first is None:
+            first = {f: getattr(a, f) for f in ("q", "v", "com_W", "w_W", "feet_W", "Jc", "I_G")}
+        assert all(getattr(a, f) is arr for f, arr in first.items())  # written in place
+
+
+def test_state_buffers_fall_back_without_the_fused_call(monkeypatch: pytest.MonkeyPatch) -> None:
+    """With ``state.FUSED`` off, StateBuffers returns model_state's fresh state (the same
+    values as the buffered one)."""
+    desc = build_description(None, robot="hyq-hyarm")
+    robot = RobotModel(desc)
+    buffers = StateBuffers(robot)
+    meas = _measurement(robot, np.random.default_rng(6))
+    packed = buffers(meas)
+    kept = {f: getattr(packed, f).copy() for f in ("q", "com_W", "Jc")}
+    monkeypatch.setattr(state, "FUSED", False)
+    fresh = buffers(meas)
+    assert fresh is not buffers.state
+    for f, arr in kept.items():
+        assert _same(getattr(fresh, f), arr), f
 
 
 @needs_native

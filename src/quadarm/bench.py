@@ -249,7 +249,7 @@ def run_ticks(
             if estimator is not None:
                 ctrl.update_payload(estimator.update(robot, meas))
             stamps[4] = clock()
-            s = model_state(robot, meas)
+            s = ctrl.model_state(meas)
             ctrl.state = s
             stamps[5] = clock()
             out_legs = ctrl.platform.compute(s, ref, meas.q[legs], meas.qd[legs])
@@ -267,7 +267,7 @@ def run_ticks(
                 qp_fallback=False if sol is None else sol.fallback_used,
                 qp_time_s=0.0 if sol is None else sol.solve_time_s,
                 cone_margin_N=np.nan if sol is None else sol.min_cone_margin,
-                com_W=s.com_W,
+                com_W=s.com_W.copy(),
             )
             stamps[8] = clock()
             plant.apply(out.tau)

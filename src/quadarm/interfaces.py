@@ -119,7 +119,10 @@ class ControlOutput:
 
 @runtime_checkable
 class LegController(Protocol):
-    """Torques of the leg joints from the model state (the platform controller's role)."""
+    """Torques of the leg joints from the model state (the platform controller's role).
+
+    The whole-body controller hands the same ``ModelState`` every tick, its arrays overwritten
+    in place (:class:`~quadarm.control.state.StateBuffers`): copy what is kept past the tick."""
 
     def reset(self, q_legs: np.ndarray) -> None: ...
 

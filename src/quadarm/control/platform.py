@@ -191,6 +191,10 @@ class PlatformController:
         #: included: the swing feed-forward's constant mass matrix
         self.swing_inertia = swing_leg_inertia(robot)
         self._no_feet = np.zeros((self.n_feet, 3))  # joint_pd's unread feet velocities
+        #: the fused tick's pack of the model state's arrays (platform_tick.STATE_PACK) and the
+        #: ModelState it was made of: the controller's StateBuffers give the same one every tick
+        self._state_src: ModelState | None = None
+        self._state_pack: Pack | None = None
         #: the joint PD as one compiled call (platform_kernel.joint_pd) where the legs allow;
         #: False: call by call, its reference
         self.fused_joint_pd = True
@@ -343,14 +347,20 @@ class PlatformController:
         grf = self.grf
         buf = plan.buf
         grf.last = buf
+        pack = self._state_pack
+        if pack is None or s is not self._state_src:  # the controller's StateBuffers: once
+            pack = self._state_pack = Pack(
+                [s.q, s.com_W, s.com_vel_W, s.w_W, s.feet_W, s.I_G, s.Jc], platform_tick.STATE_PACK
+            )
+            self._state_src = s
+        S = pack.slots
         code = platform_tick.front(
-            *gravity, plan.front.slots, s.q, s.R, s.com_W, com_B, com_B0 is not None, ref.com_W,
+            *gravity, plan.front.slots, S, s.R, com_B, com_B0 is not None, ref.com_W,
             ref.R_base_W, feet_ref, stance, cfg.swing_in_measured_trunk and not all_stance,
             ik.damping, ik.iterations, q_des3, q_legs, qd_legs,
             ref.feet_vel_W if use_rates else self._no_feet, use_rates,
             ref.feet_acc_W if use_ff else self._no_feet, use_ff, cfg.torque_limits_include_pd,
-            buf.jac_src.size > 0, ref.com_vel_W, s.com_vel_W, ref.w_base_W, s.w_W, s.feet_W,
-            float(s.mass), s.I_G, s.Jc,
+            buf.jac_src.size > 0, ref.com_vel_W, ref.w_base_W, float(s.mass),
         )  # fmt: skip
         if code == platform_tick.GRAVITY_FAILED:
             raise SolverError("the platform controller's gravity kernel failed (Pinocchio threw)")
@@ -373,7 +383,7 @@ class PlatformController:
                 back = self._back_pack(buf, plan.legs)
             t0 = time.perf_counter()
             wrench_error = np.empty(6)
-            status, residual = platform_tick.back(back.slots, wrench_error, s.Jc, forces, tau)
+            status, residual = platform_tick.back(back.slots, S, wrench_error, forces, tau)
             if residual != -1.0:  # a finite solution, and eq. (7) with the joint PD done
                 sol = solution(
                     buf, call.x.copy(), call.lam.copy(), status, residual, wrench_error, t0

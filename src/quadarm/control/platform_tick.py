@@ -46,14 +46,17 @@ FRONT_PACK = "f1 f3 f2 f2 f1 f2 f3 f3 f1 f1 f3 f2 f1 f1 f1 f2 f1 i1 i1 f1 f1 b1"
 #: :func:`back`'s pack: DAQP's call (ptrs, words, sense, x), the QP's fa, ia and lay, the stance
 #: legs, the legs' columns, the leg gravity and τ_pd
 BACK_PACK = "i1 u1 c1 f1 f1 i1 i1 i1 i1 f1 f1"
+#: the model state's pack, read by both calls: q, com_W, com_vel_W, w_W, feet_W, I_G, Jc (the
+#: controller's :class:`~quadarm.control.state.StateBuffers`, packed once; a state of fresh
+#: arrays is packed at its tick)
+STATE_PACK = "f1 f1 f1 f1 f2 f2 f2"
 
 
 @nb.njit(cache=True)
 def front(  # type: ignore[no-untyped-def]
-    gravity_call, gravity_kernel, gravity_addrs, P, q, R, com_W, com_B, fixed, ref_com, R_des,
+    gravity_call, gravity_kernel, gravity_addrs, P, S, R, com_B, fixed, ref_com, R_des,
     feet_ref, stance, measured, damping, iterations, q_des, q_legs, qd_legs, feet_vel,
-    use_rates, feet_acc, use_feedforward, include_pd, torque_rows, ref_com_vel, com_vel, w_des,
-    w, feet_W, mass, I_G, Jc,
+    use_rates, feet_acc, use_feedforward, include_pd, torque_rows, ref_com_vel, w_des, mass,
 ):  # fmt: skip
     """The leg gravity (``q`` into the pack's ``q_buf``; the kernel writes the generalized
     gravity and its leg entries ``g_legs`` at the addresses ``gravity_addrs`` lists), then
@@ -61,7 +64,10 @@ def front(  # type: ignore[no-untyped-def]
     ``q[:3]``), then ``bias = g_legs + τ_pd`` (``include_pd``; else ``g_legs``) and
     :func:`~quadarm.control.grf_kernel.build_problem` with eqs. (3)–(4) (the torque rows'
     Jacobian, ``Jc`` flat, and bias only with ``torque_rows``). ``P``: the pack of
-    :data:`FRONT_PACK`. Returns the build's code, or :data:`GRAVITY_FAILED`."""
+    :data:`FRONT_PACK`; ``S``: the model state's (:data:`STATE_PACK`). Returns the build's
+    code, or :data:`GRAVITY_FAILED`."""
+    q, com_W, com_vel, w = f1(S, 0), f1(S, 1), f1(S, 2), f1(S, 3)
+    feet_W, I_G, Jc = f2(S, 4), f2(S, 5), f2(S, 6)
     q_buf = f1(P, 0)
     q_buf[:] = q
     if native.call_kernel(gravity_call, gravity_kernel, gravity_addrs) != 0:  # type: ignore[call-arg]
@@ -86,19 +92,22 @@ def front(  # type: ignore[no-untyped-def]
 
 
 @nb.njit(cache=True)
-def back(P, wrench_error, Jc, forces, tau):  # type: ignore[no-untyped-def]
+def back(P, S, wrench_error, forces, tau):  # type: ignore[no-untyped-def]
     """:func:`~quadarm.control.grf_kernel.solve_direct` and, for a finite solution (residual
     not −1), eq. (7) with the joint PD into ``forces`` (zeros) and ``tau``
     (``grf_leg_torques`` of ``x``); the stance set's arrays are the pack ``P``
-    (:data:`BACK_PACK`). Returns the exit flag and the residual."""
+    (:data:`BACK_PACK`), the foot Jacobian the model state's (``S``, :data:`STATE_PACK`).
+    Returns the exit flag and the residual."""
     x = f1(P, 3)
     fa, ia, lay = f1(P, 4), i1(P, 5), i1(P, 6)
     status, residual = solve_direct(i1(P, 0), u1(P, 1), c1(P, 2), x, wrench_error, fa, ia, lay)
     if residual != -1.0:
         grf_leg_torques(
-            x.reshape((-1, 3)), i1(P, 7), Jc, i1(P, 8), f1(P, 9), f1(P, 10), forces, tau
+            x.reshape((-1, 3)), i1(P, 7), f2(S, 6), i1(P, 8), f1(P, 9), f1(P, 10), forces, tau
         )
     return status, residual
 
 
-__all__ = ["BACK_PACK", "BUILD_OK", "FRONT_PACK", "GRAVITY_FAILED", "back", "front"]
+__all__ = [
+    "BACK_PACK", "BUILD_OK", "FRONT_PACK", "GRAVITY_FAILED", "STATE_PACK", "back", "front",
+]  # fmt: skip

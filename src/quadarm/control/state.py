@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -14,6 +15,7 @@ from quadarm.model import native
 from quadarm.model.frame_jacobian import frame_jacobians
 from quadarm.model.robot_model import RobotModel
 from quadarm.model.state_vectors import assemble_qv
+from quadarm.packs import Pack, f1, i1
 
 #: :func:`model_state` in one compiled call where the kernels are compiled (a free-flyer
 #: model); False: ``qv_from`` and the kernel's ``run``, its reference (tests/test_native.py)
@@ -32,6 +34,9 @@ class ModelState:
             world-aligned.
         I_G: centroidal rotational inertia (3 × 3) [kg·m²], world axes.
         mass: total mass of the model (payload estimate included) [kg].
+
+    :func:`model_state` makes fresh arrays; the controller's :class:`StateBuffers` writes the
+    same arrays every tick (copy what is kept past the tick).
     """
 
     q: np.ndarray
@@ -66,6 +71,72 @@ def _fused_state(  # type: ignore[no-untyped-def]
     status: int = native.call_kernel(fn, kernel, addrs.ctypes.data)  # type: ignore[call-arg]
     w_W[:] = np.dot(R, w_B)
     return status
+
+
+#: :func:`_packed_state`'s pack, as the kinds it reads (:class:`~quadarm.packs.Pack`)
+_STATE_PACK = "f1 i1 i1 f1 f1 f1 f1 f2 f1 f2 f2 f1 i1"
+
+
+@nb.njit(cache=True)
+def _packed_state(fn, kernel, P, joints, p_W, quat, qd, R, v_W, w_B, mass):  # type: ignore[no-untyped-def]
+    """:func:`_fused_state` on :class:`StateBuffers`' arrays, named by the pack ``P``: the
+    model's neutral ``q`` and index arrays, ``q``, ``v``, the mass, ``com``, ``I_G``,
+    ``com_vel``, ``feet``, ``Jc``, ``w_W`` and the kernel's addresses of the eight it writes
+    or reads (in ``run``'s order), in that order. The same calls in the same order on the same
+    kinds of array, so the same bits (tests/test_native.py)."""
+    q_neutral, q_idx, v_idx = f1(P, 0), i1(P, 1), i1(P, 2)
+    q, v, m, w_W, addrs = f1(P, 3), f1(P, 4), f1(P, 5), f1(P, 11), i1(P, 12)
+    assemble_qv(q_neutral, q_idx, v_idx, joints, p_W, quat, qd, R, v_W, w_B, q, v)
+    m[0] = mass
+    # com, I_G, com_vel, feet and Jc (slots 6-10): written by the kernel through addrs
+    status: int = native.call_kernel(fn, kernel, addrs.ctypes.data)  # type: ignore[call-arg]
+    w_W[:] = np.dot(R, w_B)
+    return status
+
+
+class StateBuffers:
+    """:func:`model_state` into arrays made once: calling it with a measurement returns the
+    same :class:`ModelState` object every tick, its arrays overwritten in place (its ``R`` and
+    ``mass`` set anew). Whoever keeps a field past the tick copies it. The controller's own
+    tick uses it (:class:`~quadarm.control.wholebody.WholeBodyController`): no eight arrays
+    made per tick, and one array of addresses in place of thirteen arrays unboxed by numba
+    (:mod:`quadarm.packs`). Where the compiled call does not apply (no kernel, a fixed base, or
+    ``FUSED`` off), it returns :func:`model_state`'s fresh state."""
+
+    def __init__(self, robot: RobotModel) -> None:
+        self.robot = robot
+        self.kernel: Any = robot.state_kernel if robot.free_flyer else None  # StateKernel
+        self.state: ModelState | None = None
+        if self.kernel is None:
+            return
+        n_feet = len(robot.foot_frame_ids)
+        q, v, m, w_W = np.empty(robot.nq), np.empty(robot.nv), np.empty(1), np.empty(3)
+        com, com_vel, I_G = np.empty(3), np.empty(3), np.empty((3, 3))
+        feet, Jc = np.empty((n_feet, 3)), np.empty((3 * n_feet, robot.nv))
+        addrs = np.array(
+            [a.ctypes.data for a in (q, v, m, com, I_G, com_vel, feet, Jc)], dtype=np.int64
+        )
+        self._pack = Pack([
+            robot._q_neutral, robot.q_idx, robot.v_idx, q, v, m, com, I_G, com_vel, feet, Jc,
+            w_W, addrs,
+        ], _STATE_PACK)  # fmt: skip
+        self.state = ModelState(q, v, com, com_vel, np.eye(3), w_W, feet, Jc, I_G, 0.0)
+
+    def __call__(self, meas: Measurement) -> ModelState:
+        s, robot, kernel = self.state, self.robot, self.kernel
+        if robot.state_kernel is not kernel or kernel is None or s is None or not FUSED:
+            return model_state(robot, meas)
+        R = meas.R_base_to_world
+        mass = robot.total_mass
+        status = _packed_state(
+            native.STATE_CALL, kernel.address, self._pack.slots, meas.q, meas.p_base_W,
+            meas.quat_base_xyzw, meas.qd, R, meas.v_base_W, meas.w_base_B, mass,
+        )  # fmt: skip
+        if status != 0:
+            raise SolverError("the model state's Pinocchio kernel failed")
+        s.R = R
+        s.mass = mass
+        return s
 
 
 def model_state(robot: RobotModel, meas: Measurement) -> ModelState:

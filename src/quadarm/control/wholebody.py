@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from quadarm.control.state import ModelState, model_state
+from quadarm.control.state import ModelState, StateBuffers
 from quadarm.errors import ConfigError
 from quadarm.interfaces import (
     ArmController,
@@ -50,7 +50,10 @@ class WholeBodyController:
         self.legs = robot.leg_slice
         self.arm_sl = robot.arm_slice
         self.payload_estimate_kg = 0.0
+        #: the last tick's model state: its arrays are this controller's buffers, overwritten
+        #: every tick (:class:`~quadarm.control.state.StateBuffers`; copy what is kept)
         self.state: ModelState | None = None
+        self.model_state = StateBuffers(robot)
         #: The hand's GRF-QP force of the last tick [N] on the robot, W (None: not a contact).
         self.hand_force_W: np.ndarray | None = None
         self._tau_arm_ff: np.ndarray | None = None  # the arm's feed-forward of the last tick
@@ -72,7 +75,7 @@ class WholeBodyController:
         if self.payload_estimator is not None:
             est = self.payload_estimator.update(self.robot, meas)
             self.update_payload(est)
-        s = model_state(self.robot, meas)
+        s = self.model_state(meas)
         self.state = s
         legs = self.platform.compute(s, ref, meas.q[self.legs], meas.qd[self.legs])
         a = self.arm_sl
@@ -97,5 +100,5 @@ class WholeBodyController:
             qp_fallback=False if sol is None else sol.fallback_used,
             qp_time_s=0.0 if sol is None else sol.solve_time_s,
             cone_margin_N=np.nan if sol is None else sol.min_cone_margin,
-            com_W=s.com_W,
+            com_W=s.com_W.copy(),  # the state's buffer is the next tick's
         )
