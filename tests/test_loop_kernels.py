@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import h5py
@@ -13,13 +14,18 @@ from quadarm.experiments import loop
 from quadarm.experiments.loop import rpy_from_matrix, torque_ratios
 
 
-def test_rpy_gives_numpys_bits() -> None:
+def test_rpy_gives_libms_bits() -> None:
+    """The compiled roll, pitch, yaw against libm's ``atan2`` (``math.atan2``) and ``hypot``
+    (``np.hypot``'s; CPython's ``math.hypot`` is an algorithm of its own), the calls the
+    compiled code makes. NumPy's ``arctan2`` gives libm's bits only where NumPy has no SIMD
+    version of its own for the processor (on AVX-512 it differs in the last bit), so it is not
+    the reference."""
     rng = np.random.default_rng(0)
     for R in exp_map(rng.standard_normal((20000, 3)) * 2.0):
         expected = np.array([
-            np.arctan2(R[2, 1], R[2, 2]),
-            np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0])),
-            np.arctan2(R[1, 0], R[0, 0]),
+            math.atan2(R[2, 1], R[2, 2]),
+            math.atan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0])),
+            math.atan2(R[1, 0], R[0, 0]),
         ])  # fmt: skip
         assert np.array_equal(rpy_from_matrix(R), expected)
     assert np.array_equal(rpy_from_matrix(np.eye(3)), np.zeros(3))

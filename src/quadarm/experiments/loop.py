@@ -95,8 +95,10 @@ def rpy_from_matrix(R: np.ndarray) -> np.ndarray:
 
 @nb.njit(cache=True)
 def _rpy(R: np.ndarray, out: np.ndarray) -> None:
-    """``(atan2(r21, r22), atan2(−r20, hypot(r00, r10)), atan2(r10, r00))``, compiled: the
-    libm functions NumPy's ufuncs call, so NumPy's bits (tests/test_loop.py)."""
+    """``(atan2(r21, r22), atan2(−r20, hypot(r00, r10)), atan2(r10, r00))``, compiled:
+    libm's functions, ``math.atan2``'s and ``np.hypot``'s bits (tests/test_loop_kernels.py;
+    NumPy's ``arctan2`` gives them too except on processors where NumPy has a SIMD version of
+    its own, AVX-512, which differs in the last bit)."""
     out[0] = np.arctan2(R[2, 1], R[2, 2])
     out[1] = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
     out[2] = np.arctan2(R[1, 0], R[0, 0])

@@ -35,6 +35,7 @@ first release did.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -195,17 +196,18 @@ def _select_rows(
 
 
 def _rz(yaw: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def attitude(yaw: float, pitch: float, roll: float) -> np.ndarray:
     """Rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` (trunk to world)."""
-    # one cos and one sin call on the three angles (NumPy's loop gives each element the bits
-    # of the scalar call), then Python floats: the same IEEE products, without NumPy scalars
-    angles = np.array((yaw, pitch, roll))
-    cy, cp, cr = np.cos(angles).tolist()
-    sy, sp, sr = np.sin(angles).tolist()
+    # libm's cos and sin (``math``'s), the functions the compiled planner calls: NumPy's
+    # ufuncs may take their own SIMD versions on some processors (AVX-512: its tan, arctan,
+    # exp, log and arctan2 differ from libm's in the last bit), so the reference path
+    # uses the same calls as the compiled one on every host; then the same IEEE products
+    cy, cp, cr = math.cos(yaw), math.cos(pitch), math.cos(roll)
+    sy, sp, sr = math.sin(yaw), math.sin(pitch), math.sin(roll)
     return np.array([
         [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
@@ -578,11 +580,12 @@ class CrawlPlanner:
         yaw = self._heading()
         yaw_rate = c.yaw_rate_rps if ph.kind != "stand" else 0.0
         if follow:  # the trunk turned to the plane's pitch and roll along the heading
-            cy, sy = float(np.cos(yaw)), float(np.sin(yaw))
+            cy, sy = math.cos(yaw), math.sin(yaw)  # libm's, as the compiled path (attitude)
             g0, g1 = self.ground.gradient
-            slopes = np.arctan(np.array((g0 * cy + g1 * sy, -g0 * sy + g1 * cy))).tolist()
-            pitch, pitch_rate = self._follow(1, -slopes[0], dt)
-            roll, roll_rate = self._follow(2, slopes[1], dt)
+            slope_pitch = math.atan(g0 * cy + g1 * sy)
+            slope_roll = math.atan(-g0 * sy + g1 * cy)
+            pitch, pitch_rate = self._follow(1, -slope_pitch, dt)
+            roll, roll_rate = self._follow(2, slope_roll, dt)
             R_ref = attitude(yaw, pitch, roll)
             w_ref = np.array([cy * roll_rate - sy * pitch_rate,
                               sy * roll_rate + cy * pitch_rate, yaw_rate])  # fmt: skip
