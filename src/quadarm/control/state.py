@@ -99,9 +99,10 @@ class StateBuffers:
     same :class:`ModelState` object every tick, its arrays overwritten in place (its ``R`` and
     ``mass`` set anew). Whoever keeps a field past the tick copies it. The controller's own
     tick uses it (:class:`~quadarm.control.wholebody.WholeBodyController`): no eight arrays
-    made per tick, and one array of addresses in place of thirteen arrays unboxed by numba
-    (:mod:`quadarm.packs`). Where the compiled call does not apply (no kernel, a fixed base, or
-    ``FUSED`` off), it returns :func:`model_state`'s fresh state."""
+    made per tick, and one array of addresses (a pack of thirteen, :mod:`quadarm.packs`) in
+    place of the eleven arrays numba unboxed beside the measurement's. Where the compiled
+    call does not apply (no kernel, a fixed base, or ``FUSED`` off), it returns
+    :func:`model_state`'s fresh state."""
 
     def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
