@@ -55,25 +55,29 @@ def _same(a: np.ndarray, b: np.ndarray) -> bool:
 
 
 @needs_native
-@pytest.mark.parametrize("fused", [True, False], ids=["one-compiled-call", "kernel-run"])
+@pytest.mark.parametrize("path", ["one-compiled-call", "kernel-run", "buffers"])
 @pytest.mark.parametrize("name", ROBOTS)
 def test_model_state_kernel_gives_the_python_bits(
-    name: str, fused: bool, monkeypatch: pytest.MonkeyPatch
+    name: str, path: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """model_state with the C++ kernel, called from compiled code through its C entry point
-    (``state.FUSED``) or through its ``run``, against the bindings' path: every field and the
-    Data behind it to the bit."""
-    monkeypatch.setattr(state, "FUSED", fused)
+    (``state.FUSED``) or through its ``run``, and the controller's StateBuffers (the same
+    call into arrays made once, by pack), against the bindings' path through payload
+    changes: every field and the Data behind it to the bit; the buffers' arrays the same
+    ones every tick."""
+    monkeypatch.setattr(state, "FUSED", path != "kernel-run")
     desc = build_description(None, robot=name)
     nat, ref = RobotModel(desc), RobotModel(desc)
     ref.state_kernel = None
+    buffers = StateBuffers(nat)
     rng = np.random.default_rng(3)
+    first = None
     for i in range(40):
         meas = _measurement(nat, rng)
         payload = 0.0 if i % 2 else rng.uniform(0, nat.max_payload_kg)
         nat.set_payload(payload)
         ref.set_payload(payload)
-        a = model_state(nat, meas)
+        a = buffers(meas) if path == "buffers" else model_state(nat, meas)
         q, v = ref.qv_from(meas)
         b = _model_state_py(ref, meas, meas.R_base_to_world, q, v)
         for field in ("q", "v", "com_W", "com_vel_W", "R", "w_W", "feet_W", "Jc", "I_G"):
@@ -83,35 +87,11 @@ def test_model_state_kernel_gives_the_python_bits(
         assert _same(nat.data.J, ref.data.J)
         for fid in range(nat.model.nframes):
             assert _same(nat.data.oMf[fid].homogeneous, ref.data.oMf[fid].homogeneous)
-
-
-@needs_native
-@pytest.mark.parametrize("name", ROBOTS)
-def test_state_buffers_give_the_python_bits_in_place(name: str) -> None:
-    """StateBuffers (the controller's model state, into arrays made once, by pack) against
-    the bindings' path at every tick, through payload changes: every field and the Data
-    behind it to the bit, in the same arrays every tick."""
-    desc = build_description(None, robot=name)
-    nat, ref = RobotModel(desc), RobotModel(desc)
-    ref.state_kernel = None
-    buffers = StateBuffers(nat)
-    rng = np.random.default_rng(5)
-    first = None
-    for i in range(40):
-        meas = _measurement(nat, rng)
-        payload = 0.0 if i % 2 else rng.uniform(0, nat.max_payload_kg)
-        nat.set_payload(payload)
-        ref.set_payload(payload)
-        a = buffers(meas)
-        q, v = ref.qv_from(meas)
-        b = _model_state_py(ref, meas, meas.R_base_to_world, q, v)
-        for field in ("q", "v", "com_W", "com_vel_W", "R", "w_W", "feet_W", "Jc", "I_G"):
-            assert _same(getattr(a, field), getattr(b, field)), (name, i, field)
-        assert a.mass == b.mass
-        assert _same(nat.data.J, ref.data.J)
-        if first is None:
-            first = {f: getattr(a, f) for f in ("q", "v", "com_W", "w_W", "feet_W", "Jc", "I_G")}
-        assert all(getattr(a, f) is arr for f, arr in first.items())  # written in place
+        if path == "buffers":  # written in place
+            if first is None:
+                fields = ("q", "v", "com_W", "w_W", "feet_W", "Jc", "I_G")
+                first = {f: getattr(a, f) for f in fields}
+            assert all(getattr(a, f) is arr for f, arr in first.items())
 
 
 def test_state_buffers_fall_back_without_the_fused_call(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -198,12 +198,13 @@ class HydraulicTorqueLoop:
         if type(command) is not np.ndarray or command.dtype != np.float64:
             return False
         bound = self._bound
+        # the plant's arrays with the loop's, in one pack (made once per plant)
         if (
             bound is None
             or bound[0] is not ctrl
             or bound[1] is not u_idx
-            or bound[2] is not (torque_error)
-        ):  # the plant's arrays with the loop's, in one pack (made once per plant)
+            or bound[2] is not torque_error
+        ):
             pack = Pack(
                 [self._buffer, self._head, self._E, self.effort, self.tau, self.tau_dot,
                  self.output, ctrl, np.asarray(u_idx, dtype=np.int64), torque_error],
