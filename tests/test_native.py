@@ -97,8 +97,7 @@ def test_model_state_kernel_gives_the_python_bits(
 def test_state_buffers_fall_back_without_the_fused_call(monkeypatch: pytest.MonkeyPatch) -> None:
     """With ``state.FUSED`` off, StateBuffers returns model_state's fresh state (the same
     values as the buffered one)."""
-    desc = build_description(None, robot="hyq-hyarm")
-    robot = RobotModel(desc)
+    robot = RobotModel(build_description(None, robot=ROBOTS[0]))
     buffers = StateBuffers(robot)
     meas = _measurement(robot, np.random.default_rng(6))
     packed = buffers(meas)
