@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numba as nb
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -14,6 +15,9 @@ from quadarm.estimation.payload import (
     PayloadConfig,
     PayloadEstimate,
     PayloadEstimator,
+    _damping_sq,
+    _sigma_min6,
+    _wrench6,
 )
 from quadarm.robots.hyarm import EE_LINK, arm_urdf
 
@@ -285,3 +289,47 @@ def test_world_jacobian_path_matches_update(base_model: pin.Model, pose: str) ->
     assert est.mass_kg == pytest.approx(
         PayloadEstimator(PayloadConfig(mode="force")).update(J_out, tau_id, tau_meas, R).mass_kg
     )
+
+
+@nb.njit(cache=False)
+def _wrench6_unscreened(J, dtau, sigma_threshold, damping_max, out):  # type: ignore[no-untyped-def]
+    """_wrench6 as it was before its screen: σ_min from eigvalsh at every call."""
+    JJt = J @ J.T
+    sigma_min = math.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0))
+    lam2 = _damping_sq(sigma_min, sigma_threshold, damping_max)
+    if lam2 == 0.0:
+        out[:] = np.linalg.solve(np.ascontiguousarray(J.T), dtau)
+    else:
+        for i in range(6):
+            JJt[i, i] += lam2
+        out[:] = np.linalg.solve(JJt, J @ dtau)
+    return sigma_min
+
+
+def test_cholesky_screen_changes_no_bit() -> None:
+    """_wrench6's Cholesky screen against eigvalsh at every call: the same wrench bits, and
+    where it screens (NaN) the unscreened σ_min is at least σ_0 and _sigma_min6 gives its
+    bits. Jacobians whose σ_min lies on both sides of σ_0 and within 1e-12 of it (the screen's
+    margin band), and a σ_0 of 0."""
+    rng = np.random.default_rng(7)
+    screened = computed = 0
+    for k in range(400):
+        U, _, Vt = np.linalg.svd(rng.standard_normal((6, 6)))
+        sv = rng.uniform(0.3, 1.9, 6)
+        s0 = 0.02
+        sv[-1] = s0 * (1.0 + rng.choice([-0.5, -1e-9, -1e-13, 0.0, 1e-13, 1e-9, 1e-6, 0.5, 20.0]))
+        J = np.ascontiguousarray(U @ np.diag(sv) @ Vt)
+        dtau = rng.standard_normal(6)
+        thr = 0.0 if k % 50 == 0 else s0
+        a, b = np.empty(6), np.empty(6)
+        sa = _wrench6(J, dtau, thr, 0.02, a)
+        sb = _wrench6_unscreened(J, dtau, thr, 0.02, b)
+        assert a.tobytes() == b.tobytes(), (k, sv[-1])
+        if sa != sa:
+            screened += 1
+            assert sb >= thr
+            assert _sigma_min6(J) == sb
+        else:
+            computed += 1
+            assert sa == sb
+    assert screened > 50 and computed > 50  # both branches were taken

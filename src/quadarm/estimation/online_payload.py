@@ -22,6 +22,7 @@ from quadarm.estimation.payload import (
     PayloadEstimate,
     PayloadEstimator,
     _arm_wrench6,
+    _sigma_min6,
 )
 from quadarm.interfaces import Measurement
 from quadarm.model import native
@@ -48,7 +49,8 @@ def _fused_update(  # type: ignore[no-untyped-def]
     the model's neutral ``q`` and index arrays, the ``q``, ``v``, ``τ_ID`` and Jacobian
     buffers, the arm-base Jacobian, both wrenches and the filter's coefficients, state and
     output, in that order. Returns ``(σ_min, raw mass, filtered mass, ok)``; ``ok`` False
-    where Pinocchio threw."""
+    where Pinocchio threw; ``σ_min`` NaN where it is at least ``σ_0`` and was not computed
+    (:func:`~quadarm.estimation.payload._wrench6`)."""
     q_neutral, q_idx, v_idx = f1(P, 0), i1(P, 1), i1(P, 2)
     q, v, tau_id, J_W = f1(P, 3), f1(P, 4), f1(P, 5), f2(P, 6)
     J_B, wrench_B, wrench_W = f2(P, 7), f1(P, 8), f1(P, 9)
@@ -126,10 +128,13 @@ class OnlinePayloadEstimator:
     @property
     def last(self) -> PayloadEstimate | None:
         """The last update's :class:`PayloadEstimate` (None before the first). The fused
-        update keeps its three numbers and makes the estimate when it is read (its wrench:
-        the estimator's, as the last update left it), not every tick."""
+        update keeps its three numbers and makes the estimate when it is read (its wrench and
+        the Jacobian of its ``σ_min``: the estimator's, as the last update left them), not
+        every tick."""
         if self._last_fused is not None:
             mass, raw, sigma_min = self._last_fused
+            if sigma_min != sigma_min:  # screened (≥ σ_0): from the Jacobian the update left
+                sigma_min = float(_sigma_min6(self._J_B))
             self._last = self.estimator._result(mass, raw, sigma_min)
             self._last_fused = None
         return self._last

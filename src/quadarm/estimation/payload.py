@@ -112,13 +112,61 @@ def _damping_sq(sigma_min: float, sigma_threshold: float, damping_max: float) ->
     return damping_max**2 * (1.0 - (sigma_min / sigma_threshold) ** 2)
 
 
+#: The screen's margin on ``σ_0²``, relative to ``σ_0² + trace(J Jᵀ)``: far above the rounding
+#: of a 6×6 Cholesky factorisation and of LAPACK's eigenvalues (≈ 1e-15 of the trace), so a
+#: passed screen means ``eigvalsh`` too would give ``σ_min ≥ σ_0``.
+SCREEN_MARGIN = 1e-9
+
+
 @nb.njit(cache=True)
-def _wrench6(J, dtau, sigma_threshold, damping_max, out):
+def _clear_of_threshold(JJt, s2):  # type: ignore[no-untyped-def]
+    """Whether ``JJt − s2·I`` is positive definite: its Cholesky factorisation (into a scratch
+    array; ``JJt`` is not changed) meets no pivot ``≤ 0``. NaN fails."""
+    n = JJt.shape[0]
+    L = np.empty((n, n))
+    for j in range(n):
+        d = JJt[j, j] - s2
+        for k in range(j):
+            d -= L[j, k] * L[j, k]
+        if not d > 0.0:
+            return False
+        L[j, j] = math.sqrt(d)
+        for i in range(j + 1, n):
+            x = JJt[i, j]
+            for k in range(j):
+                x -= L[i, k] * L[j, k]
+            L[i, j] = x / L[j, j]
+    return True
+
+
+@nb.njit(cache=True)
+def _sigma_min6(J):  # type: ignore[no-untyped-def]
+    """``σ_min`` of ``J``: ``√λ_min(J Jᵀ)`` by Numba's LAPACK ``eigvalsh`` (the symmetric
+    eigensolver is ≈ 4× cheaper than an SVD here)."""
+    return math.sqrt(max(np.linalg.eigvalsh(J @ J.T)[0], 0.0))
+
+
+@nb.njit(cache=True)
+def _wrench6(J, dtau, sigma_threshold, damping_max, out):  # type: ignore[no-untyped-def]
     """Eq. (20)'s ``J⁻ᵀ Δτ`` (or its damped least squares) for a 6×6 ``J`` into ``out``;
-    returns ``σ_min`` — :meth:`PayloadEstimator.update`'s ``"wrench"`` branch, compiled."""
+    returns ``σ_min`` — :meth:`PayloadEstimator.update`'s ``"wrench"`` branch, compiled.
+
+    ``σ_min`` decides only whether (and how much) to damp, and the eigensolver costs ≈ 3 µs of
+    this call, so a Cholesky screen of ``J Jᵀ − (σ_0² + margin) I`` comes first: where it
+    passes, ``σ_min ≥ σ_0`` and ``λ = 0`` (as ``eigvalsh`` would give: :data:`SCREEN_MARGIN`),
+    and NaN is returned for "``σ_min ≥ σ_0``, not computed" (:func:`_sigma_min6` gives it, the
+    same bits as computing it here). Otherwise (near a singularity, or a non-finite ``J``)
+    ``σ_min`` is computed as before; the branch taken and the wrench are the same either
+    way."""
     JJt = J @ J.T
-    sigma_min = math.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0))
-    lam2 = _damping_sq(sigma_min, sigma_threshold, damping_max)
+    sigma_min = np.nan
+    lam2 = 0.0
+    if sigma_threshold > 0.0:  # σ_0 = 0: never damped
+        s2 = sigma_threshold * sigma_threshold
+        margin = SCREEN_MARGIN * (s2 + np.trace(JJt))
+        if not _clear_of_threshold(JJt, s2 + margin):
+            sigma_min = math.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0))
+            lam2 = _damping_sq(sigma_min, sigma_threshold, damping_max)
     if lam2 == 0.0:
         out[:] = np.linalg.solve(np.ascontiguousarray(J.T), dtau)
     else:
@@ -134,7 +182,8 @@ def _arm_wrench6(
 ):
     """:meth:`PayloadEstimator.update_world`'s arithmetic in one call: the 6×6 end-effector
     Jacobian's rows turned into the arm-base frame (``J_B = [Rᵀ J_lin; Rᵀ J_ang]``), ``Δτ``,
-    :func:`_wrench6` into ``w_B`` and ``_W X_B*`` into ``w_W``; returns ``σ_min``. The
+    :func:`_wrench6` into ``w_B`` and ``_W X_B*`` into ``w_W``; returns ``σ_min`` (NaN: at
+    least ``σ_0``, not computed; :func:`_sigma_min6` of ``J_B`` gives it). The
     products are ``np.dot`` on the BLAS routines NumPy's ``matmul`` calls
     (:mod:`quadarm.control.grf_kernel`)."""
     J_B[:3] = np.dot(R.T, J_lin_W)
@@ -234,12 +283,13 @@ class PayloadEstimator:
         dtau = np.asarray(tau_id, dtype=float) - np.asarray(tau_measured, dtype=float)
 
         if self.compiled_for(J.shape[1]):
+            Jc = np.ascontiguousarray(J)
             sigma_min = float(
-                _wrench6(
-                    np.ascontiguousarray(J), np.ascontiguousarray(dtau), c.sigma_threshold,
-                    c.damping_max, self._wrench_B,
-                )
+                _wrench6(Jc, np.ascontiguousarray(dtau), c.sigma_threshold, c.damping_max,
+                         self._wrench_B)
             )  # fmt: skip
+            if sigma_min != sigma_min:  # screened (≥ σ_0): the estimate reports it all the same
+                sigma_min = float(_sigma_min6(Jc))
         elif c.mode == "wrench":
             # σ_min² = λ_min(J Jᵀ): the symmetric eigensolver is ≈ 4× cheaper than an SVD here
             sigma_min = math.sqrt(max(float(np.linalg.eigvalsh(J @ J.T)[0]), 0.0))
@@ -288,6 +338,8 @@ class PayloadEstimator:
                 c.damping_max, J_B_out, self._wrench_B, self._wrench_W,
             )
         )  # fmt: skip
+        if sigma_min != sigma_min:  # screened (≥ σ_0): the estimate reports it all the same
+            sigma_min = float(_sigma_min6(J_B_out))
         return self._estimate(sigma_min, c.gravity)
 
     def _estimate(self, sigma_min: float, g: float) -> PayloadEstimate:
