@@ -62,8 +62,13 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
         assert fused == (parts["fused_back"] > 0) != (parts["joint_pd"] > 0), parts
         assert r["stages"]["platform"] > 0 and r["stages"]["step"] > 0
         assert r["noslip_iterations"] == PlantConfig().noslip_iterations  # the default plant
-        # the estimator runs (and is timed) in the realistic world only
-        assert (r["stages"]["base_estimator"] > 0) == (r["world"] == "realistic"), r["world"]
+        # the estimator runs in the realistic world only, timed on its own unless its tick
+        # and the sensors' reading are one compiled call (then within ``sensing``)
+        assert r["fused_sensing"] == (r["world"] == "realistic"), r["world"]
+        assert (r["stages"]["base_estimator"] > 0) == (
+            r["world"] == "realistic" and not r["fused_sensing"]
+        ), r["world"]
+        assert r["stages"]["sensing"] > 0
     assert out["oracle"]["stand"]["world"] == "oracle"
     for r in (out["walk"], out["oracle"]["walk"]):
         assert r["payload_estimator"] and r["stages"]["payload_estimator"] > 0

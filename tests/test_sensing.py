@@ -17,6 +17,7 @@ from quadarm.experiments.common import RobotSetup, StandingReference, build_syst
 from quadarm.experiments.walk import Walk, WalkConfig
 from quadarm.planning.arm_trajectories import ArmTrajectory
 from quadarm.sim.sensing import SensingConfig, make_estimated_sensing
+from quadarm.sim.sensors import RealSensorConfig
 
 TICKS = 600
 
@@ -129,6 +130,44 @@ def test_kernel_legs_match_pinocchio(robot: str) -> None:
         nu = pin.getFrameVelocity(m, d, f, LWA)
         np.testing.assert_allclose(v_rel[k], nu.linear, atol=1e-12)
         np.testing.assert_allclose(w_foot[k], nu.angular, atol=1e-12)
+
+
+@pytest.mark.parametrize("delay", [0, 2])
+def test_fused_measure_equals_reading_then_update(delay: int) -> None:
+    """measure's one compiled call (the reading and the estimator's tick) against the two
+    calls it fuses, sensors.measure then update, on twin estimators of one standing plant
+    with the stance schedule's changes, without and with a sensor delay: every field of the
+    estimate and of the raw reading (``last``, made when read) and the contact, bit for bit,
+    at every tick."""
+    plant, robot, ctrl = build_system(RobotSetup())
+    ref = StandingReference(robot, plant.measure(), ArmTrajectory(home_arm(robot)))
+    ctrl.reset(plant.measure())
+    cfg = SensingConfig(sensors=RealSensorConfig(seed=3, delay_samples=delay))
+    fused, calls = make_estimated_sensing(plant, cfg), make_estimated_sensing(plant, cfg)
+    fused.reset(plant)
+    calls.reset(plant)
+    fields = ("q", "qd", "tau", "p_base_W", "quat_base_xyzw", "R_base_to_world", "v_base_W",
+              "w_base_B")  # fmt: skip
+    sched = _schedule()
+    for k in range(TICKS):
+        a = fused.measure(plant, sched[k])
+        assert fused._pending is not None  # the fused call ran
+        b = calls.update(calls.sensors.measure(plant), sched[k])
+        assert a.t == b.t
+        for name in fields:
+            assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), (k, name)
+        assert fused.contact.tobytes() == calls.contact.tobytes(), k
+        if k % 7 == 0:  # the raw reading, made when read (not every tick)
+            ra, rb = fused.last, calls.last
+            assert ra is not None and rb is not None
+            assert (ra.t, ra.imu.t, ra.imu.dt) == (rb.t, rb.imu.t, rb.imu.dt)
+            for name in fields:
+                assert getattr(ra, name).tobytes() == getattr(rb, name).tobytes(), (k, name)
+            assert ra.imu.gyro_B.tobytes() == rb.imu.gyro_B.tobytes()
+            assert ra.imu.acc_B.tobytes() == rb.imu.acc_B.tobytes()
+        meas = plant.measure()
+        plant.apply(ctrl.compute(meas, ref(plant.time, meas)).tau)
+        plant.step()
 
 
 def test_crawl_estimate_meets_the_walking_goals() -> None:

@@ -16,7 +16,9 @@ Each tick runs the loop of :func:`quadarm.experiments.loop.run_closed_loop` stag
 with ``time.perf_counter_ns`` between the stages (the controller's own calls, not a copy of
 its arithmetic): sensing (the plant's measurement in the oracle world; the real sensors'
 reading in the realistic one), base-state estimator (the realistic world's contact estimator
-and EKF, :meth:`~quadarm.sim.sensing.EstimatedSensing.update`; 0 in the oracle world),
+and EKF, :meth:`~quadarm.sim.sensing.EstimatedSensing.update`; 0 in the oracle world, and 0
+where :meth:`~quadarm.sim.sensing.EstimatedSensing.measure` runs the reading and the
+estimator's tick in one compiled call, ``EstimatedSensing.fused``: ``sensing`` holds both),
 reference, payload estimator, model state, platform controller, arm controller, control output,
 apply, loop statistics, ground truth, stability margin, recorder (the real
 :class:`~quadarm.io.recorder.Recorder` writing to a temporary file, the estimate's columns
@@ -225,6 +227,7 @@ def run_ticks(
     max_ratio = max_ratio_legs = 0.0
     qp_failures = 0
     ctrl.reset(plant.measure() if sensing is None else sensing.reset(plant))
+    fused_sensing = sensing is not None and sensing.fused
     stance: np.ndarray | None = None
     with (
         tempfile.TemporaryDirectory(prefix="quadarm-bench-") as tmp,
@@ -237,6 +240,9 @@ def run_ticks(
             t = plant.time
             if sensing is None:
                 meas = plant.measure()
+                stamps[1] = stamps[2] = clock()
+            elif fused_sensing:  # the reading and the estimator's tick in one compiled call
+                meas = sensing.measure(plant, stance)
                 stamps[1] = stamps[2] = clock()
             else:
                 raw = sensing.sensors.measure(plant)
@@ -572,6 +578,8 @@ def run_world(robot: str, world: str, ticks: int, warmup: int) -> dict[str, Any]
     for r, sc in ((stand, stand_sc), (walk, walk_sc)):
         r["world"] = world
         r["base_estimator"] = sc.sensing is not None
+        # the reading and the estimator's tick in one call, timed as ``sensing``
+        r["fused_sensing"] = sc.sensing is not None and sc.sensing.fused
         r["warmup_ticks"] = sc.start + warmup
         # bare mj_step includes the plant's noslip solver: the ratio's denominator depends on it
         r["noslip_iterations"] = int(sc.plant.model.opt.noslip_iterations)
@@ -665,6 +673,11 @@ def print_table(result: dict[str, Any]) -> None:
     table.add_row("[b]tick / mj_step[/b]", *(f"{r['ratio']:.1f}×" for r in rs))
     table.add_row("[b]real-time factor[/b]", *(f"{r['realtime_factor']:.2f}×" for r in rs))
     console.print(table)
+    if any(r.get("fused_sensing") for r in rs):
+        console.print(
+            "  sensing: where the base-state estimator is on, the sensors' reading and its tick "
+            "run in one compiled call, timed as sensing (base_estimator then 0)"
+        )
     grf = result["grf"]
     if grf:
         t = Table(

@@ -605,11 +605,24 @@ class FastTick:
     def step(self, raw: ImuMeasurement, sched: np.ndarray, out_contact: np.ndarray) -> Measurement:
         """One tick on the reading ``raw`` with the schedule's stance ``sched`` (4,) bool; the
         contact used goes to ``out_contact``; returns what ``InvariantEkf.estimate`` would."""
+        imu = raw.imu
+        slots = self.slots()
+        try:
+            tick_packed(
+                slots, raw.q, raw.qd, raw.tau, imu.gyro_B, imu.acc_B, raw.w_base_B, imu.dt,
+                sched, out_contact,
+            )  # fmt: skip
+        except ValueError as exc:  # the Cholesky factorisation's refusal
+            raise SolverError(f"FastTick: {exc}") from exc
+        return self.estimate(raw.t, raw.q, raw.qd, raw.tau)
+
+    def slots(self) -> np.ndarray:
+        """This tick's :func:`tick_packed` pack (the filter's noise parameters and arrays as
+        they are now: a reset replaces them)."""
         ekf = self.ekf
         if ekf._sigma_s2 is not self._sigma:  # the filter's reset sets it
             self._sigma = ekf._sigma_s2
             self.prm[_SIG:] = self._sigma
-        imu = raw.imu
         pack = self._pack
         if pack is None or pack[0] is not ekf.P or pack[1] is not ekf.contact:
             arrays = [ekf.T, ekf.b, ekf.P, ekf._quat, ekf._R_flat, ekf.contact, self.out]
@@ -618,16 +631,14 @@ class FastTick:
                 ekf.contact,
                 Pack([*arrays, self.chain, self.prm], TICK_PACK),
             )
-        try:
-            tick_packed(
-                pack[2].slots, raw.q, raw.qd, raw.tau, imu.gyro_B, imu.acc_B, raw.w_base_B,
-                imu.dt, sched, out_contact,
-            )  # fmt: skip
-        except ValueError as exc:  # the Cholesky factorisation's refusal
-            raise SolverError(f"FastTick: {exc}") from exc
+        return pack[2].slots
+
+    def estimate(self, t: float, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> Measurement:
+        """The :class:`Measurement` of the tick just run: the joints' readings ``q``, ``qd``,
+        ``tau`` (kept, not copied) and the estimate, copied out of the kernel's buffer."""
         o = self.out.copy()  # one fresh buffer per tick; the fields are views of it
         return Measurement(
-            t=raw.t, q=raw.q, qd=raw.qd, tau=raw.tau, p_base_W=o[0:3], quat_base_xyzw=o[3:7],
+            t=t, q=q, qd=qd, tau=tau, p_base_W=o[0:3], quat_base_xyzw=o[3:7],
             R_base_to_world=o[7:16].reshape(3, 3), v_base_W=o[16:19], w_base_B=o[19:22],
         )  # fmt: skip
 

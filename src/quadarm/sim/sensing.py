@@ -23,7 +23,9 @@ moving by their rolling) and corrects with the contact feet. The returned
 
 The tick after the sensor reading runs as one compiled call
 (:class:`~quadarm.estimation.ekf_kernel.FastTick`, ≈ 10 µs) unless ``SensingConfig(fast=False)``
-asks for the NumPy/Pinocchio reference it is tested against (≈ 150 µs).
+asks for the NumPy/Pinocchio reference it is tested against (≈ 150 µs); where the sensors'
+compiled reading applies too (no sensor faults), :meth:`EstimatedSensing.measure` runs both in
+one compiled call and makes the raw reading (``last``) only when it is read.
 
 Ground truth enters once: at :meth:`EstimatedSensing.reset` the estimator starts at the plant's
 pose and velocity (the odometry frame is the world frame of the start), as a robot whose start
@@ -34,17 +36,48 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
+import numba as nb
 import numpy as np
 
-from quadarm.errors import check_range
+from quadarm.errors import SolverError, check_range
 from quadarm.estimation.base_ekf import EkfConfig, InvariantEkf
-from quadarm.estimation.ekf_kernel import MIN_FEET, FastTick, leg_chains
+from quadarm.estimation.ekf_kernel import MIN_FEET, FastTick, leg_chains, tick_packed
 from quadarm.estimation.legs import ContactEstimator
 from quadarm.interfaces import ImuMeasurement, Measurement
 from quadarm.sim.plant import Plant
-from quadarm.sim.sensors import RealSensorConfig, RealSensors
+from quadarm.sim.sensors import (
+    _ACC,
+    _EXTRA,
+    _GYRO,
+    _W,
+    RealSensorConfig,
+    RealSensors,
+    _reading_packed,
+)
 
 _ALL = np.ones(4, dtype=bool)
+
+
+@nb.njit(cache=True)
+def _read_and_estimate(  # type: ignore[no-untyped-def]
+    RP, acc_adr, t, enc_noise, enc_std, step, inv_dt, filtered, tau_noise, h, o, imu_err, out,
+    EP, dt, sched, out_contact,
+):  # fmt: skip
+    """:meth:`EstimatedSensing.measure`'s two compiled calls in one: the sensors' reading
+    (:func:`~quadarm.sim.sensors._reading_packed`, pack ``RP``, into ``out``) and the
+    estimator's tick (:func:`~quadarm.estimation.ekf_kernel.tick_packed`, pack ``EP``) on
+    the views of ``out`` that the reading's :class:`ImuMeasurement` has as fields: the same
+    calls on the same values in the same order."""
+    _reading_packed(
+        RP, acc_adr, t, enc_noise, enc_std, step, inv_dt, filtered, tau_noise, h, o, imu_err,
+        out,
+    )  # fmt: skip
+    n = (out.shape[0] - _EXTRA) // 3
+    e = 3 * n
+    tick_packed(
+        EP, out[:n], out[n : 2 * n], out[2 * n : e], out[e + _GYRO : e + _GYRO + 3],
+        out[e + _ACC :], out[e + _W : e + _W + 3], dt, sched, out_contact,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -102,7 +135,9 @@ class EstimatedSensing:
         self.ekf = InvariantEkf(plant.desc, ekf_cfg, legs=self.contact_estimator.kin)
         self.n_leg_joints = plant.desc.n_leg_joints
         self.contact = np.ones(len(plant.desc.legs), dtype=bool)
-        self.last: ImuMeasurement | None = None
+        self._last: ImuMeasurement | None = None
+        #: the fused tick's reading (buffer, time, IMU time), made into ``last`` when read
+        self._pending: tuple[np.ndarray, float, float] | None = None
         self._kernel: FastTick | None = None
         chain = leg_chains(self.contact_estimator.kin) if cfg.fast else None
         if chain is not None:
@@ -111,6 +146,27 @@ class EstimatedSensing:
                 self.ekf, self.contact_estimator, chain, cfg.force_contact, radius,
                 cfg.slip_speed_mps,
             )  # fmt: skip
+
+    @property
+    def fused(self) -> bool:
+        """Whether :meth:`measure` runs the reading and the estimator's tick in one compiled
+        call (the compiled tick is in use and no sensor fault applies)."""
+        return self._kernel is not None and self.sensors.compiled_now
+
+    @property
+    def last(self) -> ImuMeasurement | None:
+        """The last tick's raw reading (IMU sample included); None before the first. The
+        fused tick (:meth:`measure`) makes it when it is read, from the reading's buffer."""
+        if self._pending is not None:
+            out, t, t_imu = self._pending
+            self._last = self.sensors.reading_of(out, t, t_imu)
+            self._pending = None
+        return self._last
+
+    @last.setter
+    def last(self, raw: ImuMeasurement | None) -> None:
+        self._last = raw
+        self._pending = None
 
     def reset(self, plant: Plant) -> Measurement:
         """Start sensors and estimator at the plant's current state; the first measurement."""
@@ -134,8 +190,27 @@ class EstimatedSensing:
 
     def measure(self, plant: Plant, stance: np.ndarray | None = None) -> Measurement:
         """One tick: read the sensors, decide the contacts, run the EKF; the estimated
-        measurement. ``stance``: the schedule's stance flags (``None``: all feet)."""
-        return self.update(self.sensors.measure(plant), stance)
+        measurement. ``stance``: the schedule's stance flags (``None``: all feet).
+
+        With the compiled reading and tick in use (no sensor faults) both run in one
+        compiled call (:func:`_read_and_estimate`), the same values as
+        ``update(sensors.measure(plant), stance)`` (tests/test_sensing.py)."""
+        s, k = self.sensors, self._kernel
+        if k is None or not s.compiled_now:
+            return self.update(s.measure(plant), stance)
+        sched = _ALL if stance is None else np.asarray(stance, dtype=bool)
+        RP, t, enc_noise, tau_noise, h, o, imu_err, out = s.compiled_prelude(plant)
+        try:
+            _read_and_estimate(
+                RP, s._acc_adr, t, enc_noise, s._enc_std, s._step, 1.0 / s.dt,
+                s._lp is not None, tau_noise, h, o, imu_err, out, k.slots(), s.dt, sched,
+                self.contact,
+            )  # fmt: skip
+        except ValueError as exc:  # the EKF's Cholesky factorisation's refusal
+            raise SolverError(f"FastTick: {exc}") from exc
+        self._pending = (out, t, s.imu_time(t, h, o))
+        n = s.n
+        return k.estimate(t, out[:n], out[n : 2 * n], out[2 * n : 3 * n])
 
     def update(self, raw: ImuMeasurement, stance: np.ndarray | None = None) -> Measurement:
         """The estimator's part of :meth:`measure` for a reading ``raw`` already taken (replays
