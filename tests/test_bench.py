@@ -24,6 +24,7 @@ from quadarm.bench import (
     walk_scenario,
 )
 from quadarm.cli import main
+from quadarm.control import platform_tick
 from quadarm.control.daqp_direct import QUADPROG
 from quadarm.control.state import model_state
 from quadarm.experiments.loop import run_closed_loop
@@ -56,10 +57,12 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
         assert r["ratio"] == pytest.approx(r["tick_median_us"] / r["mj_step_median_us"])
         assert sum(r["stages"].values()) <= 1.5 * r["tick_median_us"]
         assert sum(r["platform_parts"][k] for k in PLATFORM_PARTS) <= 1.5 * r["stages"]["platform"]
-        parts = r["platform_parts"]  # the fused tick's two calls, or the call-by-call path's
-        fused = parts["fused_front"] > 0
-        assert fused == (native.available() and QUADPROG is not None)
-        assert fused == (parts["fused_back"] > 0) != (parts["joint_pd"] > 0), parts
+        parts = r["platform_parts"]  # the fused tick's call(s), or the call-by-call path's
+        one = parts["fused_tick"] > 0  # one call where the C library's clock is there
+        two = parts["fused_front"] > 0 and parts["fused_back"] > 0
+        assert (one or two) == (native.available() and QUADPROG is not None)
+        assert (one or two) != (parts["joint_pd"] > 0), parts
+        assert not (one and two) and one == (two is False and bool(platform_tick.CLOCK)), parts
         assert r["stages"]["platform"] > 0 and r["stages"]["step"] > 0
         assert r["noslip_iterations"] == PlantConfig().noslip_iterations  # the default plant
         # the estimator runs in the realistic world only, timed on its own unless its tick

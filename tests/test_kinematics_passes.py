@@ -112,13 +112,20 @@ def _count_kernels(
         return packed_state(*args)
 
     monkeypatch.setattr(state, "_packed_state", counted_packed)
-    front = platform_tick.front  # the fused tick calls the gravity kernel from compiled code
+    # the fused tick calls the gravity kernel from compiled code: in front, which tick (one
+    # call) runs through its own reference, or which the controller calls (two calls)
+    front, one = platform_tick.front, platform_tick.tick
 
     def counted_front(*args: Any) -> Any:
         calls[("GravityKernel", "controller")] += 1
         return front(*args)
 
+    def counted_tick(*args: Any) -> Any:
+        calls[("GravityKernel", "controller")] += 1
+        return one(*args)
+
     monkeypatch.setattr(platform_tick, "front", counted_front)
+    monkeypatch.setattr(platform_tick, "tick", counted_tick)
     if ctrl.payload_estimator is not None:
         e = ctrl.payload_estimator
         if e.fused:  # the kernel called from the compiled update: count that call

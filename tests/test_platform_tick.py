@@ -58,7 +58,8 @@ def _same_output(a: PlatformOutput, b: PlatformOutput) -> None:
 
 def _both_paths(pc: PlatformController, captured: list[bool]) -> None:
     """Make ``pc.compute`` run the call-by-call path, then (from the same state) the fused
-    tick, compare outputs and carried state, and go on with the fused tick's."""
+    tick as two calls and as one (``one_call``, its solve timed inside), compare outputs and
+    carried state, and go on with the one call's."""
     compute = pc.compute
 
     def both(s, ref, q_legs, qd_legs):  # type: ignore[no-untyped-def]
@@ -66,15 +67,18 @@ def _both_paths(pc: PlatformController, captured: list[bool]) -> None:
         pc.fused_tick = False
         want = compute(s, ref, q_legs, qd_legs)
         want_state = _state(pc)
-        _restore(pc, before)
         pc.fused_tick = True
-        got = compute(s, ref, q_legs, qd_legs)
-        _same_output(got, want)
-        for a, b in zip(_state(pc)[:4], want_state[:4], strict=True):
-            if a is None or b is None:
-                assert a is b
-            else:
-                np.testing.assert_array_equal(a, b)
+        for one_call in (False, True):
+            _restore(pc, before)
+            pc.one_call = one_call
+            got = compute(s, ref, q_legs, qd_legs)
+            _same_output(got, want)
+            for a, b in zip(_state(pc)[:4], want_state[:4], strict=True):
+                if a is None or b is None:
+                    assert a is b
+                else:
+                    np.testing.assert_array_equal(a, b)
+        assert got.solution is not None and 0.0 < got.solution.solve_time_s < 0.1
         captured.append(bool(ref.stance.all()))
         return got
 
@@ -112,12 +116,13 @@ def _fused_against_reference(
     """One tick from a reset on the call-by-call path, then on the fused tick: the outputs
     compared; the fused tick's returned."""
     outs = []
-    for fused in (False, True):
+    for fused, one_call in ((False, True), (True, False), (True, True)):
         pc.reset(q)
-        pc.fused_tick = fused
+        pc.fused_tick, pc.one_call = fused, one_call
         outs.append(pc.compute(s, ref, q, qd))
     _same_output(outs[1], outs[0])
-    return outs[1]
+    _same_output(outs[2], outs[0])
+    return outs[2]
 
 
 def test_a_non_finite_problem_takes_the_same_fallback() -> None:

@@ -88,9 +88,13 @@ STAGES = (
 )  # fmt: skip
 #: Calls inside the platform controller timed on their own (part of ``platform``): on the
 #: call-by-call path the QP's build, its solve and the joint PD; with the fused tick
-#: (control/platform_tick.py) its two calls, ``fused_front`` (leg gravity, joint PD, the QP's
-#: build) and ``fused_back`` (solve, eq. 7). The parts of the path not taken read 0.
-PLATFORM_PARTS = ("grf_build", "grf_solve", "joint_pd", "fused_front", "fused_back")
+#: (control/platform_tick.py) its one call, ``fused_tick`` (leg gravity, joint PD, the QP's
+#: build, solve, eq. 7), or where it is two calls (``PlatformController.one_call`` off, or no
+#: C clock) ``fused_front`` (to the QP's build) and ``fused_back`` (solve, eq. 7). The parts
+#: of the path not taken read 0.
+PLATFORM_PARTS = (
+    "grf_build", "grf_solve", "joint_pd", "fused_front", "fused_back", "fused_tick",
+)  # fmt: skip
 #: Former names of platform parts, reported beside the new ones: ``leg_ik`` was the IK's
 #: Newton step alone until the joint PD became one compiled call that contains it.
 PLATFORM_PART_ALIASES = {"leg_ik": "joint_pd"}
@@ -174,13 +178,14 @@ def _timed_platform_parts(controller: WholeBodyController, acc: np.ndarray) -> I
         ws.build_pd = wrap(0, ws.build_pd)  # the controller's call: eqs. (3)–(4) included
         ws.solve = wrap(1, ws.solve)
     platform._joint_pd = wrap(2, platform._joint_pd)  # type: ignore[method-assign]
-    front, back = platform_tick.front, platform_tick.back
+    front, back, one = platform_tick.front, platform_tick.back, platform_tick.tick
     platform_tick.front = wrap(3, front)  # type: ignore[assignment]
     platform_tick.back = wrap(4, back)  # type: ignore[assignment]
+    platform_tick.tick = wrap(5, one)  # type: ignore[assignment]
     try:
         yield
     finally:
-        platform_tick.front, platform_tick.back = front, back
+        platform_tick.front, platform_tick.back, platform_tick.tick = front, back, one
         platform_mod.build_grf_qp = build
         platform_mod.solve_grf = solve
         if ws is not None:

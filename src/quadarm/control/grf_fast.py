@@ -135,16 +135,18 @@ def solution(
     residual: float,
     wrench_error: FloatArray,
     t0: float,
+    solve_time_s: float | None = None,
 ) -> GrfSolution:
     """The :class:`~quadarm.control.grf.GrfSolution` of DAQP's solution ``x`` (and its
     ``duals``, exit flag, residual and wrench error) on the problem in ``buf``, whose margins
-    the diagnostics wrote; its solve time counted from ``t0`` (``time.perf_counter()``)."""
+    the diagnostics wrote; its solve time counted from ``t0`` (``time.perf_counter()``), or
+    ``solve_time_s`` where the solve was timed where it ran."""
     sol = object.__new__(GrfSolution)  # the frozen dataclass's fields, set at once
     sol.__dict__.update(
         forces=x.reshape(-1, 3),
         status=status,
         ok=True,
-        solve_time_s=time.perf_counter() - t0,
+        solve_time_s=time.perf_counter() - t0 if solve_time_s is None else solve_time_s,
         margins=buf.margins_of(buf.block_min.tolist()),
         fallback_used=False,
         residual=residual,

@@ -213,6 +213,10 @@ class PlatformController:
         #: compiled calls (control/platform_tick.py) where the kernels allow; False: call by
         #: call, its reference
         self.fused_tick = True
+        #: with the fused tick, its two calls as one (platform_tick.tick: the solve timed by
+        #: the C library's clock inside it) where that clock is there; False: two calls
+        self.one_call = True
+        self._ts = np.zeros(2, dtype=np.int64)  # the clock's seconds and nanoseconds
         self._tick = self._tick_buffers()
         #: the fused tick's arrays per stance set (see _plan) and the configuration they are of
         self._plans: dict[bytes, _TickPlan] = {}
@@ -328,7 +332,7 @@ class PlatformController:
         q_legs: np.ndarray,
         qd_legs: np.ndarray,
     ) -> PlatformOutput:
-        """:meth:`compute`'s common path in two compiled calls (control/platform_tick.py):
+        """:meth:`compute`'s common path in one compiled call (control/platform_tick.py):
         the same kernels on the same arrays in the same order, so the same bits; where a step
         fails, the rest goes as on the call-by-call path."""
         cfg = self.config
@@ -354,14 +358,26 @@ class PlatformController:
             )
             self._state_src = s
         S = pack.slots
-        code = platform_tick.front(
-            *gravity, plan.front.slots, S, s.R, com_B, com_B0 is not None, ref.com_W,
-            ref.R_base_W, feet_ref, stance, cfg.swing_in_measured_trunk and not all_stance,
-            ik.damping, ik.iterations, q_des3, q_legs, qd_legs,
+        args = (
+            plan.front.slots, S, s.R, com_B, com_B0 is not None, ref.com_W, ref.R_base_W,
+            feet_ref, stance, cfg.swing_in_measured_trunk and not all_stance, ik.damping,
+            ik.iterations, q_des3, q_legs, qd_legs,
             ref.feet_vel_W if use_rates else self._no_feet, use_rates,
             ref.feet_acc_W if use_ff else self._no_feet, use_ff, cfg.torque_limits_include_pd,
             buf.jac_src.size > 0, ref.com_vel_W, ref.w_base_W, float(s.mass),
         )  # fmt: skip
+        forces = np.zeros((self.n_feet, 3))
+        tau = np.empty(self.n_leg_joints)
+        wrench_error = np.empty(6)
+        solved = False  # whether back ran in the one call
+        if plan.back is not None and self.one_call and platform_tick.CLOCK:
+            code, status, residual, solve_s = platform_tick.tick(
+                platform_tick.CLOCK, platform_tick.CLOCK_ID, self._ts, *gravity, *args,
+                plan.back.slots, wrench_error, forces, tau,
+            )  # fmt: skip
+            solved = code == BUILD_OK
+        else:
+            code = platform_tick.front(*gravity, *args)
         if code == platform_tick.GRAVITY_FAILED:
             raise SolverError("the platform controller's gravity kernel failed (Pinocchio threw)")
         if not cfg.stance_ik_compensation and self._com_B0 is None:
@@ -374,20 +390,20 @@ class PlatformController:
                 stance, cfg.gains, ref, s.feet_W, s.com_W, s.com_vel_W, s.R, s.w_W, s.mass,
                 s.I_G, s.Jc, self._bias,
             )  # fmt: skip
-        forces = np.zeros((self.n_feet, 3))
-        tau = np.empty(self.n_leg_joints)
         call = buf.daqp_call
         if buf.finite and call is not None:
-            back = plan.back if buf is plan.buf and plan.back is not None else None
-            if back is None:
-                back = self._back_pack(buf, plan.legs)
-            t0 = time.perf_counter()
-            wrench_error = np.empty(6)
-            status, residual = platform_tick.back(back.slots, S, wrench_error, forces, tau)
+            t0 = 0.0
+            if not solved:
+                back = plan.back if buf is plan.buf and plan.back is not None else None
+                if back is None:
+                    back = self._back_pack(buf, plan.legs)
+                t0 = time.perf_counter()
+                status, residual = platform_tick.back(back.slots, S, wrench_error, forces, tau)
             if residual != -1.0:  # a finite solution, and eq. (7) with the joint PD done
                 sol = solution(
-                    buf, call.x.copy(), call.lam.copy(), status, residual, wrench_error, t0
-                )
+                    buf, call.x.copy(), call.lam.copy(), status, residual, wrench_error, t0,
+                    solve_s if solved else None,
+                )  # fmt: skip
                 self._previous = sol
                 return PlatformOutput(tau, forces, sol, q_des3.ravel().copy())
         sol = grf.solve(buf, self._previous)  # no solution: the workspace's fallback

@@ -1,4 +1,4 @@
-"""The platform controller's tick in two compiled calls (:mod:`quadarm.control.platform`).
+"""The platform controller's tick in one compiled call (:mod:`quadarm.control.platform`).
 
 :meth:`PlatformController.compute`'s common path, the stance feet on flat ground with the
 compiled kernels in use, calls five compiled pieces one after another from Python: the leg
@@ -6,14 +6,17 @@ gravity (the C++ ``GravityKernel``), the joint PD (:func:`~quadarm.control.platf
 joint_pd`), the QP's build (:func:`~quadarm.control.grf_kernel.build_problem`), DAQP's solve
 with its diagnostics (:func:`~quadarm.control.grf_kernel.solve_direct`) and eq. (7) with the
 joint PD (``grf_leg_torques``). Timed one by one in a walking tick, the pieces took ≈ 39 µs of
-the stage's ≈ 70. Here the same calls run in the same order, on the same arrays, inside two
+the stage's ≈ 70. Here the same calls run in the same order, on the same arrays, inside
 compiled functions (the stage: 61–66 µs, docs/architecture.md):
 
 * :func:`front`: the leg gravity through the kernel's C entry point
   (:data:`quadarm.model.native.GRAVITY_CALL`; ``q`` copied into the buffer whose address the
   kernel reads), the joint PD, the torque bias ``g + τ_pd`` and the QP's build;
-* :func:`back`: the solve and, for a finite solution, eq. (7) with the joint PD. The
-  controller times this call alone, as it timed the solve (``GrfSolution.solve_time_s``).
+* :func:`back`: the solve and, for a finite solution, eq. (7) with the joint PD, timed
+  alone, as the solve was (``GrfSolution.solve_time_s``);
+* :func:`tick`: both in one call, ``back`` timed inside by the C library's
+  ``clock_gettime`` on ``time.perf_counter``'s clock (:data:`CLOCK`); where the C library
+  has none, the controller calls ``front`` and ``back`` and times ``back`` itself.
 
 Nothing is computed differently: each step is the kernel it was, so the torques, forces and
 diagnostics are the call-by-call path's bits (tests/test_platform_tick.py: walks of every
@@ -24,8 +27,15 @@ on from there with the Python path's own handling.
 
 from __future__ import annotations
 
+import ctypes
+import time
+from typing import Any
+
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
 from quadarm.control.grf_kernel import BUILD_OK, build_problem, solve_direct
 from quadarm.control.platform_kernel import grf_leg_torques, joint_pd
@@ -35,6 +45,51 @@ from quadarm.packs import b1, c1, f1, f2, f3, i1, u1
 #: :func:`front`'s result where the gravity kernel failed (Pinocchio threw)
 GRAVITY_FAILED = -1
 _EMPTY = np.zeros(0)
+
+
+def _clock_gettime() -> int:
+    """The C library's ``clock_gettime`` by address (0: none here)."""
+    try:
+        fn = ctypes.CDLL(None).clock_gettime
+    except (OSError, AttributeError):
+        return 0
+    return int(ctypes.cast(fn, ctypes.c_void_p).value or 0)
+
+
+#: ``clock_gettime`` and the clock ``time.perf_counter`` reads, for :func:`tick`'s solve time
+#: (an address passed as an argument, as the crawl kernel's ``pow``: the functions stay
+#: cacheable); 0 where the C library has none, and then the controller makes two calls
+CLOCK = _clock_gettime() if time.get_clock_info("perf_counter").implementation.startswith(
+    "clock_gettime(CLOCK_MONOTONIC)"
+) else 0  # fmt: skip
+CLOCK_ID = int(getattr(time, "CLOCK_MONOTONIC", 1))
+
+
+@intrinsic
+def _clock_call(typingctx, fn, clock_id, ts):  # type: ignore[no-untyped-def]
+    """``((int (*)(int, void*)) fn)(clock_id, ts)`` for integer addresses ``fn`` and ``ts``."""
+    if not all(isinstance(t, types.Integer) for t in (fn, clock_id, ts)):
+        return None
+    sig = types.int32(fn, clock_id, ts)
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        i32 = ir.IntType(32)
+        p8 = ir.IntType(8).as_pointer()
+        target = builder.inttoptr(args[0], ir.FunctionType(i32, [i32, p8]).as_pointer())
+        cid = builder.trunc(args[1], i32) if args[1].type.width > 32 else args[1]
+        return builder.call(target, [cid, builder.inttoptr(args[2], p8)])
+
+    return sig, codegen
+
+
+_clock: Any = _clock_call  # called as _clock(fn, clock_id, ts) in compiled code
+
+
+@nb.njit(cache=True)
+def _seconds(clock, clock_id, ts):  # type: ignore[no-untyped-def]
+    """The clock's time [s] through ``clock_gettime`` into ``ts`` (two int64: s, ns)."""
+    _clock(clock, clock_id, ts.ctypes.data)
+    return ts[0] + ts[1] * 1e-9
 
 
 #: :func:`front`'s pack (:class:`~quadarm.packs.Pack`): the arrays that live as long as the
@@ -108,6 +163,35 @@ def back(P, S, wrench_error, forces, tau):  # type: ignore[no-untyped-def]
     return status, residual
 
 
+# tick's own references to the two calls (a caller that wraps the module's ``front`` and
+# ``back`` for timing, as ``quadarm bench`` does, leaves these as they are)
+_front, _back = front, back
+
+
+@nb.njit(cache=True)
+def tick(  # type: ignore[no-untyped-def]
+    clock, clock_id, ts, gravity_call, gravity_kernel, gravity_addrs, P, S, R, com_B, fixed,
+    ref_com, R_des, feet_ref, stance, measured, damping, iterations, q_des, q_legs, qd_legs,
+    feet_vel, use_rates, feet_acc, use_feedforward, include_pd, torque_rows, ref_com_vel, w_des,
+    mass, B, wrench_error, forces, tau,
+):  # fmt: skip
+    """:func:`front` and, where it built a finite problem (``BUILD_OK``), :func:`back` (pack
+    ``B``) in one call, the solve timed by ``clock_gettime`` (``clock``, ``clock_id``; ``ts``
+    two int64). Returns ``(code, status, residual, solve time [s])``: front's code, and where
+    it is not ``BUILD_OK`` back was not called (status 0, residual −1, time 0)."""
+    code = _front(
+        gravity_call, gravity_kernel, gravity_addrs, P, S, R, com_B, fixed, ref_com, R_des,
+        feet_ref, stance, measured, damping, iterations, q_des, q_legs, qd_legs, feet_vel,
+        use_rates, feet_acc, use_feedforward, include_pd, torque_rows, ref_com_vel, w_des, mass,
+    )  # fmt: skip
+    if code != BUILD_OK:
+        return code, 0, -1.0, 0.0
+    t0 = _seconds(clock, clock_id, ts)
+    status, residual = _back(B, S, wrench_error, forces, tau)
+    return code, status, residual, _seconds(clock, clock_id, ts) - t0
+
+
 __all__ = [
-    "BACK_PACK", "BUILD_OK", "FRONT_PACK", "GRAVITY_FAILED", "STATE_PACK", "back", "front",
+    "BACK_PACK", "BUILD_OK", "CLOCK", "CLOCK_ID", "FRONT_PACK", "GRAVITY_FAILED", "STATE_PACK",
+    "back", "front", "tick",
 ]  # fmt: skip
