@@ -72,6 +72,7 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
             r["world"] == "realistic" and not r["fused_sensing"]
         ), r["world"]
         assert r["stages"]["sensing"] > 0
+        assert r["state_in_platform"]  # the platform controller makes the model state's call
     assert out["oracle"]["stand"]["world"] == "oracle"
     for r in (out["walk"], out["oracle"]["walk"]):
         assert r["payload_estimator"] and r["stages"]["payload_estimator"] > 0

@@ -113,8 +113,9 @@ def _count_kernels(
 
     monkeypatch.setattr(state, "_packed_state", counted_packed)
     # the fused tick calls the gravity kernel from compiled code: in front, which tick (one
-    # call) runs through its own reference, or which the controller calls (two calls)
-    front, one = platform_tick.front, platform_tick.tick
+    # call) runs through its own reference, or which the controller calls (two calls); and
+    # tick_state the model state's kernel too, the call the controller hands the platform
+    front, one, with_state = platform_tick.front, platform_tick.tick, platform_tick.tick_state
 
     def counted_front(*args: Any) -> Any:
         calls[("GravityKernel", "controller")] += 1
@@ -124,8 +125,14 @@ def _count_kernels(
         calls[("GravityKernel", "controller")] += 1
         return one(*args)
 
+    def counted_tick_state(*args: Any) -> Any:
+        calls[("GravityKernel", "controller")] += 1
+        calls[("StateKernel", "controller")] += 1
+        return with_state(*args)
+
     monkeypatch.setattr(platform_tick, "front", counted_front)
     monkeypatch.setattr(platform_tick, "tick", counted_tick)
+    monkeypatch.setattr(platform_tick, "tick_state", counted_tick_state)
     if ctrl.payload_estimator is not None:
         e = ctrl.payload_estimator
         if e.fused:  # the kernel called from the compiled update: count that call

@@ -56,22 +56,24 @@ def _same_output(a: PlatformOutput, b: PlatformOutput) -> None:
             assert x == y or (x != x and y != y), (f.name, x, y)
 
 
-def _both_paths(pc: PlatformController, captured: list[bool]) -> None:
+def _both_paths(pc: PlatformController, captured: list[bool], states: list[bool]) -> None:
     """Make ``pc.compute`` run the call-by-call path, then (from the same state) the fused
     tick as two calls and as one (``one_call``, its solve timed inside), compare outputs and
     carried state, and go on with the one call's."""
     compute = pc.compute
 
-    def both(s, ref, q_legs, qd_legs):  # type: ignore[no-untyped-def]
+    def both(s, ref, q_legs, qd_legs, state=None):  # type: ignore[no-untyped-def]
+        # ``state``: the model state's call (the controller's), made by each path again:
+        # first on the call-by-call path, inside the one call's compiled call on that one
         before = _state(pc)
         pc.fused_tick = False
-        want = compute(s, ref, q_legs, qd_legs)
+        want = compute(s, ref, q_legs, qd_legs, state)
         want_state = _state(pc)
         pc.fused_tick = True
         for one_call in (False, True):
             _restore(pc, before)
             pc.one_call = one_call
-            got = compute(s, ref, q_legs, qd_legs)
+            got = compute(s, ref, q_legs, qd_legs, state)
             _same_output(got, want)
             for a, b in zip(_state(pc)[:4], want_state[:4], strict=True):
                 if a is None or b is None:
@@ -79,6 +81,7 @@ def _both_paths(pc: PlatformController, captured: list[bool]) -> None:
                 else:
                     np.testing.assert_array_equal(a, b)
         assert got.solution is not None and 0.0 < got.solution.solve_time_s < 0.1
+        states.append(state is not None)
         captured.append(bool(ref.stance.all()))
         return got
 
@@ -94,10 +97,12 @@ def test_fused_tick_equals_call_by_call(robot: str, world: str) -> None:
     pc = sc.controller.platform
     assert pc._tick is not None, "the fused tick is not in use"
     captured: list[bool] = []
-    _both_paths(pc, captured)
+    states: list[bool] = []
+    _both_paths(pc, captured, states)
     run_scenario(sc, 700, 100)  # the scenario's wait for the crawl, then its ticks
     swing = sum(not all_stance for all_stance in captured)
     assert len(captured) >= 700 and 150 < swing < len(captured) - 150, swing
+    assert all(states)  # the controller's model state's call was handed to the platform
 
 
 def _standing_tick() -> tuple[PlatformController, Any, Any, np.ndarray, np.ndarray]:

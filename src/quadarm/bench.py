@@ -19,7 +19,10 @@ reading in the realistic one), base-state estimator (the realistic world's conta
 and EKF, :meth:`~quadarm.sim.sensing.EstimatedSensing.update`; 0 in the oracle world, and 0
 where :meth:`~quadarm.sim.sensing.EstimatedSensing.measure` runs the reading and the
 estimator's tick in one compiled call, ``EstimatedSensing.fused``: ``sensing`` holds both),
-reference, payload estimator, model state, platform controller, arm controller, control output,
+reference, payload estimator, model state (its arrays' preparation alone where the platform
+controller makes the state's kernel call inside its own,
+``WholeBodyController.state_in_platform``: the kernel's time is then in ``platform``),
+platform controller, arm controller, control output,
 apply, loop statistics, ground truth, stability margin, recorder (the real
 :class:`~quadarm.io.recorder.Recorder` writing to a temporary file, the estimate's columns
 included in the realistic world) and plant step.
@@ -88,8 +91,9 @@ STAGES = (
 )  # fmt: skip
 #: Calls inside the platform controller timed on their own (part of ``platform``): on the
 #: call-by-call path the QP's build, its solve and the joint PD; with the fused tick
-#: (control/platform_tick.py) its one call, ``fused_tick`` (leg gravity, joint PD, the QP's
-#: build, solve, eq. 7), or where it is two calls (``PlatformController.one_call`` off, or no
+#: (control/platform_tick.py) its one call, ``fused_tick`` (the model state's kernel where the
+#: controller hands it over, leg gravity, joint PD, the QP's build, solve, eq. 7), or where it
+#: is two calls (``PlatformController.one_call`` off, or no
 #: C clock) ``fused_front`` (to the QP's build) and ``fused_back`` (solve, eq. 7). The parts
 #: of the path not taken read 0.
 PLATFORM_PARTS = (
@@ -178,14 +182,17 @@ def _timed_platform_parts(controller: WholeBodyController, acc: np.ndarray) -> I
         ws.build_pd = wrap(0, ws.build_pd)  # the controller's call: eqs. (3)–(4) included
         ws.solve = wrap(1, ws.solve)
     platform._joint_pd = wrap(2, platform._joint_pd)  # type: ignore[method-assign]
-    front, back, one = platform_tick.front, platform_tick.back, platform_tick.tick
+    front, back = platform_tick.front, platform_tick.back
+    one, with_state = platform_tick.tick, platform_tick.tick_state
     platform_tick.front = wrap(3, front)  # type: ignore[assignment]
     platform_tick.back = wrap(4, back)  # type: ignore[assignment]
     platform_tick.tick = wrap(5, one)  # type: ignore[assignment]
+    platform_tick.tick_state = wrap(5, with_state)  # type: ignore[assignment]
     try:
         yield
     finally:
-        platform_tick.front, platform_tick.back, platform_tick.tick = front, back, one
+        platform_tick.front, platform_tick.back = front, back
+        platform_tick.tick, platform_tick.tick_state = one, with_state
         platform_mod.build_grf_qp = build
         platform_mod.solve_grf = solve
         if ws is not None:
@@ -260,10 +267,17 @@ def run_ticks(
             if estimator is not None:
                 ctrl.update_payload(estimator.update(robot, meas))
             stamps[4] = clock()
-            s = ctrl.model_state(meas)
+            pending = ctrl.model_state.pending(meas) if ctrl.state_in_platform else None
+            if pending is None:
+                s, call = ctrl.model_state(meas), None
+            else:  # the state's call is made by the platform (WholeBodyController.compute)
+                s, call = pending
             ctrl.state = s
             stamps[5] = clock()
-            out_legs = ctrl.platform.compute(s, ref, meas.q[legs], meas.qd[legs])
+            if call is None:
+                out_legs = ctrl.platform.compute(s, ref, meas.q[legs], meas.qd[legs])
+            else:
+                out_legs = ctrl.platform.compute(s, ref, meas.q[legs], meas.qd[legs], call)  # type: ignore[call-arg]
             stamps[6] = clock()
             tau_arm = ctrl.arm.compute(
                 meas.q[arm_sl], meas.qd[arm_sl], meas.tau[arm_sl], ref.arm_q, ref.arm_qd,
@@ -585,6 +599,8 @@ def run_world(robot: str, world: str, ticks: int, warmup: int) -> dict[str, Any]
         r["base_estimator"] = sc.sensing is not None
         # the reading and the estimator's tick in one call, timed as ``sensing``
         r["fused_sensing"] = sc.sensing is not None and sc.sensing.fused
+        # the model state's kernel called by the platform controller, timed in ``platform``
+        r["state_in_platform"] = sc.controller.state_in_platform
         r["warmup_ticks"] = sc.start + warmup
         # bare mj_step includes the plant's noslip solver: the ratio's denominator depends on it
         r["noslip_iterations"] = int(sc.plant.model.opt.noslip_iterations)

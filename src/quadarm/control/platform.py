@@ -13,7 +13,7 @@ from __future__ import annotations
 import functools
 import time
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -37,7 +37,7 @@ from quadarm.control.platform_kernel import (
     trunk_frame_targets,
 )
 from quadarm.control.slip import SlipConfig, SlipDetector
-from quadarm.control.state import ModelState
+from quadarm.control.state import ModelState, run_state
 from quadarm.errors import ConfigError, SolverError, check_range
 from quadarm.interfaces import Reference
 from quadarm.model import native
@@ -255,7 +255,20 @@ class PlatformController:
         if self.slip is not None:
             self.slip.reset()
 
-    def compute(self, s: ModelState, ref: Reference, q_legs: np.ndarray, qd_legs: np.ndarray):
+    #: :meth:`compute` takes the model state's pending call (``state``)
+    takes_state_call = True
+
+    def compute(
+        self,
+        s: ModelState,
+        ref: Reference,
+        q_legs: np.ndarray,
+        qd_legs: np.ndarray,
+        state: tuple[Any, ...] | None = None,
+    ):
+        """The leg torques of the tick. ``state``: the call that writes ``s``'s arrays, not
+        yet made (:meth:`StateBuffers.pending <quadarm.control.state.StateBuffers.pending>`):
+        the fused tick makes it inside its own compiled call, any other path first."""
         cfg = self.config
         stance = ref.stance
         feet_ref = s.feet_W if ref.feet_W is None else ref.feet_W
@@ -274,7 +287,9 @@ class PlatformController:
             self._legs = np.flatnonzero(stance)
             self._names = tuple(self._leg_names[i] for i in self._legs)
         if fused:
-            return self._fused(s, ref, stance, key, feet_ref, q_legs, qd_legs)
+            return self._fused(s, ref, stance, key, feet_ref, q_legs, qd_legs, state)
+        if state is not None:
+            run_state(state)
         if cfg.leg_gravity and self._gravity is not None:
             g_full, g_legs = np.empty(self.robot.nv), np.empty(self.n_leg_joints)
             self._gravity.run(s.q, g_full, g_legs)
@@ -331,6 +346,7 @@ class PlatformController:
         feet_ref: np.ndarray,
         q_legs: np.ndarray,
         qd_legs: np.ndarray,
+        state: tuple[Any, ...] | None = None,
     ) -> PlatformOutput:
         """:meth:`compute`'s common path in one compiled call (control/platform_tick.py):
         the same kernels on the same arrays in the same order, so the same bits; where a step
@@ -371,12 +387,21 @@ class PlatformController:
         wrench_error = np.empty(6)
         solved = False  # whether back ran in the one call
         if plan.back is not None and self.one_call and platform_tick.CLOCK:
-            code, status, residual, solve_s = platform_tick.tick(
-                platform_tick.CLOCK, platform_tick.CLOCK_ID, self._ts, *gravity, *args,
-                plan.back.slots, wrench_error, forces, tau,
-            )  # fmt: skip
+            clock = (platform_tick.CLOCK, platform_tick.CLOCK_ID, self._ts)
+            if state is None:
+                code, status, residual, solve_s = platform_tick.tick(
+                    *clock, *gravity, *args, plan.back.slots, wrench_error, forces, tau
+                )
+            else:  # the model state's call first, in the same call
+                code, status, residual, solve_s = platform_tick.tick_state(  # type: ignore[call-arg]
+                    *state, *clock, *gravity, *args, plan.back.slots, wrench_error, forces, tau
+                )
+                if code == platform_tick.STATE_FAILED:
+                    raise SolverError("the model state's Pinocchio kernel failed")
             solved = code == BUILD_OK
         else:
+            if state is not None:
+                run_state(state)
             code = platform_tick.front(*gravity, *args)
         if code == platform_tick.GRAVITY_FAILED:
             raise SolverError("the platform controller's gravity kernel failed (Pinocchio threw)")

@@ -39,11 +39,14 @@ from numba.extending import intrinsic
 
 from quadarm.control.grf_kernel import BUILD_OK, build_problem, solve_direct
 from quadarm.control.platform_kernel import grf_leg_torques, joint_pd
+from quadarm.control.state import _packed_state
 from quadarm.model import native
 from quadarm.packs import b1, c1, f1, f2, f3, i1, u1
 
 #: :func:`front`'s result where the gravity kernel failed (Pinocchio threw)
 GRAVITY_FAILED = -1
+#: :func:`tick_state`'s where the model state's kernel failed
+STATE_FAILED = -2
 _EMPTY = np.zeros(0)
 
 
@@ -191,7 +194,33 @@ def tick(  # type: ignore[no-untyped-def]
     return code, status, residual, _seconds(clock, clock_id, ts) - t0
 
 
+_tick = tick  # tick_state's own reference (see _front)
+
+
+@nb.njit(cache=True)
+def tick_state(  # type: ignore[no-untyped-def]
+    state_call, state_kernel, SP, joints, p_W, quat, qd, R_meas, v_W, w_B, state_mass, clock,
+    clock_id, ts, gravity_call, gravity_kernel, gravity_addrs, P, S, R, com_B, fixed, ref_com,
+    R_des, feet_ref, stance, measured, damping, iterations, q_des, q_legs, qd_legs, feet_vel,
+    use_rates, feet_acc, use_feedforward, include_pd, torque_rows, ref_com_vel, w_des, mass, B,
+    wrench_error, forces, tau,
+):  # fmt: skip
+    """The controller's model state (:func:`~quadarm.control.state._packed_state` on the
+    arguments :meth:`~quadarm.control.state.StateBuffers.pending` gave, into the arrays the
+    pack ``S`` names), then :func:`tick`, in one call. Returns :func:`tick`'s result, or
+    ``(STATE_FAILED, 0, −1, 0)`` where the state's kernel failed."""
+    if _packed_state(state_call, state_kernel, SP, joints, p_W, quat, qd, R_meas, v_W, w_B,
+                     state_mass) != 0:  # fmt: skip
+        return STATE_FAILED, 0, -1.0, 0.0
+    return _tick(
+        clock, clock_id, ts, gravity_call, gravity_kernel, gravity_addrs, P, S, R, com_B, fixed,
+        ref_com, R_des, feet_ref, stance, measured, damping, iterations, q_des, q_legs, qd_legs,
+        feet_vel, use_rates, feet_acc, use_feedforward, include_pd, torque_rows, ref_com_vel,
+        w_des, mass, B, wrench_error, forces, tau,
+    )  # fmt: skip
+
+
 __all__ = [
-    "BACK_PACK", "BUILD_OK", "CLOCK", "CLOCK_ID", "FRONT_PACK", "GRAVITY_FAILED", "STATE_PACK",
-    "back", "front", "tick",
+    "BACK_PACK", "BUILD_OK", "CLOCK", "CLOCK_ID", "FRONT_PACK", "GRAVITY_FAILED", "STATE_FAILED",
+    "STATE_PACK", "back", "front", "tick", "tick_state",
 ]  # fmt: skip

@@ -124,20 +124,36 @@ class StateBuffers:
         self.state = ModelState(q, v, com, com_vel, np.eye(3), w_W, feet, Jc, I_G, 0.0)
 
     def __call__(self, meas: Measurement) -> ModelState:
+        pending = self.pending(meas)
+        if pending is None:
+            return model_state(self.robot, meas)
+        s, call = pending
+        run_state(call)
+        return s
+
+    def pending(self, meas: Measurement) -> tuple[ModelState, tuple[Any, ...]] | None:
+        """The state this tick's call returns (its ``R`` and ``mass`` set, its arrays not yet
+        written) and :func:`_packed_state`'s arguments, for a caller that makes that call
+        itself, inside its own compiled call (the platform controller's fused tick) or by
+        :func:`run_state`, before anything reads the state. None where the call would return
+        :func:`model_state`'s fresh state."""
         s, robot, kernel = self.state, self.robot, self.kernel
         if robot.state_kernel is not kernel or kernel is None or s is None or not FUSED:
-            return model_state(robot, meas)
+            return None
         R = meas.R_base_to_world
         mass = robot.total_mass
-        status = _packed_state(
+        s.R = R
+        s.mass = mass
+        return s, (
             native.STATE_CALL, kernel.address, self._pack.slots, meas.q, meas.p_base_W,
             meas.quat_base_xyzw, meas.qd, R, meas.v_base_W, meas.w_base_B, mass,
         )  # fmt: skip
-        if status != 0:
-            raise SolverError("the model state's Pinocchio kernel failed")
-        s.R = R
-        s.mass = mass
-        return s
+
+
+def run_state(call: tuple[Any, ...]) -> None:
+    """:func:`_packed_state` on the arguments :meth:`StateBuffers.pending` gave."""
+    if _packed_state(*call) != 0:
+        raise SolverError("the model state's Pinocchio kernel failed")
 
 
 def model_state(robot: RobotModel, meas: Measurement) -> ModelState:

@@ -54,6 +54,10 @@ class WholeBodyController:
         #: every tick (:class:`~quadarm.control.state.StateBuffers`; copy what is kept)
         self.state: ModelState | None = None
         self.model_state = StateBuffers(robot)
+        #: whether the platform controller makes the model state's call (``compute``'s
+        #: ``state``: :class:`~quadarm.control.platform.PlatformController`, inside its fused
+        #: tick's compiled call); False: the state first, then the platform (the reference)
+        self.state_in_platform = bool(getattr(platform, "takes_state_call", False))
         #: The hand's GRF-QP force of the last tick [N] on the robot, W (None: not a contact).
         self.hand_force_W: np.ndarray | None = None
         self._tau_arm_ff: np.ndarray | None = None  # the arm's feed-forward of the last tick
@@ -75,9 +79,16 @@ class WholeBodyController:
         if self.payload_estimator is not None:
             est = self.payload_estimator.update(self.robot, meas)
             self.update_payload(est)
-        s = self.model_state(meas)
-        self.state = s
-        legs = self.platform.compute(s, ref, meas.q[self.legs], meas.qd[self.legs])
+        pending = self.model_state.pending(meas) if self.state_in_platform else None
+        if pending is None:
+            s = self.model_state(meas)
+            self.state = s
+            legs = self.platform.compute(s, ref, meas.q[self.legs], meas.qd[self.legs])
+        else:  # the state's call made by the platform, inside its own compiled call
+            s, call = pending
+            self.state = s
+            compute = self.platform.compute
+            legs = compute(s, ref, meas.q[self.legs], meas.qd[self.legs], call)  # type: ignore[call-arg]
         a = self.arm_sl
         tau_prev = meas.tau[a]
         if self._tau_arm_ff is not None:
