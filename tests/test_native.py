@@ -117,9 +117,10 @@ def test_payload_kernel_gives_the_python_bits(name: str) -> None:
     assert fused.fused == (fused.model.desc.n_arm == 6)
     calls.fused = False  # the kernel's run() then the compiled eq. (20), call by call
     ref.fused, ref.kernel = False, None  # Pinocchio's bindings
+    robot = RobotModel(desc)  # the measurements' joints (the estimator's model has no legs)
     rng = np.random.default_rng(4)
     for i in range(40):
-        meas = _measurement(fused.model, rng)
+        meas = _measurement(robot, rng)
         meas.t = 0.001 * i  # through the tare window
         masses = [e.update(e.model, meas) for e in (fused, calls, ref)]
         assert masses[0] == masses[1] == masses[2], (name, i)

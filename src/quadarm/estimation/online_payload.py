@@ -1,7 +1,10 @@
 """Eq. (20) on the running robot: the payload estimator fed from each tick's measurement.
 
 It keeps its own model of the robot *without* payload for ``τ_ID`` (the torques the model
-predicts to hold the current state), takes the arm's end-effector Jacobian from it, and hands
+predicts to hold the current state): the trunk and the arm alone, whose arm torques and
+Jacobian are the whole robot's to the bit at half the cost
+(:class:`~quadarm.model.arm_on_trunk.ArmOnTrunk`). It takes the arm's end-effector Jacobian
+from it, and hands
 the 6×6 arm block, the measured arm torques and the trunk orientation to
 :class:`~quadarm.estimation.payload.PayloadEstimator` (1 Hz Butterworth on the mass). With the
 compiled kernels (:mod:`quadarm.model.native`) a tick is one compiled call,
@@ -26,6 +29,7 @@ from quadarm.estimation.payload import (
 )
 from quadarm.interfaces import Measurement
 from quadarm.model import native
+from quadarm.model.arm_on_trunk import ArmOnTrunk
 from quadarm.model.robot_model import RobotModel
 from quadarm.model.state_vectors import assemble_qv
 from quadarm.packs import Pack, f1, f2, i1
@@ -38,12 +42,13 @@ _UPDATE_PACK = "f1 i1 i1 f1 f1 f1 f2 f2 f1 f1 f1 f2 f1"
 
 @nb.njit(cache=True)
 def _fused_update(  # type: ignore[no-untyped-def]
-    fn, kernel, addrs, P, joints, p_W, quat, qd, R, v_W, w_B, tau_arm, sigma_threshold,
+    fn, kernel, addrs, P, joints, j0, p_W, quat, qd, R, v_W, w_B, tau_arm, sigma_threshold,
     damping_max, g, hold,
 ):  # fmt: skip
     """One tick of :meth:`OnlinePayloadEstimator.update` in one compiled call, the calls its
-    Python path makes in their order: ``q``, ``v`` (``assemble_qv``, into the buffers the
-    kernel's addresses name), the C++ kernel's ``τ_ID`` and Jacobian (``native.call_kernel``),
+    Python path makes in their order: ``q``, ``v`` (``assemble_qv`` of the arm's angles and
+    rates, ``joints[j0:]`` and ``qd[j0:]``, into the buffers the kernel's addresses name), the
+    C++ kernel's ``τ_ID`` and Jacobian (``native.call_kernel``),
     eq. (20) (``_arm_wrench6``) and the 1 Hz filter's sample (``_iir_channel``; held near a
     singularity when ``hold``). ``P``: the estimator's pack (:class:`~quadarm.packs.Pack`) of
     the model's neutral ``q`` and index arrays, the ``q``, ``v``, ``τ_ID`` and Jacobian
@@ -55,7 +60,7 @@ def _fused_update(  # type: ignore[no-untyped-def]
     q, v, tau_id, J_W = f1(P, 3), f1(P, 4), f1(P, 5), f2(P, 6)
     J_B, wrench_B, wrench_W = f2(P, 7), f1(P, 8), f1(P, 9)
     c, z, y = f1(P, 10), f2(P, 11), f1(P, 12)
-    assemble_qv(q_neutral, q_idx, v_idx, joints, p_W, quat, qd, R, v_W, w_B, q, v)
+    assemble_qv(q_neutral, q_idx, v_idx, joints[j0:], p_W, quat, qd[j0:], R, v_W, w_B, q, v)
     if native.call_kernel(fn, kernel, addrs) != 0:  # type: ignore[call-arg]
         return np.nan, np.nan, np.nan, False
     sigma_min = _arm_wrench6(
@@ -84,11 +89,13 @@ class OnlinePayloadEstimator:
             raise ConfigError(f"tare window {tare!r} must be 0 ≤ start < end [s]")
         self.tare = tare
         self._clear_tare()
-        self.model = RobotModel(desc)  # payload 0: τ_ID is "the arm without payload"
+        #: payload 0: τ_ID is "the arm without payload"; the trunk and the arm alone, whose
+        #: torques and Jacobian are the whole robot's bits (model/arm_on_trunk.py)
+        self.model = ArmOnTrunk(desc)
         self.estimator = PayloadEstimator(
             config if config is not None else PayloadConfig(rated_payload_kg=desc.rated_payload_kg)
         )
-        self.arm_v = self.model.v_idx[self.model.arm_slice]
+        self.arm_v = self.model.v_idx
         self.arm = self.model.arm_slice
         self._last: PayloadEstimate | None = None
         self._last_fused: tuple[float, float, float] | None = None  # made into _last when read
@@ -157,9 +164,10 @@ class OnlinePayloadEstimator:
         if self.fused:
             c = self.estimator.config
             sigma_min, raw, mass, ok = _fused_update(
-                *self._call, self._pack.slots, meas.q, meas.p_base_W, meas.quat_base_xyzw,
-                meas.qd, R, meas.v_base_W, meas.w_base_B, meas.tau[self.arm], c.sigma_threshold,
-                c.damping_max, c.gravity, c.hold_when_singular,
+                *self._call, self._pack.slots, meas.q, self.arm.start, meas.p_base_W,
+                meas.quat_base_xyzw, meas.qd, R, meas.v_base_W, meas.w_base_B,
+                meas.tau[self.arm], c.sigma_threshold, c.damping_max, c.gravity,
+                c.hold_when_singular,
             )  # fmt: skip
             if not ok:
                 raise SolverError("the payload estimator's Pinocchio kernel failed")
