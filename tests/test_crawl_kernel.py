@@ -62,38 +62,3 @@ def test_compiled_reference_is_the_python_one(config: CrawlConfig, slope: float,
     assert fast.terrain_log == ref.terrain_log and fast.steps == ref.steps
     for name in ("com", "com_vel", "feet", "_filt", "swing_feet", "_planned"):
         assert getattr(fast, name).tobytes() == getattr(ref, name).tobytes(), name
-
-
-@pytest.mark.parametrize("motion", ["sine", "none"])
-def test_walk_reference_fused_feet_and_arm_are_the_calls_one_by_one(motion: str) -> None:
-    """The walk reference with the measured feet and the arm's reference inside the planner's
-    compiled call (``WalkReference.fused``) against the same planner given the feet by
-    ``LegIK.foot_positions_W`` and the arm by its own call: twin references of experiment D
-    (the arm's sinusoid, compiled there; the arm held, not) fed one closed loop's
-    measurements, every field of every tick's reference to the bit, through touchdowns."""
-    from quadarm.experiments.walk import Walk, WalkConfig
-
-    cfg = WalkConfig(duration_s=4.0, arm_motion=motion)
-    a, b = Walk().build(cfg), Walk().build(cfg)
-    plant, ctrl, fused, calls = a.plant, a.controller, a.reference, b.reference
-    calls.fused = False
-    arm = fused.planner.arm
-    assert isinstance(arm, ArmTrajectory)
-    meas = plant.measure()
-    ctrl.reset(meas)
-    arm_compiled = 0
-    for _ in range(4000):
-        meas = plant.measure()
-        t = plant.time
-        arm_compiled += arm.compiled_at(t)
-        x, y = fused(t, meas), calls(t, meas)
-        for f in FIELDS:
-            u, v = getattr(x, f), getattr(y, f)
-            assert u.shape == v.shape and u.tobytes() == v.tobytes(), (t, f)
-        plant.apply(ctrl.compute(meas, x).tau)
-        plant.step()
-    p, q = fused.planner, calls.planner
-    assert len(p.touchdowns) >= 2 and [(t, leg, f.tobytes()) for t, leg, f in p.touchdowns] == [
-        (t, leg, f.tobytes()) for t, leg, f in q.touchdowns
-    ]
-    assert arm_compiled == (4000 if motion == "sine" else 0)  # which path the arm took

@@ -102,20 +102,10 @@ class WalkReference:
         self.leg_shape = ik.q_idx.shape  # (feet, joints per leg); leg joints come first in q
         self.n_leg_joints = ik.q_idx.size
 
-    #: Whether the measured feet are computed inside the planner's compiled call
-    #: (``CrawlPlanner.reference``'s ``fk``, with the leg IK's compiled chains); False: by
-    #: ``LegIK.foot_positions_W`` first, its reference (the same bits, tests/test_crawl_kernel.py).
-    fused = True
-
     def __call__(self, t: float, meas: Measurement) -> Reference:
         leg_q = meas.q[: self.n_leg_joints].reshape(self.leg_shape)
-        ik, planner = self.ik, self.planner
-        if self.fused and ik.chain is not None and planner.compiled:
-            feet = np.empty((len(ik.legs), 3))  # fresh: the planner keeps the tick's feet
-            fk = (ik._feet_pack.slots, leg_q, meas.R_base_to_world, meas.p_base_W)
-            return planner.reference(t, feet, self.dt, fk)
-        feet_W = ik.foot_positions_W(leg_q, meas.R_base_to_world, meas.p_base_W)
-        return planner.reference(t, feet_W, self.dt)
+        feet_W = self.ik.foot_positions_W(leg_q, meas.R_base_to_world, meas.p_base_W)
+        return self.planner.reference(t, feet_W, self.dt)
 
 
 class Walk(Experiment):

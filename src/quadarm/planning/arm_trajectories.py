@@ -87,12 +87,6 @@ class ArmTrajectory:
         #: tests/test_arm_trajectories.py)
         self.compiled = bool(self._terms)
 
-    def compiled_at(self, t: float) -> bool:
-        """Whether the reference at ``t`` [s] is the compiled :func:`_hold_and_sines` of
-        ``q_hold`` and the sinusoids' rows (after the approach, with a sinusoid)."""
-        a = self.approach
-        return self.compiled and (a is None or t >= a.t_end)
-
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity and acceleration at ``t`` [s] (new arrays, n_arm each)."""
         a = self.approach

@@ -46,12 +46,9 @@ from quadarm.errors import ConfigError, check_range
 from quadarm.interfaces import Reference
 from quadarm.packs import Pack
 from quadarm.planning import crawl_kernel
-from quadarm.planning.arm_trajectories import ArmTrajectory
 from quadarm.planning.support import project_into
 
 LEG_INDEX = {"LF": 0, "RF": 1, "LH": 2, "RH": 3}
-_NONE = np.zeros(0)  # tick_walk's arm arrays where the arm's reference is not computed there
-_NONE2 = np.zeros((0, 6))
 _KINDS = {"stand": crawl_kernel.STAND, "shift": crawl_kernel.SHIFT, "swing": crawl_kernel.SWING}
 
 
@@ -459,23 +456,9 @@ class CrawlPlanner:
     #: (planning/crawl_kernel.py; the same bits); False: the Python path, the reference.
     compiled = True
 
-    def reference(
-        self,
-        t: float,
-        feet_meas_W: np.ndarray,
-        dt: float,
-        fk: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None,
-    ) -> Reference:
-        """The reference at time ``t`` given the measured foot positions (4, 3).
-
-        ``fk``: ``(pack, leg_q, R, p)`` of the legs' chains (:class:`~quadarm.control.leg_ik.
-        LegIK`'s feet pack), the leg angles (4, 3) and the trunk pose; the measured feet are
-        then computed into ``feet_meas_W`` (a fresh buffer) in the planner's compiled call,
-        with the arm's reference where its trajectory is compiled there
-        (:func:`~quadarm.planning.crawl_kernel.tick_walk`; compiled planner only)."""
+    def reference(self, t: float, feet_meas_W: np.ndarray, dt: float) -> Reference:
+        """The reference at time ``t`` given the measured foot positions (4, 3)."""
         if not self.compiled:
-            if fk is not None:
-                raise ValueError("fk needs the compiled planner (CrawlPlanner.compiled)")
             return self._reference_py(t, feet_meas_W, dt)
         c = self.config
         ph = self._phase
@@ -487,32 +470,14 @@ class CrawlPlanner:
         shape = self.feet.shape
         feet_ref, vel_ref, acc_ref = np.empty(shape), np.empty(shape), np.empty(shape)
         R_ref, w_ref = np.empty((3, 3)), np.empty(3)
-        arm_ref = None
-        if fk is None:
-            event, ph.late = crawl_kernel.tick(
-                self._pack.slots, _KINDS[ph.kind], t - ph.t0, ph.duration, ph.leg, ph.late,
-                follow, self.ground.h, g0, g1, self._com_height, c.terrain_filter_s, dt,
-                c.clearance_m, feet_meas_W, c.touchdown_threshold_m, c.blocked_touchdown_m,
-                c.max_late_s, self.ground_z, crawl_kernel.POW, self._heading(),
-                c.yaw_rate_rps if ph.kind != "stand" else 0.0, feet_ref, vel_ref, acc_ref,
-                R_ref, w_ref,
-            )  # fmt: skip
-        else:  # the measured feet (and the arm's reference) in the same call
-            arm = self.arm
-            on = isinstance(arm, ArmTrajectory) and arm.compiled_at(t)
-            n = arm.q_hold.shape[0] if on else 0
-            arm_ref = (np.empty(n), np.empty(n), np.empty(n))
-            event, ph.late = crawl_kernel.tick_walk(
-                *fk, on, float(t), arm.q_hold if on else _NONE, arm._term_rows if on else _NONE2,
-                *arm_ref, self._pack.slots, _KINDS[ph.kind], t - ph.t0, ph.duration, ph.leg,
-                ph.late, follow, self.ground.h, g0, g1, self._com_height, c.terrain_filter_s,
-                dt, c.clearance_m, feet_meas_W, c.touchdown_threshold_m, c.blocked_touchdown_m,
-                c.max_late_s, self.ground_z, crawl_kernel.POW, self._heading(),
-                c.yaw_rate_rps if ph.kind != "stand" else 0.0, feet_ref, vel_ref, acc_ref,
-                R_ref, w_ref,
-            )  # fmt: skip
-            if not on:
-                arm_ref = None
+        event, ph.late = crawl_kernel.tick(
+            self._pack.slots, _KINDS[ph.kind], t - ph.t0, ph.duration, ph.leg, ph.late, follow,
+            self.ground.h, g0, g1, self._com_height, c.terrain_filter_s, dt, c.clearance_m,
+            feet_meas_W, c.touchdown_threshold_m, c.blocked_touchdown_m, c.max_late_s,
+            self.ground_z, crawl_kernel.POW, self._heading(),
+            c.yaw_rate_rps if ph.kind != "stand" else 0.0, feet_ref, vel_ref, acc_ref, R_ref,
+            w_ref,
+        )  # fmt: skip
         if event != crawl_kernel.NONE:  # the gait's event, then the orientation alone
             if event == crawl_kernel.TOUCHDOWN:
                 self._touchdown(t, ph.leg, feet_meas_W[ph.leg])
@@ -524,7 +489,7 @@ class CrawlPlanner:
                 self.stance, self.feet, self.swing_feet, self.swing_vel, self.swing_acc,
                 feet_ref, vel_ref, acc_ref, R_ref, w_ref,
             )  # fmt: skip
-        return self._reference(t, R_ref, w_ref, feet_ref, vel_ref, acc_ref, arm_ref)
+        return self._reference(t, R_ref, w_ref, feet_ref, vel_ref, acc_ref)
 
     def _reference(
         self,
@@ -534,12 +499,10 @@ class CrawlPlanner:
         feet_ref: np.ndarray,
         vel_ref: np.ndarray,
         acc_ref: np.ndarray,
-        arm_ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> Reference:
         """The tick's :class:`Reference`: the CoM and stance (copied), the arm's trajectory at
-        ``t`` (``arm_ref`` where the compiled call computed it), the trunk's orientation and the
-        feet's rows."""
-        arm_q, arm_qd, arm_qdd = self.arm(t) if arm_ref is None else arm_ref
+        ``t``, the trunk's orientation and the feet's rows."""
+        arm_q, arm_qd, arm_qdd = self.arm(t)
         return Reference(
             com_W=self.com.copy(),
             com_vel_W=self.com_vel.copy(),

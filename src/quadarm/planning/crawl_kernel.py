@@ -22,9 +22,7 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-from quadarm.control.leg_ik_kernel import feet_world_packed
 from quadarm.packs import b1, f1, f2
-from quadarm.planning.arm_trajectories import _hold_and_sines
 
 #: libm's ``pow``, the call CPython's ``x ** n`` on a float makes, by address: compiled code
 #: calls it through :func:`_pow` (an opaque call: LLVM would turn ``x ** 2.0`` into ``x * x``,
@@ -230,31 +228,6 @@ def tick(  # type: ignore[no-untyped-def]
     return event, late
 
 
-@nb.njit(cache=True)
-def tick_walk(  # type: ignore[no-untyped-def]
-    FK, leg_q, R_meas, p_meas, arm, t_arm, q_hold, terms, arm_q, arm_qd, arm_qdd, P, kind,
-    elapsed, duration, leg, late, follow, h, g0, g1, com_height, filter_s, dt, clearance,
-    feet_meas, threshold, blocked, max_late, ground_z, pw, yaw, yaw_rate, p_out, v_out, a_out,
-    R_out, w_out,
-):  # fmt: skip
-    """The walk reference's tick in one call: the measured feet into ``feet_meas`` by the legs'
-    chains (:func:`~quadarm.control.leg_ik_kernel.feet_world_packed` of the IK's pack ``FK``,
-    the angles ``leg_q`` (4, 3) and the trunk pose), where ``arm`` the arm's reference at
-    ``t_arm`` into ``arm_q``, ``arm_qd``, ``arm_qdd``
-    (:func:`~quadarm.planning.arm_trajectories._hold_and_sines`: a function of the time alone,
-    so computed before the gait's step), then :func:`tick`: the calls the Python path makes one
-    by one, on the same values."""
-    feet_world_packed(FK, leg_q, R_meas, p_meas, feet_meas)
-    if arm:
-        _hold_and_sines(t_arm, q_hold, terms, arm_q, arm_qd, arm_qdd)
-    return tick(
-        P, kind, elapsed, duration, leg, late, follow, h, g0, g1, com_height, filter_s, dt,
-        clearance, feet_meas, threshold, blocked, max_late, ground_z, pw, yaw, yaw_rate, p_out,
-        v_out, a_out, R_out, w_out,
-    )  # fmt: skip
-
-
 __all__ = [
     "NEXT", "NONE", "PACK", "SHIFT", "STAND", "SWING", "TOUCHDOWN", "advance", "orient", "tick",
-    "tick_walk",
 ]  # fmt: skip
