@@ -200,6 +200,9 @@ class EstimatedSensing:
             return self.update(s.measure(plant), stance)
         sched = _ALL if stance is None else np.asarray(stance, dtype=bool)
         RP, t, enc_noise, tau_noise, h, o, imu_err, out = s.compiled_prelude(plant)
+        # the raw reading, as update's ``last``: kept even where the EKF's tick fails (the
+        # reading, first in the call, cannot); row o is not the row the call writes, or is t's
+        self._pending = (out, t, s.imu_time(t, h, o))
         try:
             _read_and_estimate(
                 RP, s._acc_adr, t, enc_noise, s._enc_std, s._step, 1.0 / s.dt,
@@ -208,7 +211,6 @@ class EstimatedSensing:
             )  # fmt: skip
         except ValueError as exc:  # the EKF's Cholesky factorisation's refusal
             raise SolverError(f"FastTick: {exc}") from exc
-        self._pending = (out, t, s.imu_time(t, h, o))
         n = s.n
         return k.estimate(t, out[:n], out[n : 2 * n], out[2 * n : 3 * n])
 
