@@ -42,7 +42,8 @@ error, the realistic floor: what ``quadarm experiment`` and ``reproduce`` run), 
 the oracle world (the plant's base state, no model error) under ``oracle``.
 
 Times are medians and 99th percentiles over the measured ticks [µs]; the instrumentation adds
-≈ 1 µs per tick (about 20 clock reads). ``realtime_factor`` is simulated time over wall time of
+≈ 1.5–2 µs per tick (about 20 clock reads, and the wrapper that times the platform's compiled
+call, ≈ 0.5–1 µs of it, in ``platform``). ``realtime_factor`` is simulated time over wall time of
 the measured ticks (the mean tick, not the median).
 """
 
