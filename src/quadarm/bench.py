@@ -286,14 +286,14 @@ def run_ticks(
             )  # fmt: skip
             stamps[7] = clock()
             sol = out_legs.solution
-            out = ControlOutput(
-                tau=np.concatenate([out_legs.tau_legs, tau_arm]),
-                forces_W=out_legs.forces_W,
-                qp_ok=True if sol is None else sol.ok,
-                qp_fallback=False if sol is None else sol.fallback_used,
-                qp_time_s=0.0 if sol is None else sol.solve_time_s,
-                cone_margin_N=np.nan if sol is None else sol.min_cone_margin,
-                com_W=s.com_W.copy(),
+            out = ControlOutput(  # as WholeBodyController.compute makes it (positional)
+                np.concatenate([out_legs.tau_legs, tau_arm]),  # tau
+                out_legs.forces_W,  # forces_W
+                True if sol is None else sol.ok,  # qp_ok
+                False if sol is None else sol.fallback_used,  # qp_fallback
+                0.0 if sol is None else sol.solve_time_s,  # qp_time_s
+                np.nan if sol is None else sol.min_cone_margin,  # cone_margin_N
+                s.com_W.copy(),  # com_W
             )
             stamps[8] = clock()
             plant.apply(out.tau)

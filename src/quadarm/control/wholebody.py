@@ -104,12 +104,13 @@ class WholeBodyController:
         self._tau_arm_ff = tau_ff
         self.hand_force_W = getattr(legs, "hand_force_W", None)
         sol = legs.solution
+        # positional, in the fields' order (interfaces.py): keywords cost ≈ 0.4 µs more a call
         return ControlOutput(
-            tau=np.concatenate([legs.tau_legs, tau_arm]),
-            forces_W=legs.forces_W,
-            qp_ok=True if sol is None else sol.ok,
-            qp_fallback=False if sol is None else sol.fallback_used,
-            qp_time_s=0.0 if sol is None else sol.solve_time_s,
-            cone_margin_N=np.nan if sol is None else sol.min_cone_margin,
-            com_W=s.com_W.copy(),  # the state's buffer is the next tick's
+            np.concatenate([legs.tau_legs, tau_arm]),  # tau
+            legs.forces_W,  # forces_W
+            True if sol is None else sol.ok,  # qp_ok
+            False if sol is None else sol.fallback_used,  # qp_fallback
+            0.0 if sol is None else sol.solve_time_s,  # qp_time_s
+            np.nan if sol is None else sol.min_cone_margin,  # cone_margin_N
+            s.com_W.copy(),  # com_W: the state's buffer is the next tick's
         )

@@ -637,10 +637,9 @@ class FastTick:
         """The :class:`Measurement` of the tick just run: the joints' readings ``q``, ``qd``,
         ``tau`` (kept, not copied) and the estimate, copied out of the kernel's buffer."""
         o = self.out.copy()  # one fresh buffer per tick; the fields are views of it
-        return Measurement(
-            t=t, q=q, qd=qd, tau=tau, p_base_W=o[0:3], quat_base_xyzw=o[3:7],
-            R_base_to_world=o[7:16].reshape(3, 3), v_base_W=o[16:19], w_base_B=o[19:22],
-        )  # fmt: skip
+        # positional, in the fields' order (t, q, qd, tau, p_base_W, quat_base_xyzw,
+        # R_base_to_world, v_base_W, w_base_B): keywords cost ≈ 0.5 µs more a call
+        return Measurement(t, q, qd, tau, o[0:3], o[3:7], o[7:16].reshape(3, 3), o[16:19], o[19:22])
 
 
 __all__ = ["MIN_FEET", "TICK_PACK", "FastTick", "leg_chains", "tick", "tick_packed"]

@@ -503,18 +503,19 @@ class CrawlPlanner:
         """The tick's :class:`Reference`: the CoM and stance (copied), the arm's trajectory at
         ``t``, the trunk's orientation and the feet's rows."""
         arm_q, arm_qd, arm_qdd = self.arm(t)
+        # positional, in the fields' order (interfaces.py): keywords cost ≈ 0.6 µs more a call
         return Reference(
-            com_W=self.com.copy(),
-            com_vel_W=self.com_vel.copy(),
-            R_base_W=R_ref,
-            w_base_W=w_ref,
-            arm_q=arm_q,
-            arm_qd=arm_qd,
-            arm_qdd=arm_qdd,
-            stance=self.stance.copy(),
-            feet_W=feet_ref,
-            feet_vel_W=vel_ref,
-            feet_acc_W=acc_ref,
+            self.com.copy(),  # com_W
+            self.com_vel.copy(),  # com_vel_W
+            R_ref,  # R_base_W
+            w_ref,  # w_base_W
+            arm_q,
+            arm_qd,
+            arm_qdd,
+            self.stance.copy(),  # stance
+            feet_ref,  # feet_W
+            vel_ref,  # feet_vel_W
+            acc_ref,  # feet_acc_W
         )
 
     def _reference_py(self, t: float, feet_meas_W: np.ndarray, dt: float) -> Reference:

@@ -259,16 +259,17 @@ class Plant:
         )  # fmt: skip
         e = 3 * n
         k = measure_kernel
+        # positional, in the fields' order (interfaces.py): keywords cost ≈ 0.5 µs more a call
         return Measurement(
-            t=float(d.time),
-            q=out[:n],
-            qd=out[n : 2 * n],
-            tau=out[2 * n : e],
-            p_base_W=out[e + k.P : e + k.P + 3],
-            quat_base_xyzw=out[e + k.QUAT : e + k.QUAT + 4],
-            R_base_to_world=out[e + k.R : e + k.R + 9].reshape(3, 3),
-            v_base_W=out[e + k.V : e + k.V + 3],
-            w_base_B=out[e + k.GYRO : e + k.GYRO + 3],
+            float(d.time),  # t
+            out[:n],  # q
+            out[n : 2 * n],  # qd
+            out[2 * n : e],  # tau
+            out[e + k.P : e + k.P + 3],  # p_base_W
+            out[e + k.QUAT : e + k.QUAT + 4],  # quat_base_xyzw
+            out[e + k.R : e + k.R + 9].reshape(3, 3),  # R_base_to_world
+            out[e + k.V : e + k.V + 3],  # v_base_W
+            out[e + k.GYRO : e + k.GYRO + 3],  # w_base_B
         )
 
     def packs(self) -> PlantPacks:
@@ -329,14 +330,14 @@ class Plant:
             out = np.empty(truth_kernel.FEET + 3 * len(self.foot_site_ids))
             truth_kernel.gather_packed(self.packs().truth.slots, tid, out)
             k = truth_kernel
-            return GroundTruth(
-                t=float(d.time),
-                com_W=out[k.COM : k.COM + 3],
-                p_base_W=out[k.P : k.P + 3],
-                R_base_to_world=out[k.R : k.R + 9].reshape(3, 3),
-                feet_W=out[k.FEET :].reshape(-1, 3),
-                payload_kg=self.payload_kg,
-                trunk_on_ground=self._trunk_touches_floor() if contacts else None,
+            return GroundTruth(  # positional, in the fields' order (as measure's)
+                float(d.time),  # t
+                out[k.COM : k.COM + 3],  # com_W
+                out[k.P : k.P + 3],  # p_base_W
+                out[k.R : k.R + 9].reshape(3, 3),  # R_base_to_world
+                out[k.FEET :].reshape(-1, 3),  # feet_W
+                self.payload_kg,  # payload_kg
+                self._trunk_touches_floor() if contacts else None,  # trunk_on_ground
             )
         return GroundTruth(
             t=float(d.time),
