@@ -5,11 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from conftest import ROBOTS
 from quadarm.bench import run_scenario, walk_scenario
 
 
 def test_walk_tick_records_name_their_fields() -> None:
-    sc = walk_scenario("hyq-hyarm", "realistic")
+    sc = walk_scenario(ROBOTS[0], "realistic")
     run_scenario(sc, 50, 0)  # the crawl under way
     plant, ctrl, reference = sc.plant, sc.controller, sc.reference
     planner = reference.planner
@@ -27,7 +28,8 @@ def test_walk_tick_records_name_their_fields() -> None:
     arm_q, arm_qd, arm_qdd = planner.arm(plant.time)
     assert np.array_equal(ref.arm_q, arm_q) and np.array_equal(ref.arm_qd, arm_qd)
     assert np.array_equal(ref.arm_qdd, arm_qdd)
-    assert ref.feet_W.shape == ref.feet_vel_W.shape == ref.feet_acc_W.shape == (4, 3)
+    feet = planner.feet.shape  # (legs, 3)
+    assert ref.feet_W.shape == ref.feet_vel_W.shape == ref.feet_acc_W.shape == feet
     assert np.array_equal(ref.feet_W[ref.stance], planner.feet[ref.stance])
     # the controller's output (WholeBodyController.compute)
     out = ctrl.compute(meas, ref)
@@ -35,7 +37,7 @@ def test_walk_tick_records_name_their_fields() -> None:
     assert sol is not None and out.qp_ok == sol.ok and out.qp_fallback == sol.fallback_used
     assert out.qp_time_s == sol.solve_time_s and out.cone_margin_N == sol.min_cone_margin
     assert np.array_equal(out.com_W, ctrl.state.com_W) and out.com_W is not ctrl.state.com_W
-    assert out.tau.shape == (ctrl.robot.n_joints,) and out.forces_W.shape == (4, 3)
+    assert out.tau.shape == (ctrl.robot.n_joints,) and out.forces_W.shape == feet
     # the plant's ground truth (compiled gather) and oracle reading
     gt = plant.ground_truth(contacts=True)
     d = plant.data

@@ -75,10 +75,10 @@ from quadarm.control.grf_constraints import ConstraintBlock, LegTorqueLimits
 from quadarm.control.platform import PlatformController
 from quadarm.control.platform_kernel import grf_leg_torques
 from quadarm.control.state import ModelState, model_state
-from quadarm.control.wholebody import WholeBodyController
+from quadarm.control.wholebody import WholeBodyController, control_output
 from quadarm.errors import ConfigError, check_range
 from quadarm.experiments.world import World
-from quadarm.interfaces import ControlOutput, GroundTruth, Measurement, Reference
+from quadarm.interfaces import GroundTruth, Measurement, Reference
 from quadarm.io.recorder import Recorder
 from quadarm.model import native
 from quadarm.sim import measure_kernel
@@ -285,16 +285,7 @@ def run_ticks(
                 ref.arm_qdd,
             )  # fmt: skip
             stamps[7] = clock()
-            sol = out_legs.solution
-            out = ControlOutput(  # as WholeBodyController.compute makes it (positional)
-                np.concatenate([out_legs.tau_legs, tau_arm]),  # tau
-                out_legs.forces_W,  # forces_W
-                True if sol is None else sol.ok,  # qp_ok
-                False if sol is None else sol.fallback_used,  # qp_fallback
-                0.0 if sol is None else sol.solve_time_s,  # qp_time_s
-                np.nan if sol is None else sol.min_cone_margin,  # cone_margin_N
-                s.com_W.copy(),  # com_W
-            )
+            out = control_output(out_legs, tau_arm, s)  # as WholeBodyController.compute
             stamps[8] = clock()
             plant.apply(out.tau)
             stamps[9] = clock()

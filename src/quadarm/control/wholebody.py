@@ -3,6 +3,8 @@ payload estimate fed back into the model the platform balances (arm and legs as 
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from quadarm.control.state import ModelState, StateBuffers
@@ -103,14 +105,20 @@ class WholeBodyController:
             tau_arm = tau_arm + tau_ff  # −J_handᵀ f_hand beside the TDE term
         self._tau_arm_ff = tau_ff
         self.hand_force_W = getattr(legs, "hand_force_W", None)
-        sol = legs.solution
-        # positional, in the fields' order (interfaces.py): keywords cost ≈ 0.4 µs more a call
-        return ControlOutput(
-            np.concatenate([legs.tau_legs, tau_arm]),  # tau
-            legs.forces_W,  # forces_W
-            True if sol is None else sol.ok,  # qp_ok
-            False if sol is None else sol.fallback_used,  # qp_fallback
-            0.0 if sol is None else sol.solve_time_s,  # qp_time_s
-            np.nan if sol is None else sol.min_cone_margin,  # cone_margin_N
-            s.com_W.copy(),  # com_W: the state's buffer is the next tick's
-        )
+        return control_output(legs, tau_arm, s)
+
+
+def control_output(legs: Any, tau_arm: np.ndarray, s: ModelState) -> ControlOutput:
+    """The tick's :class:`ControlOutput` from the platform's output ``legs``, the arm's
+    torques and the model state (its CoM copied: the state's buffer is the next tick's)."""
+    sol = legs.solution
+    # positional, in the fields' order (interfaces.py): keywords cost ≈ 0.4 µs more a call
+    return ControlOutput(
+        np.concatenate([legs.tau_legs, tau_arm]),  # tau
+        legs.forces_W,  # forces_W
+        True if sol is None else sol.ok,  # qp_ok
+        False if sol is None else sol.fallback_used,  # qp_fallback
+        0.0 if sol is None else sol.solve_time_s,  # qp_time_s
+        np.nan if sol is None else sol.min_cone_margin,  # cone_margin_N
+        s.com_W.copy(),  # com_W
+    )
