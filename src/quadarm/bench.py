@@ -234,7 +234,7 @@ def run_ticks(
     effort = plant.effort
     ctrl = controller
     robot = ctrl.robot
-    legs, arm_sl = ctrl.legs, ctrl.arm_sl
+    arm_sl = ctrl.arm_sl
     n_legs = robot.leg_slice.stop
     estimator = ctrl.payload_estimator
     max_ratio = max_ratio_legs = 0.0
@@ -268,17 +268,10 @@ def run_ticks(
             if estimator is not None:
                 ctrl.update_payload(estimator.update(robot, meas))
             stamps[4] = clock()
-            pending = ctrl.model_state.pending(meas) if ctrl.state_in_platform else None
-            if pending is None:
-                s, call = ctrl.model_state(meas), None
-            else:  # the state's call is made by the platform (WholeBodyController.compute)
-                s, call = pending
+            s, call = ctrl.tick_state(meas)  # the state's call may be the platform's to make
             ctrl.state = s
             stamps[5] = clock()
-            if call is None:
-                out_legs = ctrl.platform.compute(s, ref, meas.q[legs], meas.qd[legs])
-            else:
-                out_legs = ctrl.platform.compute(s, ref, meas.q[legs], meas.qd[legs], call)  # type: ignore[call-arg]
+            out_legs = ctrl.platform_compute(s, ref, meas, call)
             stamps[6] = clock()
             tau_arm = ctrl.arm.compute(
                 meas.q[arm_sl], meas.qd[arm_sl], meas.tau[arm_sl], ref.arm_q, ref.arm_qd,

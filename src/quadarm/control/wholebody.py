@@ -77,20 +77,30 @@ class WholeBodyController:
         # check either way), without its ≈ 5 µs of dispatch
         self.robot.set_payload(min(max(float(mass_kg), 0.0), self.robot.max_payload_kg))
 
+    def tick_state(self, meas: Measurement) -> tuple[ModelState, tuple[Any, ...] | None]:
+        """This tick's model state and, where the platform makes its call
+        (``state_in_platform``), that call's arguments (then the state's arrays are written
+        by the platform's call); otherwise the state computed, and None."""
+        pending = self.model_state.pending(meas) if self.state_in_platform else None
+        return (self.model_state(meas), None) if pending is None else pending
+
+    def platform_compute(
+        self, s: ModelState, ref: Reference, meas: Measurement, call: tuple[Any, ...] | None
+    ) -> Any:
+        """The platform controller's output for the state ``s`` (and its pending ``call``,
+        :meth:`tick_state`)."""
+        q, qd = meas.q[self.legs], meas.qd[self.legs]
+        if call is None:
+            return self.platform.compute(s, ref, q, qd)
+        return self.platform.compute(s, ref, q, qd, call)  # type: ignore[call-arg]
+
     def compute(self, meas: Measurement, ref: Reference) -> ControlOutput:
         if self.payload_estimator is not None:
             est = self.payload_estimator.update(self.robot, meas)
             self.update_payload(est)
-        pending = self.model_state.pending(meas) if self.state_in_platform else None
-        if pending is None:
-            s = self.model_state(meas)
-            self.state = s
-            legs = self.platform.compute(s, ref, meas.q[self.legs], meas.qd[self.legs])
-        else:  # the state's call made by the platform, inside its own compiled call
-            s, call = pending
-            self.state = s
-            compute = self.platform.compute
-            legs = compute(s, ref, meas.q[self.legs], meas.qd[self.legs], call)  # type: ignore[call-arg]
+        s, call = self.tick_state(meas)
+        self.state = s
+        legs = self.platform_compute(s, ref, meas, call)
         a = self.arm_sl
         tau_prev = meas.tau[a]
         if self._tau_arm_ff is not None:
