@@ -143,7 +143,13 @@ def _clear_of_threshold(JJt, s2):  # type: ignore[no-untyped-def]
 def _sigma_min6(J):  # type: ignore[no-untyped-def]
     """``σ_min`` of ``J``: ``√λ_min(J Jᵀ)`` by Numba's LAPACK ``eigvalsh`` (the symmetric
     eigensolver is ≈ 4× cheaper than an SVD here)."""
-    return math.sqrt(max(np.linalg.eigvalsh(J @ J.T)[0], 0.0))
+    return _sigma_min_of(J @ J.T)
+
+
+@nb.njit(cache=True)
+def _sigma_min_of(JJt):  # type: ignore[no-untyped-def]
+    """``√λ_min`` of the symmetric ``J Jᵀ`` (:func:`_sigma_min6`)."""
+    return math.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0))
 
 
 @nb.njit(cache=True)
@@ -165,7 +171,7 @@ def _wrench6(J, dtau, sigma_threshold, damping_max, out):  # type: ignore[no-unt
         s2 = sigma_threshold * sigma_threshold
         margin = SCREEN_MARGIN * (s2 + np.trace(JJt))
         if not _clear_of_threshold(JJt, s2 + margin):
-            sigma_min = math.sqrt(max(np.linalg.eigvalsh(JJt)[0], 0.0))
+            sigma_min = _sigma_min_of(JJt)
             lam2 = _damping_sq(sigma_min, sigma_threshold, damping_max)
     if lam2 == 0.0:
         out[:] = np.linalg.solve(np.ascontiguousarray(J.T), dtau)
