@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from quadarm.planning.support import stability_margin, support_margin
-from quadarm.planning.support_kernel import stance_margin
+from quadarm.planning.support_kernel import py_hypot, stance_margin
 
 
 def _same(a: float, b: float) -> bool:
@@ -25,6 +25,59 @@ def _same(a: float, b: float) -> bool:
 
 def _reference(com, feet, stance, hand):  # type: ignore[no-untyped-def]
     return support_margin(com[:2], feet[stance][:, :2], None if hand is None else hand[:2])
+
+
+def _hypot_many_cases(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs over many scales and ratios, with zeros, signed zeros, ties and powers of two."""
+    x = rng.normal(size=n) * 10.0 ** rng.uniform(-8, 8, n)
+    y = rng.normal(size=n) * 10.0 ** rng.uniform(-8, 8, n)
+    k = n // 10
+    y[:k] = x[:k] * 10.0 ** rng.uniform(-20, 0, k)  # close and far ratios
+    x[k : 2 * k] = np.ldexp(1.0, rng.integers(-60, 60, k))  # powers of two
+    y[2 * k : 3 * k] = x[2 * k : 3 * k]  # ties
+    x[3 * k : 3 * k + 50] = 0.0
+    y[3 * k + 50 : 3 * k + 100] = -0.0
+    return x, y
+
+
+def test_py_hypot_gives_math_hypots_bits() -> None:
+    """CPython's algorithm written out (support_kernel.py) against the interpreter's own, on
+    200 000 pairs; a case it leaves to ``math.hypot`` (−1) is counted and must be rare."""
+    rng = np.random.default_rng(7)
+    x, y = _hypot_many_cases(rng, 200_000)
+    left = 0
+    for a, b in zip(x.tolist(), y.tolist(), strict=True):
+        got = py_hypot(a, b)
+        if got == -1.0:
+            left += 1
+            continue
+        assert _same(got, math.hypot(a, b)), (a, b, got, math.hypot(a, b))
+    assert left < 100  # only ratios beyond 2⁻⁴⁵⁰ are left (none drawn here but by chance)
+
+
+@pytest.mark.parametrize(
+    ("x", "y"),
+    [(0.0, 0.0), (-0.0, 0.0), (3.0, 4.0), (math.inf, math.nan), (math.nan, 1.0),
+     (-math.inf, 2.0), (1e308, 1e308), (5e-324, 0.0), (1.0, 1e-300), (1e-310, 1e-310),
+     (2.0**-1000, 2.0**-1000)],
+)  # fmt: skip
+def test_py_hypot_special_values(x: float, y: float) -> None:
+    """Zeros, infinities, NaN, overflow-sized and subnormal values: ``math.hypot``'s result,
+    or −1 (left to it) where the squares could lose bits (subnormal, or 2⁻⁴⁵⁰ apart)."""
+    got = py_hypot(x, y)
+    if got == -1.0:
+        assert (x, y) in ((5e-324, 0.0), (1.0, 1e-300), (1e-310, 1e-310))
+        return
+    assert _same(got, math.hypot(x, y))
+
+
+def test_a_length_left_to_math_hypot_gives_the_reference_bits() -> None:
+    """An edge whose components are 2⁻⁴⁵⁰ apart: the margin takes ``math.hypot`` for it."""
+    feet = np.array([[0.3, 0.2, 0.0], [0.3 + 1e-300, -0.2, 0.0], [-0.3, 0.0, 0.0]])
+    stance = np.ones(3, dtype=bool)
+    com = np.array([0.01, 0.02, 0.5])
+    assert py_hypot(1e-300, -0.4) == -1.0
+    assert _same(stance_margin(com, feet, stance), stability_margin(com[:2], feet[:, :2]))
 
 
 def test_random_supports_give_the_reference_bits() -> None:

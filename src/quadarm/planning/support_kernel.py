@@ -1,14 +1,18 @@
-"""The stability margin of a tick, compiled but for its square roots (planning/support.py).
+"""The stability margin of a tick in one compiled call (planning/support.py).
 
 :func:`stance_margin` is :func:`~quadarm.planning.support.stability_margin` of the stance
-feet (and a hand's point) with the point selection, the ordering, the convex hull and each
-edge's numerator in one Numba call (:func:`_margin_terms`), and the edge lengths and the
-divisions in Python: ``math.hypot`` is CPython's own algorithm, which no compiled hypot
-reproduces to the bit (libm's differs on ≈ 0.3 % of inputs, measured), so it stays the
-interpreter's. Every other step is the reference's IEEE operation in its order (the
-lexicographic sort is stable as ``sorted``'s, the comparisons Python's ``min``/``max``
-make), so the margin is the reference's bits (tests/test_support_margin.py). Non-finite
-inputs take the reference itself (its comparisons with NaN decide the hull there).
+feet (and a hand's point): the point selection, the ordering, the convex hull, each edge's
+numerator (:func:`_margin_terms`), the edge lengths and the divisions in one Numba call
+(:func:`_margin_value`). The lengths are ``math.hypot``'s bits: CPython's own algorithm
+(``vector_norm`` of Modules/mathmodule.c: a power-of-two scaling, error-free squares,
+compensated sums and one correction of the square root) is written out in :func:`py_hypot`,
+since libm's hypot differs from it on ≈ 0.3 % of inputs (measured); where its squares could
+lose bits to underflow (a coordinate below 2⁻⁴⁵⁰ of the larger) or the larger is subnormal,
+the call says so and the interpreter's ``math.hypot`` decides. Every other step is the
+reference's IEEE operation in its order (the lexicographic sort is stable as ``sorted``'s,
+the comparisons Python's ``min``/``max`` make), so the margin is the reference's bits
+(tests/test_support_margin.py). Non-finite inputs take the reference itself (its
+comparisons with NaN decide the hull there).
 """
 
 from __future__ import annotations
@@ -22,10 +26,74 @@ from quadarm.planning.support import stability_margin
 
 __all__ = ["stance_margin"]
 
-#: :func:`_margin_terms`' codes besides an edge count
-ONE_POINT, SEGMENT, REFERENCE = -1, -2, -3
+#: :func:`_margin_terms`' codes besides an edge count (and :func:`_margin_value`'s ``HYPOT``:
+#: a length :func:`py_hypot` leaves to ``math.hypot``)
+ONE_POINT, SEGMENT, REFERENCE, HYPOT = -1, -2, -3, -4
+#: the smallest nonzero scaled coordinate whose square :func:`py_hypot` makes exactly
+_TINY = 2.0**-450
 
 _NO_POINT = np.zeros(0)
+
+
+@nb.njit(cache=True)
+def _product(x: float, y: float) -> tuple[float, float]:
+    """``x·y`` as ``hi + lo`` exactly (Veltkamp–Dekker splitting, Dekker's product): ``hi``
+    is the rounded product; exact unless a part underflows."""
+    t = x * 134217729.0  # 2²⁷ + 1
+    xh = t - (t - x)
+    xl = x - xh
+    t = y * 134217729.0
+    yh = t - (t - y)
+    yl = y - yh
+    p = xh * yh
+    q = xh * yl + xl * yh
+    z = p + q
+    return z, p - z + q + xl * yl
+
+
+@nb.njit(cache=True)
+def py_hypot(x: float, y: float) -> float:
+    """``math.hypot(x, y)``'s bits (CPython's ``vector_norm`` for two coordinates, module
+    doc), or −1.0 where they are left to ``math.hypot``: the larger magnitude subnormal, or
+    a nonzero one below 2⁻⁴⁵⁰ of it once scaled (its square's low part could underflow)."""
+    x = abs(x)
+    y = abs(y)
+    top = 0.0
+    if x > top:
+        top = x
+    if y > top:
+        top = y
+    if math.isinf(top):
+        return top
+    if x != x or y != y:
+        return math.nan
+    if top == 0.0:
+        return top
+    e = math.frexp(top)[1]
+    if e < -1023:
+        return -1.0
+    scale = math.ldexp(1.0, -e)
+    csum = 1.0
+    frac1 = 0.0
+    frac2 = 0.0
+    for v in (x, y):
+        v *= scale  # lossless
+        if v != 0.0 and v < _TINY:
+            return -1.0
+        hi, lo = _product(v, v)
+        s = csum + hi  # dl_fast_sum(csum, hi)
+        frac2 += (csum - s) + hi
+        csum = s
+        frac1 += lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
+    hi, lo = _product(-h, h)
+    s = csum + hi
+    frac2 += (csum - s) + hi
+    csum = s
+    frac1 += lo
+    v = csum - 1.0 + (frac1 + frac2)
+    h += v / (2.0 * h)  # the square root's differential correction
+    return h / scale
 
 
 @nb.njit(cache=True)
@@ -150,6 +218,32 @@ def _margin_terms(
     return SEGMENT
 
 
+@nb.njit(cache=True)
+def _margin_value(com_W, feet_W, stance, extra):  # type: ignore[no-untyped-def]
+    """:func:`_margin_terms` and the margin from its rows: ``(edges, min num / length)`` over
+    the edges of nonzero length, ``(ONE_POINT or SEGMENT, −length)``, or the code with NaN
+    where the caller decides (``REFERENCE``; ``HYPOT``: a length for ``math.hypot``)."""
+    out = np.empty((feet_W.shape[0] + 1, 3))
+    code = _margin_terms(com_W, feet_W, stance, extra, out)
+    if code > 0:
+        best = math.inf
+        for j in range(code):
+            length = py_hypot(out[j, 1], out[j, 2])
+            if length < 0.0:
+                return HYPOT, math.nan
+            if length > 0.0:  # inward distance of the CoM from edge a → b (CCW)
+                value = out[j, 0] / length
+                if value < best:  # min(best, value)
+                    best = value
+        return code, best
+    if code == ONE_POINT or code == SEGMENT:
+        length = py_hypot(out[0, 0], out[0, 1])
+        if length < 0.0:
+            return HYPOT, math.nan
+        return code, -length
+    return code, math.nan
+
+
 def stance_margin(
     com_W: np.ndarray, feet_W: np.ndarray, stance: np.ndarray, extra: np.ndarray = _NO_POINT
 ) -> float:
@@ -161,18 +255,21 @@ def stance_margin(
         feet_W: every foot's position (n, ≥ 2) [m]. stance: which are support points (n,).
         extra: () or one more support point (≥ 2,) [m].
     """
-    out = np.empty((feet_W.shape[0] + 1, 3))
-    code = _margin_terms(com_W, feet_W, stance, extra, out)
-    if code > 0:
-        best = math.inf
-        for num, ex, ey in out[:code].tolist():
-            length = math.hypot(ex, ey)
-            if length > 0.0:  # inward distance of the CoM from edge a → b (CCW)
-                value = num / length
-                if value < best:  # min(best, value)
-                    best = value
-        return best
-    if code == ONE_POINT or code == SEGMENT:
+    code, value = _margin_value(com_W, feet_W, stance, extra)
+    if code > 0 or code == ONE_POINT or code == SEGMENT:
+        return value
+    if code == HYPOT:  # the rows again, the lengths by math.hypot
+        out = np.empty((feet_W.shape[0] + 1, 3))
+        code = _margin_terms(com_W, feet_W, stance, extra, out)
+        if code > 0:
+            best = math.inf
+            for num, ex, ey in out[:code].tolist():
+                length = math.hypot(ex, ey)
+                if length > 0.0:
+                    value = num / length
+                    if value < best:
+                        best = value
+            return best
         dx, dy = out[0, :2].tolist()
         return -math.hypot(dx, dy)
     points = np.asarray(feet_W, dtype=float)[np.asarray(stance, dtype=bool)][:, :2]
