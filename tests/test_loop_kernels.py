@@ -9,6 +9,7 @@ import h5py
 import numpy as np
 import pytest
 
+from conftest import ROBOTS
 from quadarm.control.so3 import exp_map
 from quadarm.experiments import loop
 from quadarm.experiments.loop import rpy_from_matrix, torque_ratios
@@ -87,6 +88,87 @@ def test_the_compiled_log_row_gives_the_per_signal_writes_bits(
             logs[0][k].shape == logs[1][k].shape and logs[0][k].tobytes() == logs[1][k].tobytes()
         ), k
     assert (logs[0]["stance"] == 0).any()  # swing ticks were logged
+
+
+def _walk_log(robot: str, world: str, path: Path, ticks: int) -> dict[str, np.ndarray]:
+    from quadarm.bench import walk_scenario
+
+    sc = walk_scenario(robot, world)
+    loop.run_closed_loop(
+        sc.plant, sc.controller, sc.reference, (sc.start + ticks) * sc.plant.dt, path,
+        stability_margin=sc.stability_margin, sensing=sc.sensing, progress=False,
+    )  # fmt: skip
+    with h5py.File(path) as f:
+        return {k: f[k][()] for k in f}
+
+
+@pytest.mark.parametrize(
+    ("robot", "world"),
+    [(ROBOTS[0], "oracle")] + [(r, ("realistic", "oracle")[i % 2]) for i, r in enumerate(ROBOTS)],
+)
+def test_the_truth_margin_and_row_in_one_call_give_the_three_calls_bits(
+    robot: str, world: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """:class:`TickRecord`'s one compiled call (ground truth, stance margin, row) against
+    ``plant.ground_truth``, ``stance_stability_margin`` and ``record_tick`` one after another:
+    the same log to the bit, margins included, on a walk of every registered robot into its
+    swings (the fall checks' ground truth made on both paths)."""
+    from quadarm.bench import walk_scenario
+
+    sc = walk_scenario(robot, world)
+    assert sc.stability_margin is loop.stance_stability_margin
+    assert loop.fused_record(sc.plant, sc.stability_margin)
+    fused = _walk_log(robot, world, tmp_path / "fused.h5", 1200)
+    monkeypatch.setattr(loop, "fused_record", lambda plant, margin: False)
+    apart = _walk_log(robot, world, tmp_path / "apart.h5", 1200)
+    assert fused.keys() == apart.keys()
+    for k in fused.keys() - {"qp_time_s"}:  # the solver's wall-clock time differs by run
+        assert fused[k].shape == apart[k].shape and fused[k].tobytes() == apart[k].tobytes(), k
+    margin = fused["stability_margin_m"]
+    assert np.isfinite(margin).all() and (margin > 0).any() and (fused["stance"] == 0).any()
+
+
+def test_a_margin_for_the_reference_takes_the_three_calls(tmp_path: Path) -> None:
+    """Where the fused call leaves the margin to the reference (a foot's position NaN: the
+    reference decides the hull), :class:`TickRecord` makes the three calls: the row is
+    ``record_tick``'s, the margin the reference's NaN."""
+    from quadarm.bench import walk_scenario
+    from quadarm.io.recorder import Recorder
+
+    sc = walk_scenario(ROBOTS[0], "oracle")
+    meas = sc.plant.measure()
+    sc.controller.reset(meas)
+    ref = sc.reference(sc.plant.time, meas)
+    out = sc.controller.compute(meas, ref)
+    site = sc.plant.foot_site_ids[0]
+    sc.plant.data.site_xpos[site, 0] = np.nan  # the truth the row reads
+    gt = sc.plant.ground_truth()
+    rows = []
+    for path in ("fused.h5", "apart.h5"):
+        with Recorder(tmp_path / path, loop.signals(sc.plant)) as rec:
+            if path == "fused.h5":
+                tail = loop.TickRecord(rec, sc.plant, None, loop.stance_stability_margin)
+                assert tail.fused
+                got = tail(0.0, meas, ref, out, 0.0, False)
+                assert got is not None  # the three calls' ground truth
+            else:
+                margin = loop.stance_stability_margin(ref, gt)
+                loop.record_tick(rec, 0.0, meas, ref, out, gt, margin, 0.0, sc.plant, None)
+            rows.append(rec._rows[0].copy())
+    assert rows[0].tobytes() == rows[1].tobytes()
+    # the fused call did leave it: its code for this truth is the reference's
+    from quadarm.planning.support_kernel import REFERENCE, _margin_value
+
+    assert ref.stance[0] and _margin_value(gt.com_W, gt.feet_W, ref.stance, np.zeros(0))[0] == (
+        REFERENCE
+    )
+    col = 0
+    for name, shape in loop.signals(sc.plant).items():
+        if name == "stability_margin_m":
+            break
+        col += int(np.prod(shape, dtype=int))
+    margin = rows[0][col]
+    assert margin == loop.stance_stability_margin(ref, gt) or math.isnan(margin)
 
 
 def test_a_row_of_other_values_is_refused(tmp_path: Path) -> None:

@@ -25,7 +25,9 @@ controller makes the state's kernel call inside its own,
 platform controller, arm controller, control output,
 apply, loop statistics, ground truth, stability margin, recorder (the real
 :class:`~quadarm.io.recorder.Recorder` writing to a temporary file, the estimate's columns
-included in the realistic world) and plant step.
+included in the realistic world; where :class:`~quadarm.experiments.loop.TickRecord` makes
+the ground truth, the margin and the row in one compiled call, ``fused_record``, the
+recorder holds the three and ground truth and stability margin read 0) and plant step.
 Inside the platform controller the GRF build (on the in-place path with the centroidal PD of
 eqs. 3–4, computed in the same call), the GRF solve and the leg IK are timed by wrapping those
 calls for the run (restored afterwards).
@@ -217,7 +219,13 @@ def run_ticks(
     under the experiment loop (tests/test_bench.py checks it). ``sensing``: the realistic
     world's estimator (reset here, as the loop does); ``None``: the plant's measurement.
     """
-    from quadarm.experiments.loop import FALL_CHECK_TICKS, record_tick, signals, torque_ratios
+    from quadarm.experiments.loop import (
+        FALL_CHECK_TICKS,
+        TickRecord,
+        record_tick,
+        signals,
+        torque_ratios,
+    )
 
     n_stages = len(STAGES)
     stages = np.zeros((ticks, n_stages), dtype=np.int64)
@@ -247,6 +255,7 @@ def run_ticks(
         Recorder(Path(tmp) / "log.h5", signals(plant, sensing is not None)) as rec,
         _timed_platform_parts(ctrl, acc),
     ):
+        tail = TickRecord(rec, plant, sensing, stability_margin)
         for k in range(warmup + ticks):
             acc[:] = 0
             stamps[0] = clock()
@@ -287,12 +296,17 @@ def run_ticks(
             max_ratio_legs = max(max_ratio_legs, top_legs)
             qp_failures += int(out.qp_fallback)
             stamps[10] = clock()
-            gt = plant.ground_truth(contacts=k % FALL_CHECK_TICKS == 0)  # as the loop's
-            stamps[11] = clock()
-            margin = np.nan if stability_margin is None else stability_margin(ref, gt)
-            stamps[12] = clock()
-            record_tick(rec, t, meas, ref, out, gt, margin, ctrl.payload_estimate_kg, plant,
-                        sensing)  # fmt: skip
+            fall_check = k % FALL_CHECK_TICKS == 0
+            if tail.fused:  # the truth, the margin and the row in one compiled call
+                stamps[11] = stamps[12] = clock()
+                tail(t, meas, ref, out, ctrl.payload_estimate_kg, fall_check)  # as the loop's
+            else:
+                gt = plant.ground_truth(contacts=fall_check)  # as the loop's
+                stamps[11] = clock()
+                margin = np.nan if stability_margin is None else stability_margin(ref, gt)
+                stamps[12] = clock()
+                record_tick(rec, t, meas, ref, out, gt, margin, ctrl.payload_estimate_kg,
+                            plant, sensing)  # fmt: skip
             stamps[13] = clock()
             plant.step()
             stamps[14] = clock()
@@ -573,6 +587,8 @@ def machine() -> dict[str, Any]:
 
 def run_world(robot: str, world: str, ticks: int, warmup: int) -> dict[str, Any]:
     """Stand and walk of ``robot`` in ``world``: their summaries and the standing scenario."""
+    from quadarm.experiments.loop import fused_record
+
     stand_sc = stand_scenario(robot, world)
     stand = run_scenario(stand_sc, ticks, warmup).summary()
     walk_sc = walk_scenario(robot, world)
@@ -586,6 +602,8 @@ def run_world(robot: str, world: str, ticks: int, warmup: int) -> dict[str, Any]
         r["fused_sensing"] = sc.sensing is not None and sc.sensing.fused
         # the model state's kernel called by the platform controller, timed in ``platform``
         r["state_in_platform"] = sc.controller.state_in_platform
+        # the ground truth, the margin and the log row in one call, timed as ``recorder``
+        r["fused_record"] = fused_record(sc.plant, sc.stability_margin)
         r["warmup_ticks"] = sc.start + warmup
         # bare mj_step includes the plant's noslip solver: the ratio's denominator depends on it
         r["noslip_iterations"] = int(sc.plant.model.opt.noslip_iterations)
@@ -683,6 +701,11 @@ def print_table(result: dict[str, Any]) -> None:
         console.print(
             "  sensing: where the base-state estimator is on, the sensors' reading and its tick "
             "run in one compiled call, timed as sensing (base_estimator then 0)"
+        )
+    if any(r.get("fused_record") for r in rs):
+        console.print(
+            "  recorder: the plant's ground truth, the stability margin and the log row in one "
+            "compiled call (ground_truth and stability_margin then 0)"
         )
     grf = result["grf"]
     if grf:

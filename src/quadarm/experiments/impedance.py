@@ -373,14 +373,12 @@ class Impedance(Experiment):
             force = tuple(config.push_force_n * np.array(unit[axis]))
             events.extend(wrench_pulse(t_on, t_off - t_on, force, HAND))  # type: ignore[arg-type]
 
-        from quadarm.planning.support_kernel import stance_margin
-
-        def margin(ref: Any, gt: Any) -> float:
-            return stance_margin(gt.com_W, gt.feet_W, ref.stance)  # stability_margin's bits
+        from quadarm.experiments.loop import stance_stability_margin
 
         return Setup(
             plant, robot, controller, task, config.duration_s, events=tuple(events),
-            stability_margin=margin, label=f"impedance K {config.stiffness_n_per_m:g} N/m",
+            stability_margin=stance_stability_margin,
+            label=f"impedance K {config.stiffness_n_per_m:g} N/m",
             extras={"task": task},
         )  # fmt: skip
 

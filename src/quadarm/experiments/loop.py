@@ -23,6 +23,8 @@ from quadarm.experiments.events import EventQueue, PlantEvent
 from quadarm.interfaces import ControlOutput, GroundTruth, Measurement, Reference
 from quadarm.io.recorder import Recorder
 from quadarm.packs import f1
+from quadarm.planning.support_kernel import HYPOT, REFERENCE, _margin_value, stance_margin
+from quadarm.sim import truth_kernel
 from quadarm.sim.plant import Plant
 from quadarm.sim.sensing import EstimatedSensing
 
@@ -167,6 +169,50 @@ def _tick_row(  # type: ignore[no-untyped-def]
     return k
 
 
+#: :func:`_truth_row`'s result where the margin is the reference's to compute (non-finite
+#: positions, no stance foot, a length left to ``math.hypot``): the caller takes the three calls
+TRUTH_ROW_REFERENCE = -2
+_NO_POINT = np.zeros(0)
+
+
+@nb.njit(cache=True)
+def _truth_row(  # type: ignore[no-untyped-def]
+    row, TP, trunk, scratch, t, com_des_W, com_model_W, q, qd, arm_q_des, tau_cmd, tau_meas,
+    forces_W, stance, qp_ok, qp_fallback, qp_time_s, cone_margin_N, payload_true_kg,
+    payload_est_kg, with_margin, mj, est, p_est, v_est, R_est, contact_est,
+):  # fmt: skip
+    """The plant's ground truth gathered into ``scratch`` (:func:`~quadarm.sim.truth_kernel.
+    gather_packed` on the pack ``TP``: what :meth:`Plant.ground_truth
+    <quadarm.sim.plant.Plant.ground_truth>` returns), the stability margin of its CoM over
+    its ``stance`` feet where ``with_margin`` (:func:`stance_stability_margin`; else NaN)
+    and :func:`_tick_row` of them: ``(values written, margin)``, or
+    :data:`TRUTH_ROW_REFERENCE` where the margin is the reference's to compute."""
+    truth_kernel.gather_packed(TP, trunk, scratch)
+    com = scratch[truth_kernel.COM : truth_kernel.COM + 3]
+    p_base = scratch[truth_kernel.P : truth_kernel.P + 3]
+    R_base = scratch[truth_kernel.R : truth_kernel.R + 9].reshape((3, 3))
+    feet = scratch[truth_kernel.FEET :].reshape((-1, 3))
+    margin = np.nan
+    if with_margin:
+        code, margin = _margin_value(com, feet, stance, _NO_POINT)
+        if code == REFERENCE or code == HYPOT:
+            return TRUTH_ROW_REFERENCE, margin
+    n = _tick_row(
+        row, t, com, com_des_W, com_model_W, p_base, R_base, q, qd, arm_q_des, tau_cmd,
+        tau_meas, forces_W, feet, stance, qp_ok, qp_fallback, qp_time_s, cone_margin_N,
+        payload_true_kg, payload_est_kg, margin, mj, est, p_est, v_est, R_est, contact_est,
+    )  # fmt: skip
+    return n, margin
+
+
+def stance_stability_margin(ref: Reference, gt: GroundTruth) -> float:
+    """The stability margin [m] of the plant's CoM over the support polygon of the
+    reference's stance feet where the plant has them (``stance_margin`` of the ground truth:
+    ``stability_margin``'s bits); the experiment loop computes it with the tick's log row in
+    one compiled call (:class:`TickRecord`)."""
+    return stance_margin(gt.com_W, gt.feet_W, ref.stance)
+
+
 @nb.njit(cache=True)
 def torque_ratios(tau: np.ndarray, effort: np.ndarray, n_legs: int) -> tuple[float, float]:
     """The largest ``|τ| / τ_max`` of every joint and of the first ``n_legs`` (the legs'):
@@ -265,6 +311,7 @@ def run_closed_loop(
         Recorder(log_path, columns, attrs={**(attrs or {}), "completed": False}) as rec,
         _Progress(show, label, n_ticks) as bar,
     ):
+        tail = TickRecord(rec, plant, sensing, stability_margin)
         for k in range(n_ticks):
             t = plant.time
             queue.apply_due(t, plant)
@@ -278,15 +325,14 @@ def run_closed_loop(
             stats.max_torque_ratio_legs = max(stats.max_torque_ratio_legs, top_legs)
             stats.qp_failures += int(out.qp_fallback)
             fall_check = k % FALL_CHECK_TICKS == 0
-            gt = plant.ground_truth(contacts=fall_check)  # the trunk's contacts: fall checks
-            margin = np.nan if stability_margin is None else stability_margin(ref, gt)
-            record_tick(rec, t, meas, ref, out, gt, margin, controller.payload_estimate_kg,
-                        plant, sensing)  # fmt: skip
+            # ground truth (the trunk's contacts on the fall checks), margin and log row
+            gt = tail(t, meas, ref, out, controller.payload_estimate_kg, fall_check)
             plant.step()
             stats.ticks = k + 1
-            if fall_check:
+            if fall_check and gt is not None:
                 bar.advance(FALL_CHECK_TICKS)
-                tilt = np.arccos(np.clip(gt.R_base_to_world[2, 2], -1.0, 1.0))
+                # min/max: np.clip's value for a float (NaN passes), without its ≈ 10 µs
+                tilt = np.arccos(min(max(gt.R_base_to_world[2, 2], -1.0), 1.0))
                 if gt.trunk_on_ground or tilt > FALL_TILT_RAD or gt.p_base_W[2] < fall_height:
                     stats.fell = True
                     stats.fall_time_s = t
@@ -378,6 +424,11 @@ def record_tick(
         payload_est_kg, margin, plant.packs().state.slots, est, meas.p_base_W, meas.v_base_W,
         meas.R_base_to_world, contact,
     )  # fmt: skip
+    _commit(rec, n)
+
+
+def _commit(rec: Recorder, n: int) -> None:
+    """Store the row a compiled writer filled with ``n`` values (all the log's columns)."""
     if n != rec.width:
         raise ValueError(
             f"a tick's values fill {n} of the log's {rec.width} columns (−1: too many); "
@@ -387,6 +438,76 @@ def record_tick(
 
 
 _NO_CONTACT = np.zeros(0, dtype=bool)  # the oracle world's (not read)
+
+
+def fused_record(plant: Plant, stability_margin: MarginFn | None) -> bool:
+    """Whether :class:`TickRecord` makes the ground truth, the margin and the log row in one
+    compiled call for this plant and margin function."""
+    return bool(
+        COMPILED_ROW and plant.compiled_truth
+        and stability_margin in (None, stance_stability_margin)
+    )  # fmt: skip
+
+
+class TickRecord:
+    """The tail of a tick: the plant's ground truth, the stability margin and the log row.
+
+    Where the row is compiled (:data:`COMPILED_ROW`), so is the plant's truth
+    (``Plant.compiled_truth``) and the margin is :func:`stance_stability_margin` or none, the
+    three are one compiled call (:func:`_truth_row`, ≈ 3 calls' dispatch and the truth's
+    object saved), and the ground truth is made as an object only where the caller asks for
+    it (the loop's fall checks); otherwise ``plant.ground_truth``, the margin function and
+    :func:`record_tick`, one after another. The log is the same to the bit either way
+    (tests/test_loop_kernels.py).
+    """
+
+    def __init__(
+        self,
+        rec: Recorder,
+        plant: Plant,
+        sensing: EstimatedSensing | None,
+        stability_margin: MarginFn | None,
+    ) -> None:
+        self.rec = rec
+        self.plant = plant
+        self.sensing = sensing
+        self.stability_margin = stability_margin
+        #: whether the three run as one compiled call
+        self.fused = fused_record(plant, stability_margin)
+        self._scratch = np.empty(truth_kernel.FEET + 3 * len(plant.foot_site_ids))
+
+    def __call__(
+        self,
+        t: float,
+        meas: Measurement,
+        ref: Reference,
+        out: ControlOutput,
+        payload_est_kg: float,
+        contacts: bool,
+    ) -> GroundTruth | None:
+        """Record the tick ``t``. Returns its ground truth, with the trunk's contacts where
+        ``contacts``; on the fused path only then (else None)."""
+        plant, rec = self.plant, self.rec
+        sensing = self.sensing
+        if self.fused:
+            packs = plant.packs()
+            contact = _NO_CONTACT if sensing is None else sensing.contact
+            n, _ = _truth_row(
+                rec.row(), packs.truth.slots, plant.trunk_id, self._scratch, t, ref.com_W,
+                out.com_W, meas.q, meas.qd, ref.arm_q, out.tau, meas.tau, out.forces_W,
+                ref.stance, out.qp_ok, out.qp_fallback, out.qp_time_s, out.cone_margin_N,
+                plant.payload_kg, payload_est_kg, self.stability_margin is not None,
+                packs.state.slots, sensing is not None, meas.p_base_W, meas.v_base_W,
+                meas.R_base_to_world, contact,
+            )  # fmt: skip
+            if n != TRUTH_ROW_REFERENCE:
+                _commit(rec, n)
+                return plant.ground_truth(contacts=True) if contacts else None
+        gt = plant.ground_truth(contacts=contacts)
+        fn = self.stability_margin
+        margin = np.nan if fn is None else fn(ref, gt)
+        record_tick(rec, t, meas, ref, out, gt, margin, payload_est_kg, plant, sensing)
+        return gt
 
 
 class _Progress:

@@ -136,9 +136,9 @@ class Walk(Experiment):
         from quadarm.estimation.online_payload import OnlinePayloadEstimator
         from quadarm.experiments.common import build_system, home_arm
         from quadarm.experiments.events import PayloadAttach
+        from quadarm.experiments.loop import stance_stability_margin
         from quadarm.planning.arm_trajectories import ArmTrajectory, JointSine, fit_sines
         from quadarm.planning.crawl import CrawlPlanner
-        from quadarm.planning.support_kernel import stance_margin
 
         desc = describe(config.setup)
         estimator = OnlinePayloadEstimator(desc) if config.estimate_payload else None
@@ -160,12 +160,9 @@ class Walk(Experiment):
             else ()
         )
 
-        def margin(ref: Reference, gt: Any) -> float:
-            return stance_margin(gt.com_W, gt.feet_W, ref.stance)  # stability_margin's bits
-
         return Setup(
             plant, robot, controller, reference, config.duration_s, events=events,
-            stability_margin=margin, label=f"walk {config.speed_mps} m/s",
+            stability_margin=stance_stability_margin, label=f"walk {config.speed_mps} m/s",
             extras={"planner": planner, "yaw0": yaw0},
         )  # fmt: skip
 
