@@ -128,6 +128,30 @@ def test_the_truth_margin_and_row_in_one_call_give_the_three_calls_bits(
     assert np.isfinite(margin).all() and (margin > 0).any() and (fused["stance"] == 0).any()
 
 
+def test_no_margin_in_one_call_gives_the_three_calls_bits(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Standing without a margin function: the fused tail writes NaN as the margin and the
+    same log to the bit as the three calls (the estimator's signals included)."""
+    from quadarm.bench import stand_scenario
+
+    logs = []
+    for fused in (True, False):
+        if not fused:
+            monkeypatch.setattr(loop, "fused_record", lambda plant, margin: False)
+        sc = stand_scenario(ROBOTS[0], "realistic")
+        assert sc.stability_margin is None and loop.fused_record(sc.plant, None) == fused
+        path = tmp_path / f"{fused}.h5"
+        loop.run_closed_loop(
+            sc.plant, sc.controller, sc.reference, 0.3, path, sensing=sc.sensing, progress=False
+        )
+        with h5py.File(path) as f:
+            logs.append({k: f[k][()] for k in f})
+    for k in logs[0].keys() - {"qp_time_s"}:
+        assert logs[0][k].tobytes() == logs[1][k].tobytes(), k
+    assert np.isnan(logs[0]["stability_margin_m"]).all()
+
+
 def test_a_margin_for_the_reference_takes_the_three_calls(tmp_path: Path) -> None:
     """Where the fused call leaves the margin to the reference (a foot's position NaN: the
     reference decides the hull), :class:`TickRecord` makes the three calls: the row is
