@@ -99,7 +99,7 @@ def test_fused_tick_equals_call_by_call(robot: str, world: str) -> None:
     captured: list[bool] = []
     states: list[bool] = []
     _both_paths(pc, captured, states)
-    run_scenario(sc, 700, 100)  # the scenario's wait for the crawl, then its ticks
+    run_scenario(sc, 350, 100)  # the crawl's wait, then 700 ticks (the bench measures 350)
     swing = sum(not all_stance for all_stance in captured)
     assert len(captured) >= 700 and 150 < swing < len(captured) - 150, swing
     assert all(states)  # the controller's model state's call was handed to the platform

@@ -33,11 +33,16 @@ eqs. 3–4, computed in the same call), the GRF solve and the leg IK are timed b
 calls for the run (restored afterwards).
 
 Physics alone is measured on a second ``MjData`` of the same model from the same states, under
-the same machine load: after each tick the plant's state is saved (``mj_getState``, not timed),
-and after the ticks one bare ``mj_step`` from each saved state is timed in a block
+the same machine load: after each measured tick the plant's state is saved (``mj_getState``,
+not timed), and after the ticks one bare ``mj_step`` from each saved state is timed in a block
 (``mj_step_median_us``, the ratio's denominator: MuJoCo stepping with nothing in between, as a
 physics-only loop runs). ``mj_step_interleaved_median_us`` is the same step timed right after
-each tick instead, with the caches as the Python tick leaves them.
+each measured tick instead, with the caches as the Python tick leaves them. Every other tick
+is measured (``--ticks`` of them; the loop runs twice as many): the copy into the second
+``MjData``, its step and the saved state come after a measured tick and before an unmeasured
+one, so no measured tick starts on the caches they leave, which the experiment loop never has
+(on one tree, twelve alternated pairs: the tick 0.95 of what it read when every tick followed
+them in the realistic world, 0.92–0.93 in the oracle world).
 
 Both scenarios run in the default world, realistic (base-state estimator on real sensors, model
 error, the realistic floor: what ``quadarm experiment`` and ``reproduce`` run), and again in
@@ -212,7 +217,9 @@ def run_ticks(
     stability_margin: MarginFn | None = None,
     sensing: EstimatedSensing | None = None,
 ) -> TickTimes:
-    """Run ``warmup`` then ``ticks`` closed-loop ticks stage by stage; times of the latter.
+    """Run ``warmup`` then ``2 ticks`` closed-loop ticks stage by stage; times of every
+    other one of the latter, ``ticks`` in all (the bench's own work after a measured tick,
+    module doc, falls on the unmeasured one).
 
     The tick is :func:`~quadarm.experiments.loop.run_closed_loop`'s (without plant events) and
     :meth:`WholeBodyController.compute`'s, called piece by piece; the robot moves exactly as
@@ -256,7 +263,7 @@ def run_ticks(
         _timed_platform_parts(ctrl, acc),
     ):
         tail = TickRecord(rec, plant, sensing, stability_margin)
-        for k in range(warmup + ticks):
+        for k in range(warmup + 2 * ticks):
             acc[:] = 0
             stamps[0] = clock()
             t = plant.time
@@ -310,15 +317,18 @@ def run_ticks(
             stamps[13] = clock()
             plant.step()
             stamps[14] = clock()
-            mujoco.mj_copyData(bare, model, data)  # not timed: the same state, stepped bare
-            t0 = clock()
-            mujoco.mj_step(model, bare)
-            t1 = clock()
-            i = k - warmup
-            if i >= 0:
+            # every other tick is measured; after it, the bench's own work (not timed): the
+            # same state stepped bare, and saved for the block below. The unmeasured tick
+            # after it takes what that work leaves in the caches (5–8 % of a tick, measured),
+            # which the experiment loop never has.
+            if k >= warmup and (k - warmup) % 2 == 0:
+                i = (k - warmup) // 2
                 stages[i] = np.diff(stamps)
                 parts[i] = acc
-                mj_inter[i] = t1 - t0
+                mujoco.mj_copyData(bare, model, data)
+                t0 = clock()
+                mujoco.mj_step(model, bare)
+                mj_inter[i] = clock() - t0
                 mujoco.mj_getState(model, data, states[i], spec)
     for i in range(ticks):  # physics alone, from the same states, nothing in between
         mujoco.mj_setState(model, bare, states[i], spec)
