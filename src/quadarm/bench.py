@@ -37,12 +37,11 @@ the same machine load: after each measured tick the plant's state is saved (``mj
 not timed), and after the ticks one bare ``mj_step`` from each saved state is timed in a block
 (``mj_step_median_us``, the ratio's denominator: MuJoCo stepping with nothing in between, as a
 physics-only loop runs). ``mj_step_interleaved_median_us`` is the same step timed right after
-each measured tick instead, with the caches as the Python tick leaves them. Every other tick
-is measured (``--ticks`` of them; the loop runs twice as many): the copy into the second
-``MjData``, its step and the saved state come after a measured tick and before an unmeasured
-one, so no measured tick starts on the caches they leave, which the experiment loop never has
-(on one tree, twelve alternated pairs: the tick 0.95 of what it read when every tick followed
-them in the realistic world, 0.92–0.93 in the oracle world).
+a tick instead, with the caches as the Python tick leaves them: after each of ``--ticks``
+more ticks that follow the measured ones (the state copied into the second ``MjData``, then
+stepped), so that no measured tick starts on what that copy and step leave in the caches,
+which the experiment loop never has (when each measured tick followed them, the same tree
+read 2–8 % more, alternated pairs, README).
 
 Both scenarios run in the default world, realistic (base-state estimator on real sensors, model
 error, the realistic floor: what ``quadarm experiment`` and ``reproduce`` run), and again in
@@ -217,9 +216,9 @@ def run_ticks(
     stability_margin: MarginFn | None = None,
     sensing: EstimatedSensing | None = None,
 ) -> TickTimes:
-    """Run ``warmup`` then ``2 ticks`` closed-loop ticks stage by stage; times of every
-    other one of the latter, ``ticks`` in all (the bench's own work after a measured tick,
-    module doc, falls on the unmeasured one).
+    """Run ``warmup`` then ``2 ticks`` closed-loop ticks stage by stage: the stages' times
+    of the first ``ticks`` after the warm-up, and bare ``mj_step`` right after each of the
+    next ``ticks`` (module doc).
 
     The tick is :func:`~quadarm.experiments.loop.run_closed_loop`'s (without plant events) and
     :meth:`WholeBodyController.compute`'s, called piece by piece; the robot moves exactly as
@@ -317,19 +316,18 @@ def run_ticks(
             stamps[13] = clock()
             plant.step()
             stamps[14] = clock()
-            # every other tick is measured; after it, the bench's own work (not timed): the
-            # same state stepped bare, and saved for the block below. The unmeasured tick
-            # after it takes what that work leaves in the caches (5–8 % of a tick, measured),
-            # which the experiment loop never has.
-            if k >= warmup and (k - warmup) % 2 == 0:
-                i = (k - warmup) // 2
+            i = k - warmup
+            if 0 <= i < ticks:  # the measured ticks: only their saved state between them
                 stages[i] = np.diff(stamps)
                 parts[i] = acc
+                mujoco.mj_getState(model, data, states[i], spec)
+            elif i >= ticks:  # as many more, each followed by its state stepped bare, timed
+                # (a copy and a step of a second MjData: the experiment loop has neither, and
+                # a tick after them took 2–8 % longer, measured, so no measured tick follows)
                 mujoco.mj_copyData(bare, model, data)
                 t0 = clock()
                 mujoco.mj_step(model, bare)
-                mj_inter[i] = clock() - t0
-                mujoco.mj_getState(model, data, states[i], spec)
+                mj_inter[i - ticks] = clock() - t0
     for i in range(ticks):  # physics alone, from the same states, nothing in between
         mujoco.mj_setState(model, bare, states[i], spec)
         t0 = clock()
