@@ -23,7 +23,13 @@ from quadarm.experiments.events import EventQueue, PlantEvent
 from quadarm.interfaces import ControlOutput, GroundTruth, Measurement, Reference
 from quadarm.io.recorder import Recorder
 from quadarm.packs import f1
-from quadarm.planning.support_kernel import HYPOT, REFERENCE, _margin_value, stance_margin
+from quadarm.planning.support_kernel import (
+    _NO_POINT,
+    HYPOT,
+    REFERENCE,
+    _margin_value,
+    stance_margin,
+)
 from quadarm.sim import truth_kernel
 from quadarm.sim.plant import Plant
 from quadarm.sim.sensing import EstimatedSensing
@@ -172,7 +178,6 @@ def _tick_row(  # type: ignore[no-untyped-def]
 #: :func:`_truth_row`'s result where the margin is the reference's to compute (non-finite
 #: positions, no stance foot, a length left to ``math.hypot``): the caller takes the three calls
 TRUTH_ROW_REFERENCE = -2
-_NO_POINT = np.zeros(0)
 
 
 @nb.njit(cache=True)

@@ -8,11 +8,11 @@ numerator (:func:`_margin_terms`), the edge lengths and the divisions in one Num
 compensated sums and one correction of the square root) is written out in :func:`py_hypot`,
 since libm's hypot differs from it on ≈ 0.3 % of inputs (measured); where its squares could
 lose bits to underflow (a coordinate below 2⁻⁴⁵⁰ of the larger) or the larger is subnormal,
-the call says so and the interpreter's ``math.hypot`` decides. Every other step is the
-reference's IEEE operation in its order (the lexicographic sort is stable as ``sorted``'s,
-the comparisons Python's ``min``/``max`` make), so the margin is the reference's bits
-(tests/test_support_margin.py). Non-finite inputs take the reference itself (its
-comparisons with NaN decide the hull there).
+the call says so and the reference itself decides (its lengths are ``math.hypot``'s). Every
+other step is the reference's IEEE operation in its order (the lexicographic sort is stable
+as ``sorted``'s, the comparisons Python's ``min``/``max`` make), so the margin is the
+reference's bits (tests/test_support_margin.py). Non-finite inputs take the reference itself
+(its comparisons with NaN decide the hull there).
 """
 
 from __future__ import annotations
@@ -222,7 +222,7 @@ def _margin_terms(
 def _margin_value(com_W, feet_W, stance, extra):  # type: ignore[no-untyped-def]
     """:func:`_margin_terms` and the margin from its rows: ``(edges, min num / length)`` over
     the edges of nonzero length, ``(ONE_POINT or SEGMENT, −length)``, or the code with NaN
-    where the caller decides (``REFERENCE``; ``HYPOT``: a length for ``math.hypot``)."""
+    where the reference decides (``REFERENCE``; ``HYPOT``: a length for ``math.hypot``)."""
     out = np.empty((feet_W.shape[0] + 1, 3))
     code = _margin_terms(com_W, feet_W, stance, extra, out)
     if code > 0:
@@ -258,20 +258,7 @@ def stance_margin(
     code, value = _margin_value(com_W, feet_W, stance, extra)
     if code > 0 or code == ONE_POINT or code == SEGMENT:
         return value
-    if code == HYPOT:  # the rows again, the lengths by math.hypot
-        out = np.empty((feet_W.shape[0] + 1, 3))
-        code = _margin_terms(com_W, feet_W, stance, extra, out)
-        if code > 0:
-            best = math.inf
-            for num, ex, ey in out[:code].tolist():
-                length = math.hypot(ex, ey)
-                if length > 0.0:
-                    value = num / length
-                    if value < best:
-                        best = value
-            return best
-        dx, dy = out[0, :2].tolist()
-        return -math.hypot(dx, dy)
+    # REFERENCE or HYPOT: the reference itself (its lengths by math.hypot)
     points = np.asarray(feet_W, dtype=float)[np.asarray(stance, dtype=bool)][:, :2]
     if extra.size:
         points = np.vstack((points, np.asarray(extra, dtype=float)[None, :2]))
