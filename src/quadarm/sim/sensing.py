@@ -199,16 +199,12 @@ class EstimatedSensing:
         if k is None or not s.compiled_now:
             return self.update(s.measure(plant), stance)
         sched = _ALL if stance is None else np.asarray(stance, dtype=bool)
-        RP, t, enc_noise, tau_noise, h, o, imu_err, out = s.compiled_prelude(plant)
+        args, out, t, t_imu = s.compiled_prelude(plant)
         # the raw reading, as update's ``last``: kept even where the EKF's tick fails (the
-        # reading, first in the call, cannot); row o is not the row the call writes, or is t's
-        self._pending = (out, t, s.imu_time(t, h, o))
+        # reading, first in the call, cannot)
+        self._pending = (out, t, t_imu)
         try:
-            _read_and_estimate(
-                RP, s._acc_adr, t, enc_noise, s._enc_std, s._step, 1.0 / s.dt,
-                s._lp is not None, tau_noise, h, o, imu_err, out, k.slots(), s.dt, sched,
-                self.contact,
-            )  # fmt: skip
+            _read_and_estimate(*args, k.slots(), s.dt, sched, self.contact)  # type: ignore[call-arg]
         except ValueError as exc:  # the EKF's Cholesky factorisation's refusal
             raise SolverError(f"FastTick: {exc}") from exc
         n = s.n

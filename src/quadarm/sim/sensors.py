@@ -52,6 +52,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -479,25 +480,23 @@ class RealSensors:
 
     def _measure_compiled(self, plant: Plant) -> ImuMeasurement:
         """:meth:`measure` in one compiled call (:func:`_reading`); no faults."""
-        P, t, enc_noise, tau_noise, h, o, imu_err, out = self.compiled_prelude(plant)
-        _reading_packed(
-            P, self._acc_adr, t, enc_noise, self._enc_std, self._step, 1.0 / self.dt,
-            self._lp is not None, tau_noise, h, o, imu_err, out,
-        )  # fmt: skip
-        return self.reading_of(out, t, self.imu_time(t, h, o))
+        args, out, t, t_imu = self.compiled_prelude(plant)
+        _reading_packed(*args)
+        return self.reading_of(out, t, t_imu)
 
     @property
     def compiled_now(self) -> bool:
         """Whether :meth:`measure` takes the compiled reading (no faults)."""
         return self.compiled and self._faults is None
 
-    def compiled_prelude(
-        self, plant: Plant
-    ) -> tuple[np.ndarray, float, np.ndarray, np.ndarray, int, int, np.ndarray, np.ndarray]:
-        """The compiled reading's Python part, for :func:`_reading_packed` (here, or inside a
-        larger compiled call: :class:`~quadarm.sim.sensing.EstimatedSensing`): the pack's
-        slots, the time, this tick's encoder and torque noise rows, the delay line's rows
-        (written, read), the IMU's errors and a fresh buffer for the reading (3n + 28)."""
+    def compiled_prelude(self, plant: Plant) -> tuple[tuple[Any, ...], np.ndarray, float, float]:
+        """The compiled reading's Python part: :func:`_reading_packed`'s arguments, for the
+        call here or inside a larger compiled call
+        (:class:`~quadarm.sim.sensing.EstimatedSensing`), with this tick's encoder and
+        torque noise rows, the delay line's rows (written, read), the IMU's errors and a
+        fresh buffer for the reading (3n + 28); then that buffer, the time and the time of
+        the IMU sample the reading holds (row ``o`` is not the row the call writes, or is
+        ``t``'s)."""
         d = plant.data
         tau_noise, enc_noise = self._noise_rows()
         imu_err = self.imu.next_error()  # ImuModel.sample's stream
@@ -514,12 +513,13 @@ class RealSensors:
             )  # fmt: skip
             key = self._pack_key = (d, self._q_prev, pack)
         out = np.empty(3 * self.n + _EXTRA)  # one buffer per tick; the fields view it
-        return key[2].slots, float(d.time), enc_noise, tau_noise, h, o, imu_err, out
-
-    def imu_time(self, t: float, h: int, o: int) -> float:
-        """The time of the IMU sample read at ``t`` from the delay line's row ``o`` (``h``:
-        the row written)."""
-        return t if h == o else float(self._ring_imu[o, 0])
+        t = float(d.time)
+        t_imu = t if h == o else float(self._ring_imu[o, 0])
+        args = (
+            key[2].slots, self._acc_adr, t, enc_noise, self._enc_std, self._step,
+            1.0 / self.dt, lp is not None, tau_noise, h, o, imu_err, out,
+        )  # fmt: skip
+        return args, out, t, t_imu
 
     def reading_of(self, out: np.ndarray, t: float, t_imu: float) -> ImuMeasurement:
         """The :class:`ImuMeasurement` whose fields view the compiled reading ``out`` taken at
