@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import functools
 import os
+from collections.abc import Callable
+from typing import Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import numba as nb
 import numpy as np
+import pytest
 
 from quadarm.model.robot_model import RobotModel
 from quadarm.robots.description import RobotDescription, build_description
@@ -50,3 +54,31 @@ def assert_one_line_refusal(code: int, err: str) -> str:
     assert lines[0].startswith("quadarm: error: "), err
     assert "Traceback" not in err
     return lines[0]
+
+
+def heap_allocations_per_call(fn: Callable[..., Any], *args: Any) -> float:
+    """The heap allocations one call of the compiled ``fn`` on ``args`` makes, counted by
+    the Numba runtime over ten calls from compiled code (so the unboxing of the arguments,
+    which a call from Python adds, is not counted)."""
+    nrt = pytest.importorskip("numba.core.runtime._nrt_python")
+    if not hasattr(nrt, "memsys_enable_stats"):
+        pytest.skip("this Numba has no runtime allocation statistics")
+
+    @nb.njit
+    def repeat(n, *a):  # type: ignore[no-untyped-def]
+        for _ in range(n):
+            fn(*a)
+
+    repeat(1, *args)  # compiled, and the arguments' own allocations seen once
+    was = nrt.memsys_stats_enabled()
+    nrt.memsys_enable_stats()
+    try:
+        counts = []
+        for n in (1, 11):
+            before = nrt.memsys_get_stats_alloc()
+            repeat(n, *args)
+            counts.append(nrt.memsys_get_stats_alloc() - before)
+    finally:
+        if not was:
+            nrt.memsys_disable_stats()
+    return (counts[1] - counts[0]) / 10

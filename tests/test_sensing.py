@@ -11,6 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from conftest import heap_allocations_per_call
 from quadarm.estimation.ekf_kernel import _legs, leg_chains
 from quadarm.estimation.legs import LWA, LegKinematics
 from quadarm.experiments.common import RobotSetup, StandingReference, build_system, home_arm
@@ -94,6 +95,26 @@ def test_fast_tick_equals_reference(config: SensingConfig) -> None:
     # standing, the default checks follow the schedule; the strict ones drop feet
     strict = config.contact_fraction > 0.5 or 0.0 < config.slip_speed_mps < 0.01
     assert (changes > 0) == strict
+
+
+def test_fast_tick_allocates_nothing() -> None:
+    """The compiled tick's work arrays live on its stack (quadarm.scratch): a tick on four
+    and on three stance feet (propagation, the batch update of the measured feet) makes no
+    heap array."""
+    from quadarm.estimation.ekf_kernel import tick_packed
+
+    plant, (raw0, R0, v0, p0), raws = _standing_run()
+    fast = make_estimated_sensing(plant, SensingConfig())
+    assert fast._kernel is not None
+    fast.start(raw0, R0, v0, p0)
+    raw, imu = raws[0], raws[0].imu
+    contact = np.empty(4, dtype=bool)
+    for sched in (np.ones(4, dtype=bool), np.array([True, False, True, True])):
+        n = heap_allocations_per_call(
+            tick_packed, fast._kernel.slots(), raw.q, raw.qd, raw.tau, imu.gyro_B, imu.acc_B,
+            raw.w_base_B, imu.dt, sched, contact,
+        )  # fmt: skip
+        assert n == 0
 
 
 @pytest.mark.parametrize("robot", ["hyq-hyarm", "b1-z1"])

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from quadarm import scratch
 from quadarm.estimation.ekf_kernel import _legs
 from quadarm.packs import f1, f2, f3
 
@@ -55,9 +56,9 @@ def _damped_step(J: np.ndarray, leg: int, e: np.ndarray, damping: float, A, rhs,
 @nb.njit(cache=True)
 def rates(J, v, damping, out):
     """Damped joint rates ``(JᵀJ + λ I)⁻¹ Jᵀ v`` of each leg (4, 3) into ``out`` (4, 3)."""
-    A = np.empty((3, 3))
-    rhs = np.empty(3)
-    step = np.empty(3)
+    A = nb.carray(scratch.f8(9), (3, 3))
+    rhs = nb.carray(scratch.f8(3), (3,))
+    step = nb.carray(scratch.f8(3), (3,))
     for leg in range(4):
         _damped_step(J, leg, v[leg], damping, A, rhs, step)
         for k in range(3):
@@ -74,10 +75,10 @@ def solve(chain, target, sol, lower, upper, damping, iterations, q, feet, J, Jw,
     step used, as the reference's); ``g0``: zeros (3,) (gravity, unused). Returns the largest
     foot position error [m] before the last step (``inf`` for no step).
     """
-    A = np.empty((3, 3))
-    rhs = np.empty(3)
-    step = np.empty(3)
-    e = np.empty(3)
+    A = nb.carray(scratch.f8(9), (3, 3))
+    rhs = nb.carray(scratch.f8(3), (3,))
+    step = nb.carray(scratch.f8(3), (3,))
+    e = nb.carray(scratch.f8(3), (3,))
     err = np.inf
     for _ in range(iterations):
         for leg in range(4):

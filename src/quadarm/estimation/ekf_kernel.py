@@ -37,6 +37,7 @@ import math
 import numba as nb
 import numpy as np
 
+from quadarm import scratch
 from quadarm.errors import SolverError
 from quadarm.estimation.base_ekf import DIM, N_FEET, InvariantEkf
 from quadarm.estimation.legs import GRAVITY_W, ContactEstimator, LegKinematics
@@ -49,6 +50,8 @@ N_PARAMS = _SIG + N_FEET
 _MINVAL = 1e-15  # MuJoCo's mjMINVAL
 #: The slide check keeps at least this many of the feet in contact (the slowest ones).
 MIN_FEET = 2
+#: the batch update's work arrays (DIM × 3, on the stack: quadarm.scratch)
+DIM3 = DIM * 3
 
 
 def leg_chains(kin: LegKinematics) -> np.ndarray | None:
@@ -156,14 +159,14 @@ def _quat2mat(quat: np.ndarray, R: np.ndarray) -> None:
 @nb.njit(cache=True)
 def _legs(chain, q, g_B, feet, J, Jw, g_leg):
     """Feet (4, 3), Jacobians J, J_ω (4, 3, 3) and gravity torques (12,) in the trunk frame."""
-    Rk = np.empty((3, 3, 3))  # joint frames' rotations
-    ok = np.empty((3, 3))  # joint origins
-    ak = np.empty((3, 3))  # joint axes (trunk frame)
-    ck = np.empty((3, 3))  # link centres
-    Rp = np.empty((3, 3))
-    A = np.empty((3, 3))
-    Rot = np.empty((3, 3))
-    op = np.empty(3)
+    Rk = nb.carray(scratch.f8(27), (3, 3, 3))  # joint frames' rotations
+    ok = nb.carray(scratch.f8(9), (3, 3))  # joint origins
+    ak = nb.carray(scratch.f8(9), (3, 3))  # joint axes (trunk frame)
+    ck = nb.carray(scratch.f8(9), (3, 3))  # link centres
+    Rp = nb.carray(scratch.f8(9), (3, 3))
+    A = nb.carray(scratch.f8(9), (3, 3))
+    Rot = nb.carray(scratch.f8(9), (3, 3))
+    op = nb.carray(scratch.f8(3), (3,))
     for leg in range(4):
         for i in range(3):
             for j in range(3):
@@ -257,16 +260,21 @@ def _propagate(T, b, P, quat, Rf, cont, gyro, acc, dt, drift, prm):
     R = Rf.reshape(3, 3)
     g = -9.81
     # gx = [g]× for g = (0, 0, g): [[0, −g, 0], [g, 0, 0], [0, 0, 0]]
-    G1 = np.zeros((3, 3))
+    G1 = nb.carray(scratch.f8(9), (3, 3))
+    G1[:] = 0.0
     G1[0, 1] = -g * dt
     G1[1, 0] = g * dt
-    G2 = 0.5 * G1 * dt
-    Rm = np.empty((3, 3))
+    G2 = nb.carray(scratch.f8(9), (3, 3))
+    for i in range(3):
+        for j in range(3):
+            G2[i, j] = 0.5 * G1[i, j] * dt
+    Rm = nb.carray(scratch.f8(9), (3, 3))
     for i in range(3):
         for j in range(3):
             Rm[i, j] = R[i, j] * -dt
     # L = [I; [v]×; [p]×; [d_i]×] (21 × 3) and B = L Rm: the ξ rows of Φ's gyro-bias columns
-    L = np.zeros((21, 3))
+    L = nb.carray(scratch.f8(63), (21, 3))
+    L[:] = 0.0
     L[0, 0] = L[1, 1] = L[2, 2] = 1.0
     for blk in range(6):
         x, y, z = T[blk, 0], T[blk, 1], T[blk, 2]
@@ -274,7 +282,7 @@ def _propagate(T, b, P, quat, Rf, cont, gyro, acc, dt, drift, prm):
         L[r, 1], L[r, 2] = -z, y
         L[r + 1, 0], L[r + 1, 2] = z, -x
         L[r + 2, 0], L[r + 2, 1] = -y, x
-    B = np.empty((21, 3))
+    B = nb.carray(scratch.f8(63), (21, 3))
     for i in range(21):
         for j in range(3):
             B[i, j] = L[i, 0] * Rm[0, j] + L[i, 1] * Rm[1, j] + L[i, 2] * Rm[2, j]
@@ -332,7 +340,7 @@ def _propagate(T, b, P, quat, Rf, cont, gyro, acc, dt, drift, prm):
         if cont[f]:
             for i in range(3):
                 T[2 + f, i] += drift[f, i] * dt
-    w = np.empty(3)
+    w = nb.carray(scratch.f8(3), (3,))
     for i in range(3):
         w[i] = gyro[i] - b[i]
     _quat_integrate(quat, w, dt)
@@ -343,7 +351,8 @@ def _propagate(T, b, P, quat, Rf, cont, gyro, acc, dt, drift, prm):
 def _correct(T, b, P, quat, Rf, cont, c, feet, prm):
     """InvariantEkf.correct (touchdowns, then the batch update of the measured feet)."""
     R = Rf.reshape(3, 3)
-    measured = np.zeros(4, dtype=np.bool_)
+    measured = nb.carray(scratch.b1(4), (4,))
+    measured[:] = False
     changed = False
     for f in range(4):
         if c[f] != cont[f]:
@@ -371,7 +380,7 @@ def _correct(T, b, P, quat, Rf, cont, c, feet, prm):
                 cont[f] = True
         for f in range(4):
             cont[f] = c[f]
-    idx = np.empty(4, dtype=np.int64)
+    idx = nb.carray(scratch.i8(4), (4,))
     m = 0
     for f in range(4):
         if measured[f]:
@@ -380,7 +389,7 @@ def _correct(T, b, P, quat, Rf, cont, c, feet, prm):
     if m == 0:
         return
     # innovations at the prior: z_i = R̂ s̃_i − (d̂_i − p̂)
-    z = np.empty((4, 3))
+    z = nb.carray(scratch.f8(12), (4, 3))
     for r in range(m):
         f = idx[r]
         for a in range(3):
@@ -391,11 +400,12 @@ def _correct(T, b, P, quat, Rf, cont, c, feet, prm):
     # one foot after the other (independent noises: the batch update's result): with
     # U = P H_iᵀ (ξ_p's columns − ξ_d,i's), S = H_i U + σ_s² I = C Cᵀ and Y = C⁻¹ Uᵀ:
     # P ← P − Yᵀ Y, δ ← δ + Yᵀ C⁻¹ (z_i − H_i δ)
-    delta = np.zeros(DIM)
-    U = np.empty((DIM, 3))
-    Y = np.empty((3, DIM))
-    C = np.empty((3, 3))
-    y = np.empty(3)
+    delta = nb.carray(scratch.f8(DIM), (DIM,))
+    delta[:] = 0.0
+    U = nb.carray(scratch.f8(DIM3), (DIM, 3))
+    Y = nb.carray(scratch.f8(DIM3), (3, DIM))
+    C = nb.carray(scratch.f8(9), (3, 3))
+    y = nb.carray(scratch.f8(3), (3,))
     for r in range(m):
         f = idx[r]
         col = 9 + 3 * f
@@ -432,21 +442,25 @@ def _correct(T, b, P, quat, Rf, cont, c, feet, prm):
                 if j != i:
                     P[j, i] = P[i, j]
     # X̂ ← exp(−δ_ξ) X̂
-    R0 = R.copy()
-    v = np.empty(3)
+    R0 = nb.carray(scratch.f8(9), (3, 3))
+    for i in range(3):
+        for j in range(3):
+            R0[i, j] = R[i, j]
+    v = nb.carray(scratch.f8(3), (3,))
     for i in range(3):
         v[i] = -(R0[0, i] * delta[0] + R0[1, i] * delta[1] + R0[2, i] * delta[2])
     _quat_integrate(quat, v, 1.0)
     _quat2mat(quat, Rf)
-    Mr = np.empty((3, 3))  # R0 R⁺ᵀ
+    Mr = nb.carray(scratch.f8(9), (3, 3))  # R0 R⁺ᵀ
     for i in range(3):
         for j in range(3):
             Mr[i, j] = R0[i, 0] * R[j, 0] + R0[i, 1] * R[j, 1] + R0[i, 2] * R[j, 2]
-    K = np.zeros((3, 3))  # [δ_R]×
+    K = nb.carray(scratch.f8(9), (3, 3))  # [δ_R]×
+    K[:] = 0.0
     K[0, 1], K[0, 2] = -delta[2], delta[1]
     K[1, 0], K[1, 2] = delta[2], -delta[0]
     K[2, 0], K[2, 1] = -delta[1], delta[0]
-    row = np.empty(3)
+    row = nb.carray(scratch.f8(3), (3,))
     for blk in range(6):
         for j in range(3):
             row[j] = T[blk, 0] * Mr[0, j] + T[blk, 1] * Mr[1, j] + T[blk, 2] * Mr[2, j]
@@ -465,18 +479,18 @@ def tick(q, qd, tau, gyro, acc, w_meas, dt, sched, T, b, P, quat, Rf, cont, out_
     ``out_c`` receives the contact used and ``out`` (22,) the estimate: p, quaternion (x y z w),
     R (row-major), v, and the bias-corrected rate ``w_meas − b̂_g``."""
     R = Rf.reshape(3, 3)
-    feet = np.empty((4, 3))
-    J = np.empty((4, 3, 3))
-    Jw = np.empty((4, 3, 3))
-    g_leg = np.empty(12)
-    g_B = np.empty(3)
+    feet = nb.carray(scratch.f8(12), (4, 3))
+    J = nb.carray(scratch.f8(36), (4, 3, 3))
+    Jw = nb.carray(scratch.f8(36), (4, 3, 3))
+    g_leg = nb.carray(scratch.f8(12), (12,))
+    g_B = nb.carray(scratch.f8(3), (3,))
     for i in range(3):
         g_B[i] = R[2, i] * -9.81  # Rᵀ g with g = (0, 0, −9.81)
     _legs(chain, q, g_B, feet, J, Jw, g_leg)
     # foot forces f = −J⁻ᵀ (τ − g_leg) (trunk frame) → world; contact
-    fB = np.empty(3)
-    r = np.empty(3)
-    fW = np.empty((4, 3))
+    fB = nb.carray(scratch.f8(3), (3,))
+    r = nb.carray(scratch.f8(3), (3,))
+    fW = nb.carray(scratch.f8(12), (4, 3))
     for f in range(4):
         for k in range(3):
             r[k] = tau[3 * f + k] - g_leg[3 * f + k]
@@ -485,14 +499,15 @@ def tick(q, qd, tau, gyro, acc, w_meas, dt, sched, T, b, P, quat, Rf, cont, out_
             fW[f, i] = -(R[i, 0] * fB[0] + R[i, 1] * fB[1] + R[i, 2] * fB[2])
         out_c[f] = sched[f] and (prm[_FORCE] == 0.0 or fW[f, 2] >= prm[_THR])
     # the stance feet's motion: velocity over the ground, rolling; the slide check
-    w = np.empty(3)
+    w = nb.carray(scratch.f8(3), (3,))
     for i in range(3):
         w[i] = gyro[i] - b[i]
-    drift = np.zeros((4, 3))
-    slide = np.empty(4)  # speed over the ground less the rolling
-    ws = np.empty(3)
-    wW = np.empty(3)
-    vr = np.empty(3)
+    drift = nb.carray(scratch.f8(12), (4, 3))
+    drift[:] = 0.0
+    slide = nb.carray(scratch.f8(4), (4,))  # speed over the ground less the rolling
+    ws = nb.carray(scratch.f8(3), (3,))
+    wW = nb.carray(scratch.f8(3), (3,))
+    vr = nb.carray(scratch.f8(3), (3,))
     for f in range(4):
         vr[0] = w[1] * feet[f, 2] - w[2] * feet[f, 1]
         vr[1] = w[2] * feet[f, 0] - w[0] * feet[f, 2]
@@ -521,7 +536,8 @@ def tick(q, qd, tau, gyro, acc, w_meas, dt, sched, T, b, P, quat, Rf, cont, out_
             for f in range(4):
                 out_c[f] = out_c[f] and slide[f] <= prm[_SLIDE]
         else:
-            keep = np.zeros(4, dtype=np.bool_)
+            keep = nb.carray(scratch.b1(4), (4,))
+            keep[:] = False
             for _ in range(MIN_FEET):  # the slowest not yet kept (the first of equals)
                 best = -1
                 for f in range(4):
