@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from conftest import ROBOTS
+from conftest import ROBOTS, heap_allocations_per_call
 from quadarm.bench import run_scenario, stand_scenario, walk_scenario
 from quadarm.control.daqp_direct import QUADPROG
 from quadarm.control.platform import PlatformController, PlatformOutput
@@ -144,3 +144,31 @@ def test_a_reference_of_other_shapes_builds_as_the_python_path() -> None:
     ref = dataclasses.replace(ref, com_vel_W=np.zeros(1))
     sol = _fused_against_reference(pc, s, ref, q, qd).solution
     assert sol is not None and sol.ok
+
+
+@pytest.mark.parametrize("world", ["realistic", "oracle"])
+def test_fused_tick_allocates_nothing(world: str) -> None:
+    """The fused tick's work arrays live on the stack (quadarm.scratch): the model state, the
+    leg gravity, the joint PD with the IK, the QP's build, DAQP's solve and eq. (7) in one
+    compiled call make no heap array, on a walk's swing tick (the swing rates and
+    feed-forward) and a stance tick."""
+    from quadarm.control import platform_tick
+
+    sc = walk_scenario("hyq-hyarm", world)
+    calls: list[tuple[Any, ...]] = []
+    tick_state = platform_tick.tick_state
+
+    def capture(*args: Any) -> Any:
+        calls.append(args)
+        return tick_state(*args)
+
+    platform_tick.tick_state = capture  # type: ignore[assignment]
+    try:
+        run_scenario(sc, 350, 100)  # the crawl's wait, then 800 ticks: stance and swing
+    finally:
+        platform_tick.tick_state = tick_state
+    stance = 25  # tick_state's argument: the reference's stance feet
+    kinds = {bool(np.all(args[stance])): args for args in calls}
+    assert set(kinds) == {True, False}, "a stance and a swing tick"
+    for args in kinds.values():
+        assert heap_allocations_per_call(tick_state, *args) == 0

@@ -13,6 +13,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from quadarm import scratch
 from quadarm.control.so3 import log_map_into, orientation_error
 from quadarm.errors import ConfigError, check_positive
 
@@ -123,7 +124,7 @@ def _pd_law(
 ) -> None:
     """Eqs. (3)–(4) for one tick, the orientation error ``log(R_err)`` included: the
     element-wise expressions of :func:`desired_accelerations`, in their order."""
-    e_R = np.empty(3)
+    e_R = nb.carray(scratch.f8(3), (3,))
     log_map_into(R_err, e_R)
     for i in range(3):
         xdd_out[i] = kp_com[i] * (x_des[i] - x[i]) + kd_com[i] * (xd_des[i] - xd[i])

@@ -27,8 +27,17 @@ import math
 import numba as nb
 import numpy as np
 
+from quadarm import scratch
 from quadarm.control.centroidal import _pd_law
 from quadarm.control.daqp_direct import quadprog
+
+#: Stance sets of up to this many feet keep their work arrays on the stack (quadarm.scratch);
+#: larger ones (no registered robot has them) allocate them
+MAX_STACK_FEET = 4
+#: … and QPs of up to this many inequality rows
+MAX_STACK_ROWS = 64
+_K = 3 * MAX_STACK_FEET  # the most forces (the QP's variables) on the stack
+_KK = _K * _K
 
 
 @nb.njit(cache=True)
@@ -63,7 +72,7 @@ def fill_before_products(
     """Lever arms into A (eq. 5), ``b[:3] = m(ẍ_d − g_W)``, ``SA = diag(s) A``, the torque
     rows ``−J_iᵀ`` into C and their bounds ``∓τ_max − τ_bias``."""
     c = legs.shape[0]
-    p_com = np.empty(3 * c)
+    p_com = nb.carray(scratch.f8(_K), (_K,))[: 3 * c] if c <= MAX_STACK_FEET else np.empty(3 * c)
     for i in range(c):
         leg = legs[i]
         for a in range(3):
@@ -155,10 +164,23 @@ def problem_products(
     reg: np.ndarray,
     g: np.ndarray,
 ) -> bool:
-    """``b[3:] = I_G ω̇_d``, ``H = AᵀSA``, ``g = (SA)ᵀb``, then :func:`finish_cost`."""
-    b[3:] = np.dot(I_G, wd)
-    H[:, :] = np.dot(A.T, SA)
-    g[:] = np.dot(SA.T, b)
+    """``b[3:] = I_G ω̇_d``, ``H = AᵀSA``, ``g = (SA)ᵀb``, then :func:`finish_cost`. Each
+    product goes into an aligned work array and is copied, as ``np.dot``'s own result was
+    (on the stack up to :data:`MAX_STACK_FEET` stance feet)."""
+    k = H.shape[0]
+    Iw = nb.carray(scratch.f8(3), (3,))
+    np.dot(I_G, wd, Iw)
+    b[3:] = Iw
+    if k > _K:
+        H[:, :] = np.dot(A.T, SA)
+        g[:] = np.dot(SA.T, b)
+        return finish_cost(H, reg, g)
+    ATSA = nb.carray(scratch.f8(_KK), (_KK,))[: k * k].reshape((k, k))
+    np.dot(A.T, SA, ATSA)
+    H[:, :] = ATSA
+    SATb = nb.carray(scratch.f8(_K), (_K,))[:k]
+    np.dot(SA.T, b, SATb)
+    g[:] = SATb
     return finish_cost(H, reg, g)
 
 
@@ -231,9 +253,11 @@ def build_problem(
             or R.shape != (3, 3)
         ):
             return BUILD_BAD_SHAPES
+        R_err = nb.carray(scratch.f8(9), (3, 3))
+        np.dot(R_des, R.T, R_err)
         _pd_law(
-            com_des, com_W, vel_des, vel, np.dot(R_des, R.T), w_des, w, gains[0], gains[1],
-            gains[2], gains[3], acc[:3], acc[3:],
+            com_des, com_W, vel_des, vel, R_err, w_des, w, gains[0], gains[1], gains[2],
+            gains[3], acc[:3], acc[3:],
         )  # fmt: skip
     A_flat = _fseg(fa, lay, F_A)
     A = A_flat.reshape((6, k))
@@ -264,8 +288,16 @@ def solution_diagnostics(
         return -1.0
     k, p = lay[1], lay[2]
     r = _fseg(fa, lay, F_R)
-    r[:] = np.dot(_fseg(fa, lay, F_C).reshape((p, k)), x)
-    Ax[:] = np.dot(_fseg(fa, lay, F_A).reshape((6, k)), x)
+    C = _fseg(fa, lay, F_C).reshape((p, k))
+    if p <= MAX_STACK_ROWS:  # the products into aligned work arrays, copied (see above)
+        Cx = nb.carray(scratch.f8(MAX_STACK_ROWS), (MAX_STACK_ROWS,))[:p]
+        np.dot(C, x, Cx)
+        r[:] = Cx
+    else:
+        r[:] = np.dot(C, x)
+    Af = nb.carray(scratch.f8(6), (6,))
+    np.dot(_fseg(fa, lay, F_A).reshape((6, k)), x, Af)
+    Ax[:] = Af
     return block_margins(
         r, _fseg(fa, lay, F_LO), _fseg(fa, lay, F_UP), _iseg(ia, lay, I_BLOCK),
         _fseg(fa, lay, F_BMIN), Ax, _fseg(fa, lay, F_B),

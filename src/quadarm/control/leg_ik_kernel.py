@@ -113,7 +113,11 @@ def feet_world(chain, leg_q, R, p, q, feet_B, J, Jw, g_leg, g0, out):
     (``np.dot``: the BLAS call of NumPy's ``feet_B @ R.T``, see
     :mod:`quadarm.control.grf_kernel`)."""
     feet(chain, leg_q, q, feet_B, J, Jw, g_leg, g0)
-    out[:, :] = p + np.dot(feet_B, R.T)
+    fR = nb.carray(scratch.f8(12), (4, 3))  # an aligned work array, as np.dot's own result
+    np.dot(feet_B, R.T, fR)
+    for f in range(4):
+        for i in range(3):
+            out[f, i] = p[i] + fR[f, i]
 
 
 #: :func:`feet_world_packed`'s pack, as the kinds it reads (:class:`~quadarm.packs.Pack`)

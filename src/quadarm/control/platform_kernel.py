@@ -15,8 +15,17 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from quadarm import scratch
 from quadarm.control.leg_ik_kernel import rates
 from quadarm.control.leg_ik_kernel import solve as leg_ik_solve
+
+#: The four-leg kernels' work arrays are on the stack (quadarm.scratch): the legs' rows
+#: (rates() and the IK take four 3-joint legs), and trunk_frame_targets' for up to this many
+#: feet (more: allocated)
+MAX_STACK_FEET = 4
+_N3 = 3 * MAX_STACK_FEET
+#: grf_leg_torques' Jᵀf on the stack for models of up to this many velocity coordinates
+MAX_STACK_DOFS = 64
 
 
 @nb.njit(cache=True)
@@ -35,20 +44,53 @@ def trunk_frame_targets(
 ) -> None:
     """The joint PD's IK targets: ``com_B = Rᵀ(c − p)``, the desired trunk position
     ``p_d = c_d − R_d com_B``, each foot's ``R_dᵀ(f − p_d)``, and with ``measured`` the swing
-    feet's ``Rᵀ(f − p)`` instead."""
+    feet's ``Rᵀ(f − p)`` instead. The differences and products go into aligned work arrays
+    (on the stack: quadarm.scratch, up to :data:`MAX_STACK_FEET` feet) as NumPy's
+    temporaries did, and are copied."""
+    n = feet_ref.shape[0]
+    if (
+        ref_com.shape[0] != 3 or com_W.shape[0] != 3 or base_W.shape[0] != 3
+        or feet_ref.shape[1] != 3 or out.shape[0] != n or out.shape[1] != 3
+        or stance.shape[0] != n
+    ):  # fmt: skip
+        raise ValueError("trunk_frame_targets: the CoM, trunk and feet must be (3,) and (n, 3)")
+    v = nb.carray(scratch.f8(3), (3,))
+    Rv = nb.carray(scratch.f8(3), (3,))
     if not fixed:
-        com_B[:] = np.dot(R.T, com_W - base_W)
-    p_des = ref_com - np.dot(R_des, com_B)
-    out[:, :] = np.dot(feet_ref - p_des, R_des)
+        for i in range(3):
+            v[i] = com_W[i] - base_W[i]
+        np.dot(R.T, v, Rv)
+        com_B[:] = Rv
+    np.dot(R_des, com_B, Rv)
+    p_des = v
+    for i in range(3):
+        p_des[i] = ref_com[i] - Rv[i]
+    small = n <= MAX_STACK_FEET
+    d = nb.carray(scratch.f8(_N3), (_N3,))[: 3 * n].reshape((n, 3)) if small else np.empty((n, 3))
+    dR = nb.carray(scratch.f8(_N3), (_N3,))[: 3 * n].reshape((n, 3)) if small else np.empty((n, 3))
+    for f in range(n):
+        for i in range(3):
+            d[f, i] = feet_ref[f, i] - p_des[i]
+    np.dot(d, R_des, dR)
+    out[:, :] = dR
     if not measured:
         return
-    swing = np.flatnonzero(~stance)
-    if swing.size > 0:
-        rows = np.empty((swing.size, 3))
-        for r in range(swing.size):
-            rows[r] = feet_ref[swing[r]] - base_W
-        seen = np.dot(rows, R)
-        for r in range(swing.size):
+    m = 0  # the swing feet, d's first rows
+    swing = (
+        nb.carray(scratch.i8(MAX_STACK_FEET), (MAX_STACK_FEET,)) if small else np.empty(n, np.int64)
+    )
+    for f in range(n):
+        if not stance[f]:
+            swing[m] = f
+            m += 1
+    if m > 0:
+        rows = d[:m]
+        for r in range(m):
+            for i in range(3):
+                rows[r, i] = feet_ref[swing[r], i] - base_W[i]
+        seen = dR[:m]
+        np.dot(rows, R, seen)
+        for r in range(m):
             out[swing[r]] = seen[r]
 
 
@@ -62,7 +104,9 @@ def swing_rates(
 ) -> None:
     """The damped IK rates (``J⁻¹ v``) of the feet's velocities in the desired trunk frame,
     leg-major into ``out`` (the swing legs' joint-rate references; trunk assumed still)."""
-    rates(J, np.dot(feet_vel, R_des), damping, out.reshape((J.shape[0], 3)))
+    v = nb.carray(scratch.f8(_N3), (_N3,))[: 3 * J.shape[0]].reshape((J.shape[0], 3))
+    np.dot(feet_vel, R_des, v)
+    rates(J, v, damping, out.reshape((J.shape[0], 3)))
 
 
 @nb.njit(cache=True)
@@ -78,8 +122,10 @@ def swing_feedforward(
     """``τ_pd += M q̈_d`` with ``q̈_d`` the damped IK rates of the feet's accelerations in the
     desired trunk frame (``J⁻¹ a``, no ``J̇ q̇``), zero on stance legs."""
     n = J.shape[0]
-    qdd = np.empty((n, 3))
-    rates(J, np.dot(feet_acc, R_des), damping, qdd)
+    qdd = nb.carray(scratch.f8(_N3), (_N3,))[: 3 * n].reshape((n, 3))
+    a = nb.carray(scratch.f8(_N3), (_N3,))[: 3 * n].reshape((n, 3))
+    np.dot(feet_acc, R_des, a)
+    rates(J, a, damping, qdd)
     for leg in range(n):
         if stance[leg]:
             qdd[leg] = 0.0
@@ -124,7 +170,7 @@ def joint_pd(  # type: ignore[no-untyped-def]
     )  # fmt: skip
     flat = q_des.reshape(3 * n)
     if use_rates:
-        qd_des = np.empty(3 * n)
+        qd_des = nb.carray(scratch.f8(_N3), (_N3,))[: 3 * n]
         swing_rates(J, feet_vel, R_des, damping, qd_des)
         joint_pd_torques(flat, q_legs, qd_des, qd_legs, kp, kd, stance3, True, tau_pd)
     else:
@@ -150,6 +196,11 @@ def grf_leg_torques(
     for i in range(legs.shape[0]):
         for a in range(3):
             forces[legs[i], a] = f[i, a]
-    JTf = np.dot(Jc.T, forces.reshape(-1))
+    nv = Jc.shape[1]
+    if nv <= MAX_STACK_DOFS:  # into an aligned work array, as np.dot's own result
+        JTf = nb.carray(scratch.f8(MAX_STACK_DOFS), (MAX_STACK_DOFS,))[:nv]
+        np.dot(Jc.T, forces.reshape(-1), JTf)
+    else:
+        JTf = np.dot(Jc.T, forces.reshape(-1))
     for i in range(out.shape[0]):
         out[i] = (-JTf[leg_v[i]] + g[i]) + tau_pd[i]

@@ -9,6 +9,7 @@ import numba as nb
 import numpy as np
 import pinocchio as pin
 
+from quadarm import scratch
 from quadarm.errors import SolverError
 from quadarm.interfaces import Measurement
 from quadarm.model import native
@@ -90,7 +91,9 @@ def _packed_state(fn, kernel, P, joints, p_W, quat, qd, R, v_W, w_B, mass):  # t
     m[0] = mass
     # com, I_G, com_vel, feet and Jc (slots 6-10): written by the kernel through addrs
     status: int = native.call_kernel(fn, kernel, addrs.ctypes.data)  # type: ignore[call-arg]
-    w_W[:] = np.dot(R, w_B)
+    Rw = nb.carray(scratch.f8(3), (3,))  # an aligned work array, as np.dot's own result
+    np.dot(R, w_B, Rw)
+    w_W[:] = Rw
     return status
 
 

@@ -12,6 +12,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from quadarm import scratch
+
 
 @nb.njit(cache=True)
 def assemble_qv(q_neutral, q_idx, v_idx, joints, p_W, quat_xyzw, qd, R, v_W, w_B, q, v):  # type: ignore[no-untyped-def]
@@ -23,7 +25,9 @@ def assemble_qv(q_neutral, q_idx, v_idx, joints, p_W, quat_xyzw, qd, R, v_W, w_B
     for i in range(q_idx.shape[0]):
         q[q_idx[i]] = joints[i]
     v[:] = 0.0
-    v[:3] = np.dot(R.T, v_W)
+    Rv = nb.carray(scratch.f8(3), (3,))  # an aligned work array, as np.dot's own result
+    np.dot(R.T, v_W, Rv)
+    v[:3] = Rv
     v[3:6] = w_B
     for i in range(v_idx.shape[0]):
         v[v_idx[i]] = qd[i]
