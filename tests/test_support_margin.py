@@ -1,7 +1,8 @@
 """The tick's compiled stability margin (planning/support_kernel.py) against the reference.
 
 ``stance_margin`` must return ``stability_margin``'s bits (``support_margin``'s with a hand's
-point) on every case the reference distinguishes: 1–5 support points, triangles either way
+point) on every case the reference distinguishes: 1–12 support points (past the stack's
+work arrays of ``MAX_STACK_POINTS``, the allocated ones), triangles either way
 round, collinear and repeated points, zero-length edges, signed zeros, the CoM inside and
 outside, and non-finite inputs (which take the reference).
 """
@@ -13,8 +14,9 @@ import math
 import numpy as np
 import pytest
 
+from conftest import heap_allocations_per_call
 from quadarm.planning.support import stability_margin, support_margin
-from quadarm.planning.support_kernel import py_hypot, stance_margin
+from quadarm.planning.support_kernel import MAX_STACK_POINTS, _margin_value, py_hypot, stance_margin
 
 
 def _same(a: float, b: float) -> bool:
@@ -84,7 +86,7 @@ def test_random_supports_give_the_reference_bits() -> None:
     rng = np.random.default_rng(0)
     kinds = {"inside": 0, "outside": 0}
     for trial in range(20000):
-        n = int(rng.integers(1, 6))
+        n = int(rng.integers(1, 13))
         feet = rng.normal(0.0, 0.4, (n, 3))
         style = trial % 5
         if style == 1:  # collinear points (a degenerate hull: the segment's distance)
@@ -141,3 +143,17 @@ def test_no_support_point_is_the_references_error() -> None:
         stability_margin(np.zeros(2), feet[:0, :2])
     with pytest.raises(IndexError):
         stance_margin(np.zeros(3), feet, np.zeros(4, dtype=bool))
+
+
+def test_the_margin_allocates_nothing_on_the_stack_sizes() -> None:
+    """Four feet and a hand's point: the hull's work arrays on the stack (quadarm.scratch);
+    past ``MAX_STACK_POINTS`` they are allocated."""
+    rng = np.random.default_rng(2)
+    for n, hand in ((4, np.zeros(0)), (4, rng.normal(size=3)), (MAX_STACK_POINTS - 1, None)):
+        extra = rng.normal(size=3) if hand is None else hand
+        feet = rng.normal(0.0, 0.4, (n, 3))
+        args = (rng.normal(0.0, 0.1, 3), feet, np.ones(n, dtype=bool), extra)
+        assert heap_allocations_per_call(_margin_value, *args) == 0
+    feet = rng.normal(0.0, 0.4, (MAX_STACK_POINTS + 1, 3))
+    args = (np.zeros(3), feet, np.ones(len(feet), dtype=bool), np.zeros(0))
+    assert heap_allocations_per_call(_margin_value, *args) > 0

@@ -22,6 +22,7 @@ import math
 import numba as nb
 import numpy as np
 
+from quadarm import scratch
 from quadarm.planning.support import stability_margin
 
 __all__ = ["stance_margin"]
@@ -33,6 +34,12 @@ ONE_POINT, SEGMENT, REFERENCE, HYPOT = -1, -2, -3, -4
 _TINY = 2.0**-450
 
 _NO_POINT = np.zeros(0)
+#: the hull's work arrays are on the stack (quadarm.scratch) for up to this many points (the
+#: feet and a hand's); more are allocated
+MAX_STACK_POINTS = 8
+_P = MAX_STACK_POINTS
+_TWICE = 2 * MAX_STACK_POINTS
+_ROWS = 3 * MAX_STACK_POINTS
 
 
 @nb.njit(cache=True)
@@ -137,8 +144,9 @@ def _margin_terms(
     (non-finite or no point: the reference decides)."""
     n = 0
     m = feet_W.shape[0] + (1 if extra.size else 0)
-    xs = np.empty(m)
-    ys = np.empty(m)
+    small = m <= MAX_STACK_POINTS  # the work arrays on the stack (quadarm.scratch)
+    xs = nb.carray(scratch.f8(_P), (_P,))[:m] if small else np.empty(m)
+    ys = nb.carray(scratch.f8(_P), (_P,))[:m] if small else np.empty(m)
     for i in range(feet_W.shape[0]):
         if stance[i]:
             xs[n] = feet_W[i, 0]
@@ -154,8 +162,8 @@ def _margin_terms(
     for i in range(n):
         if not (math.isfinite(xs[i]) and math.isfinite(ys[i])):
             return REFERENCE
-    hx = np.empty(2 * n)
-    hy = np.empty(2 * n)
+    hx = nb.carray(scratch.f8(_TWICE), (_TWICE,))[: 2 * n] if small else np.empty(2 * n)
+    hy = nb.carray(scratch.f8(_TWICE), (_TWICE,))[: 2 * n] if small else np.empty(2 * n)
     h = 0
     if n == 3:  # support._ccw: the triangle's vertices counter-clockwise, or none
         c = _cross(xs[0], ys[0], xs[1], ys[1], xs[2], ys[2])
@@ -171,8 +179,11 @@ def _margin_terms(
             hx[j] = xs[order[j]]
             hy[j] = ys[order[j]]
     elif n > 3:  # support._hull: monotone chain on the points sorted as tuples
-        sx = xs[:n].copy()
-        sy = ys[:n].copy()
+        sx = nb.carray(scratch.f8(_P), (_P,))[:n] if small else np.empty(n)
+        sy = nb.carray(scratch.f8(_P), (_P,))[:n] if small else np.empty(n)
+        for i in range(n):
+            sx[i] = xs[i]
+            sy[i] = ys[i]
         for i in range(1, n):  # insertion sort: stable, as sorted()
             x, y = sx[i], sy[i]
             j = i - 1
@@ -182,8 +193,8 @@ def _margin_terms(
                 j -= 1
             sx[j + 1] = x
             sy[j + 1] = y
-        cx = np.empty(n)
-        cy = np.empty(n)
+        cx = nb.carray(scratch.f8(_P), (_P,))[:n] if small else np.empty(n)
+        cy = nb.carray(scratch.f8(_P), (_P,))[:n] if small else np.empty(n)
         for start, stop, step in ((0, n, 1), (n - 1, -1, -1)):  # lower chain, then upper
             m = _chain(sx, sy, start, stop, step, cx, cy)
             for j in range(m - 1):  # each chain's last point starts the other
@@ -223,7 +234,9 @@ def _margin_value(com_W, feet_W, stance, extra):  # type: ignore[no-untyped-def]
     """:func:`_margin_terms` and the margin from its rows: ``(edges, min num / length)`` over
     the edges of nonzero length, ``(ONE_POINT or SEGMENT, −length)``, or the code with NaN
     where the reference decides (``REFERENCE``; ``HYPOT``: a length for ``math.hypot``)."""
-    out = np.empty((feet_W.shape[0] + 1, 3))
+    r = feet_W.shape[0] + 1
+    rows = nb.carray(scratch.f8(_ROWS), (_ROWS,))
+    out = rows[: 3 * r].reshape((r, 3)) if r <= MAX_STACK_POINTS else np.empty((r, 3))
     code = _margin_terms(com_W, feet_W, stance, extra, out)
     if code > 0:
         best = math.inf
