@@ -73,6 +73,9 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
         ), r["world"]
         assert r["stages"]["sensing"] > 0
         assert r["state_in_platform"]  # the platform controller makes the model state's call
+        # the Numba runtime's count: every call from Python unboxes arrays, so never zero
+        n_alloc = r["numba_allocations_per_tick"]
+        assert n_alloc is not None and 0 < n_alloc < 1e4
     assert out["oracle"]["stand"]["world"] == "oracle"
     for r in (out["walk"], out["oracle"]["walk"]):
         assert r["payload_estimator"] and r["stages"]["payload_estimator"] > 0

@@ -119,13 +119,15 @@ MarginFn = Callable[[Reference, GroundTruth], float]
 @dataclass
 class TickTimes:
     """Per-tick times [ns] of one scenario: ``stages`` (ticks, len(STAGES)), ``parts`` (ticks,
-    len(PLATFORM_PARTS)), ``mj_step`` and ``mj_step_interleaved`` (ticks,)."""
+    len(PLATFORM_PARTS)), ``mj_step`` and ``mj_step_interleaved`` (ticks,); ``allocations``:
+    the Numba runtime's heap allocations per tick (None where it has no statistics)."""
 
     stages: np.ndarray
     parts: np.ndarray
     mj_step: np.ndarray
     mj_step_interleaved: np.ndarray
     dt: float
+    allocations: float | None = None
 
     def summary(self) -> dict[str, Any]:
         """Medians and p99 [µs], ratio to bare ``mj_step`` and real-time factor."""
@@ -145,6 +147,7 @@ class TickTimes:
             "stages": _medians(STAGES, self.stages),
             "stages_p99": {k: float(v) for k, v in zip(STAGES, _p99(self.stages), strict=True)},
             "platform_parts": _with_aliases(_medians(PLATFORM_PARTS, self.parts)),
+            "numba_allocations_per_tick": self.allocations,
         }
 
 
@@ -255,6 +258,7 @@ def run_ticks(
     qp_failures = 0
     ctrl.reset(plant.measure() if sensing is None else sensing.reset(plant))
     fused_sensing = sensing is not None and sensing.fused
+    counter = _AllocationCounter()
     stance: np.ndarray | None = None
     with (
         tempfile.TemporaryDirectory(prefix="quadarm-bench-") as tmp,
@@ -321,6 +325,8 @@ def run_ticks(
                 stages[i] = np.diff(stamps)
                 parts[i] = acc
                 mujoco.mj_getState(model, data, states[i], spec)
+            if i == ticks - 1:  # the untimed ticks count the Numba runtime's allocations
+                counter.start()
             elif i >= ticks:  # as many more, each followed by its state stepped bare, timed
                 # (a copy and a step of a second MjData: the experiment loop has neither, and
                 # a tick after them took 2–8 % longer, measured, so no measured tick follows)
@@ -328,12 +334,50 @@ def run_ticks(
                 t0 = clock()
                 mujoco.mj_step(model, bare)
                 mj_inter[i - ticks] = clock() - t0
+    allocations = counter.stop(ticks)
     for i in range(ticks):  # physics alone, from the same states, nothing in between
         mujoco.mj_setState(model, bare, states[i], spec)
         t0 = clock()
         mujoco.mj_step(model, bare)
         mj_times[i] = clock() - t0
-    return TickTimes(stages, parts, mj_times, mj_inter, plant.dt)
+    return TickTimes(stages, parts, mj_times, mj_inter, plant.dt, allocations)
+
+
+class _AllocationCounter:
+    """The Numba runtime's own count of its heap allocations (arrays the compiled calls make,
+    and the descriptor of each array a call from Python is handed), switched on between
+    :meth:`start` and :meth:`stop`; None where this Numba has no runtime statistics. It is
+    counted on ticks whose stages are not timed: the count adds to each allocation."""
+
+    def __init__(self) -> None:
+        import importlib
+
+        try:
+            nrt: Any = importlib.import_module("numba.core.runtime._nrt_python")
+        except ImportError:  # pragma: no cover - every supported Numba has it
+            nrt = None
+        self._nrt = nrt if hasattr(nrt, "memsys_enable_stats") else None
+        self._was = False
+        self._at: int | None = None
+
+    def start(self) -> None:
+        nrt = self._nrt
+        if nrt is None:
+            return
+        self._was = bool(nrt.memsys_stats_enabled())
+        nrt.memsys_enable_stats()
+        self._at = int(nrt.memsys_get_stats_alloc())
+
+    def stop(self, ticks: int) -> float | None:
+        """Allocations per tick over the ``ticks`` since :meth:`start` (None: not counted)."""
+        nrt, at = self._nrt, self._at
+        if nrt is None or at is None:
+            return None
+        count = int(nrt.memsys_get_stats_alloc()) - at
+        if not self._was:
+            nrt.memsys_disable_stats()
+        self._at = None
+        return count / ticks
 
 
 # ------------------------------------------------------------------ the scenarios
@@ -704,6 +748,11 @@ def print_table(result: dict[str, Any]) -> None:
     )
     table.add_row("[b]tick / mj_step[/b]", *(f"{r['ratio']:.1f}×" for r in rs))
     table.add_row("[b]real-time factor[/b]", *(f"{r['realtime_factor']:.2f}×" for r in rs))
+    if any(r.get("numba_allocations_per_tick") is not None for r in rs):
+        table.add_row(
+            "Numba heap allocations per tick",
+            *(_fmt(r.get("numba_allocations_per_tick")) for r in rs),
+        )
     console.print(table)
     if any(r.get("fused_sensing") for r in rs):
         console.print(
