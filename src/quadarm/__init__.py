@@ -20,6 +20,17 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+
+def _check_kernel_cache() -> None:
+    """Numba's cache files of kernels whose sources, or whose imports' sources, changed are
+    removed before any is loaded (quadarm/kernel_cache.py; ≈ 2.5 ms when nothing changed)."""
+    from quadarm.kernel_cache import check
+
+    check()
+
+
+_check_kernel_cache()
+
 #: The version when quadarm runs from a source tree that is not installed (keep it equal to
 #: pyproject.toml's ``[project] version``; installed, the package metadata is read instead).
 _SOURCE_VERSION = "0.1.0"
