@@ -16,10 +16,16 @@ Such an array lives until its function returns: it must not be returned, stored 
 object that outlives the call, or handed to code that keeps it. Passing it to a function that
 only reads and writes it during the call (the kernels here) is what it is for. The arithmetic
 on it is the arithmetic on the heap array it replaces, so the results are the same bits.
+
+:func:`dot_into` is ``out[:] = np.dot(a, b)`` the same way: the product into such an array,
+then copied, which is what Numba's ``np.dot(a, b)`` does with its own result (``np.empty``, then
+the three-argument ``np.dot``), so the same BLAS routine sees the same shapes and alignment.
 """
 
 from __future__ import annotations
 
+import numba as nb
+import numpy as np
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
@@ -57,4 +63,22 @@ i8 = _stack_of(types.int64)
 b1 = _stack_of(types.boolean)
 """``b1(n)``: ``n`` booleans on the caller's stack."""
 
-__all__ = ["ALIGN", "b1", "f8", "i8"]
+#: :func:`dot_into`'s products of up to this many values are made on the stack (the GRF QP's
+#: 12 × 12 Hessian of four stance feet; larger: NumPy's heap result)
+DOT_CAP = 144
+
+
+@nb.njit(cache=True)
+def dot_into(a, b, out):  # type: ignore[no-untyped-def]
+    """``out[:] = np.dot(a, b)``, the product made in an aligned work array on this call's
+    stack (up to :data:`DOT_CAP` values) and copied (module doc)."""
+    n = out.size
+    if n > DOT_CAP:
+        out[:] = np.dot(a, b)
+        return
+    t = nb.carray(f8(DOT_CAP), (DOT_CAP,))[:n].reshape(out.shape)
+    np.dot(a, b, t)
+    out[:] = t
+
+
+__all__ = ["ALIGN", "DOT_CAP", "b1", "dot_into", "f8", "i8"]

@@ -34,10 +34,7 @@ from quadarm.control.daqp_direct import quadprog
 #: Stance sets of up to this many feet keep their work arrays on the stack (quadarm.scratch);
 #: larger ones (no registered robot has them) allocate them
 MAX_STACK_FEET = 4
-#: … and QPs of up to this many inequality rows
-MAX_STACK_ROWS = 64
 _K = 3 * MAX_STACK_FEET  # the most forces (the QP's variables) on the stack
-_KK = _K * _K
 
 
 @nb.njit(cache=True)
@@ -164,23 +161,11 @@ def problem_products(
     reg: np.ndarray,
     g: np.ndarray,
 ) -> bool:
-    """``b[3:] = I_G ω̇_d``, ``H = AᵀSA``, ``g = (SA)ᵀb``, then :func:`finish_cost`. Each
-    product goes into an aligned work array and is copied, as ``np.dot``'s own result was
-    (on the stack up to :data:`MAX_STACK_FEET` stance feet)."""
-    k = H.shape[0]
-    Iw = nb.carray(scratch.f8(3), (3,))
-    np.dot(I_G, wd, Iw)
-    b[3:] = Iw
-    if k > _K:
-        H[:, :] = np.dot(A.T, SA)
-        g[:] = np.dot(SA.T, b)
-        return finish_cost(H, reg, g)
-    ATSA = nb.carray(scratch.f8(_KK), (_KK,))[: k * k].reshape((k, k))
-    np.dot(A.T, SA, ATSA)
-    H[:, :] = ATSA
-    SATb = nb.carray(scratch.f8(_K), (_K,))[:k]
-    np.dot(SA.T, b, SATb)
-    g[:] = SATb
+    """``b[3:] = I_G ω̇_d``, ``H = AᵀSA``, ``g = (SA)ᵀb``, then :func:`finish_cost` (the
+    products through :func:`quadarm.scratch.dot_into`)."""
+    scratch.dot_into(I_G, wd, b[3:])
+    scratch.dot_into(A.T, SA, H)
+    scratch.dot_into(SA.T, b, g)
     return finish_cost(H, reg, g)
 
 
@@ -288,16 +273,8 @@ def solution_diagnostics(
         return -1.0
     k, p = lay[1], lay[2]
     r = _fseg(fa, lay, F_R)
-    C = _fseg(fa, lay, F_C).reshape((p, k))
-    if p <= MAX_STACK_ROWS:  # the products into aligned work arrays, copied (see above)
-        Cx = nb.carray(scratch.f8(MAX_STACK_ROWS), (MAX_STACK_ROWS,))[:p]
-        np.dot(C, x, Cx)
-        r[:] = Cx
-    else:
-        r[:] = np.dot(C, x)
-    Af = nb.carray(scratch.f8(6), (6,))
-    np.dot(_fseg(fa, lay, F_A).reshape((6, k)), x, Af)
-    Ax[:] = Af
+    scratch.dot_into(_fseg(fa, lay, F_C).reshape((p, k)), x, r)
+    scratch.dot_into(_fseg(fa, lay, F_A).reshape((6, k)), x, Ax)
     return block_margins(
         r, _fseg(fa, lay, F_LO), _fseg(fa, lay, F_UP), _iseg(ia, lay, I_BLOCK),
         _fseg(fa, lay, F_BMIN), Ax, _fseg(fa, lay, F_B),

@@ -59,20 +59,17 @@ def trunk_frame_targets(
     if not fixed:
         for i in range(3):
             v[i] = com_W[i] - base_W[i]
-        np.dot(R.T, v, Rv)
-        com_B[:] = Rv
+        scratch.dot_into(R.T, v, com_B)
     np.dot(R_des, com_B, Rv)
     p_des = v
     for i in range(3):
         p_des[i] = ref_com[i] - Rv[i]
     small = n <= MAX_STACK_FEET
     d = nb.carray(scratch.f8(_N3), (_N3,))[: 3 * n].reshape((n, 3)) if small else np.empty((n, 3))
-    dR = nb.carray(scratch.f8(_N3), (_N3,))[: 3 * n].reshape((n, 3)) if small else np.empty((n, 3))
     for f in range(n):
         for i in range(3):
             d[f, i] = feet_ref[f, i] - p_des[i]
-    np.dot(d, R_des, dR)
-    out[:, :] = dR
+    scratch.dot_into(d, R_des, out)
     if not measured:
         return
     m = 0  # the swing feet, d's first rows
@@ -88,7 +85,11 @@ def trunk_frame_targets(
         for r in range(m):
             for i in range(3):
                 rows[r, i] = feet_ref[swing[r], i] - base_W[i]
-        seen = dR[:m]
+        seen = (
+            nb.carray(scratch.f8(_N3), (_N3,))[: 3 * m].reshape((m, 3))
+            if small
+            else np.empty((m, 3))
+        )
         np.dot(rows, R, seen)
         for r in range(m):
             out[swing[r]] = seen[r]

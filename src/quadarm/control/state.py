@@ -91,9 +91,7 @@ def _packed_state(fn, kernel, P, joints, p_W, quat, qd, R, v_W, w_B, mass):  # t
     m[0] = mass
     # com, I_G, com_vel, feet and Jc (slots 6-10): written by the kernel through addrs
     status: int = native.call_kernel(fn, kernel, addrs.ctypes.data)  # type: ignore[call-arg]
-    Rw = nb.carray(scratch.f8(3), (3,))  # an aligned work array, as np.dot's own result
-    np.dot(R, w_B, Rw)
-    w_W[:] = Rw
+    scratch.dot_into(R, w_B, w_W)
     return status
 
 

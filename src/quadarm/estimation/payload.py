@@ -117,10 +117,9 @@ def _damping_sq(sigma_min: float, sigma_threshold: float, damping_max: float) ->
 #: of a 6×6 Cholesky factorisation and of LAPACK's eigenvalues (≈ 1e-15 of the trace), so a
 #: passed screen means ``eigvalsh`` too would give ``σ_min ≥ σ_0``.
 SCREEN_MARGIN = 1e-9
-#: :func:`_arm_wrench6` keeps its work arrays on the stack (quadarm.scratch) for arms of up
-#: to this many joints (more: allocated)
+#: :func:`_arm_wrench6` keeps its Δτ on the stack (quadarm.scratch) for arms of up to this
+#: many joints (more: allocated)
 MAX_STACK_ARM = 8
-_ROWS3 = 3 * MAX_STACK_ARM
 
 
 @nb.njit(cache=True)
@@ -197,26 +196,16 @@ def _arm_wrench6(
     least ``σ_0``, not computed; :func:`_sigma_min6` of ``J_B`` gives it). The
     products are ``np.dot`` on the BLAS routines NumPy's ``matmul`` calls
     (:mod:`quadarm.control.grf_kernel`)."""
-    n = J_B.shape[1]
-    if n > MAX_STACK_ARM:
-        J_B[:3] = np.dot(R.T, J_lin_W)
-        J_B[3:] = np.dot(R.T, J_ang_W)
-        sigma_min = _wrench6(J_B, tau_id - tau_meas, sigma_threshold, damping_max, w_B)
-    else:  # the products and Δτ in aligned work arrays on the stack (quadarm.scratch), copied
-        RJ = nb.carray(scratch.f8(_ROWS3), (_ROWS3,))[: 3 * n].reshape((3, n))
-        np.dot(R.T, J_lin_W, RJ)
-        J_B[:3] = RJ
-        np.dot(R.T, J_ang_W, RJ)
-        J_B[3:] = RJ
-        dtau = nb.carray(scratch.f8(MAX_STACK_ARM), (MAX_STACK_ARM,))[:n]
-        for i in range(n):
-            dtau[i] = tau_id[i] - tau_meas[i]
-        sigma_min = _wrench6(J_B, dtau, sigma_threshold, damping_max, w_B)
-    Rw = nb.carray(scratch.f8(3), (3,))
-    np.dot(R, w_B[:3], Rw)
-    w_W[:3] = Rw
-    np.dot(R, w_B[3:], Rw)
-    w_W[3:] = Rw
+    scratch.dot_into(R.T, J_lin_W, J_B[:3])
+    scratch.dot_into(R.T, J_ang_W, J_B[3:])
+    n = J_B.shape[1]  # Δτ in an aligned work array on the stack, as NumPy's temporary was
+    small = n <= MAX_STACK_ARM
+    dtau = nb.carray(scratch.f8(MAX_STACK_ARM), (MAX_STACK_ARM,))[:n] if small else np.empty(n)
+    for i in range(n):
+        dtau[i] = tau_id[i] - tau_meas[i]
+    sigma_min = _wrench6(J_B, dtau, sigma_threshold, damping_max, w_B)
+    scratch.dot_into(R, w_B[:3], w_W[:3])
+    scratch.dot_into(R, w_B[3:], w_W[3:])
     return sigma_min
 
 

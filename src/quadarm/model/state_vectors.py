@@ -10,7 +10,6 @@ bits). Two consumers read them each tick: the payload estimator's model and the 
 from __future__ import annotations
 
 import numba as nb
-import numpy as np
 
 from quadarm import scratch
 
@@ -25,9 +24,7 @@ def assemble_qv(q_neutral, q_idx, v_idx, joints, p_W, quat_xyzw, qd, R, v_W, w_B
     for i in range(q_idx.shape[0]):
         q[q_idx[i]] = joints[i]
     v[:] = 0.0
-    Rv = nb.carray(scratch.f8(3), (3,))  # an aligned work array, as np.dot's own result
-    np.dot(R.T, v_W, Rv)
-    v[:3] = Rv
+    scratch.dot_into(R.T, v_W, v[:3])
     v[3:6] = w_B
     for i in range(v_idx.shape[0]):
         v[v_idx[i]] = qd[i]
