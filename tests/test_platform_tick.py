@@ -147,14 +147,15 @@ def test_a_reference_of_other_shapes_builds_as_the_python_path() -> None:
 
 
 @pytest.mark.parametrize("world", ["realistic", "oracle"])
-def test_fused_tick_allocates_nothing(world: str) -> None:
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_fused_tick_allocates_nothing(robot: str, world: str) -> None:
     """The fused tick's work arrays live on the stack (quadarm.scratch): the model state, the
     leg gravity, the joint PD with the IK, the QP's build, DAQP's solve and eq. (7) in one
     compiled call make no heap array, on a walk's swing tick (the swing rates and
     feed-forward) and a stance tick."""
     from quadarm.control import platform_tick
 
-    sc = walk_scenario("hyq-hyarm", world)
+    sc = walk_scenario(robot, world)
     calls: list[tuple[Any, ...]] = []
     tick_state = platform_tick.tick_state
 

@@ -141,11 +141,10 @@ def _cache_dirs(root: Path, rel: str) -> list[Path]:
     return dirs
 
 
-def _remove_caches(root: Path, rels: Iterable[str]) -> int:
+def _remove_caches(root: Path, rels: Iterable[str]) -> None:
     import contextlib
     from pathlib import Path
 
-    n = 0
     for rel in rels:
         stem = Path(rel).stem
         for d in _cache_dirs(root, rel):
@@ -153,8 +152,6 @@ def _remove_caches(root: Path, rels: Iterable[str]) -> int:
                 for f in d.glob(pattern):
                     with contextlib.suppress(OSError):
                         f.unlink()
-                        n += 1
-    return n
 
 
 def check(root: str | Path | None = None, package: str = "quadarm") -> set[str] | None:
