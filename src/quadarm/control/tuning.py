@@ -39,6 +39,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from quadarm import disk_cache
 from quadarm.control.grf import GrfConfig
 from quadarm.control.platform import JointPdConfig, PlatformConfig
 from quadarm.control.tde import (
@@ -294,8 +295,28 @@ def derived_m_bar(desc: RobotDescription, armature: float = 0.01) -> np.ndarray:
     at least 0.3 (else 0.2, 0.1) × its joint's smallest inertia where the stability condition
     still holds on the samples (< 1). The minimax leaves joints that barely affect the worst
     case wherever it started: on the Z1 the wrist roll got m̄/m = 0.017 and oscillated ±0.17 rad
-    holding still (measured); with the floor 0.3 the condition stays at 0.98."""
-    samples = m22_samples(desc, armature=armature, envelope=arm_envelope(desc))
+    holding still (measured); with the floor 0.3 the condition stays at 0.98.
+
+    The value is kept in quadarm's cache folder (:func:`quadarm.disk_cache.derived`), keyed by
+    the samples' bytes, this rule and the machine: the same bits as computed, without the
+    minimisation's ≈ 0.7 s at the start of every process."""
+    samples = np.ascontiguousarray(
+        m22_samples(desc, armature=armature, envelope=arm_envelope(desc)), dtype=float
+    )
+    # ≈ 0.7 s of the minimisation, once per robot, rule and machine (quadarm/disk_cache.py):
+    # the key holds the samples' bytes and the rule, so any change of either computes anew
+    rule = f"{M_BAR_RULE_VERSION}|0.9 minimax|floors {M_BAR_FLOORS}|{samples.shape}"
+    return disk_cache.derived(
+        "m_bar", rule, samples.tobytes(), desc.n_arm, lambda: _m_bar_of(samples)
+    )
+
+
+#: Bump when :func:`derived_m_bar`'s rule changes (its cached values are then computed anew).
+M_BAR_RULE_VERSION = 1
+
+
+def _m_bar_of(samples: np.ndarray) -> np.ndarray:
+    """:func:`derived_m_bar`'s rule on the inertia samples (N, n, n)."""
     m_bar = 0.9 * choose_m_bar(samples, rule="minimax")
     d_min = np.diagonal(samples, axis1=1, axis2=2).min(axis=0)
     for floor in M_BAR_FLOORS:

@@ -28,8 +28,6 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-import os
-import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -38,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from quadarm.disk_cache import cache_root, write_atomic
 from quadarm.errors import ConfigError, DescriptionError
 
 #: Bump when the conversion changes, so that old cache entries are not reused.
@@ -70,13 +69,9 @@ class MeshPart:
 
 
 def cache_dir() -> Path:
-    """Folder of converted meshes: ``$QUADARM_CACHE/meshes`` or the user's cache folder."""
-    root = os.environ.get("QUADARM_CACHE", "").strip()
-    if root:
-        return Path(root).expanduser() / "meshes"
-    xdg = os.environ.get("XDG_CACHE_HOME", "").strip()
-    base = Path(xdg).expanduser() if xdg else Path.home() / ".cache"
-    return base / "quadarm" / "meshes"
+    """Folder of converted meshes: ``meshes/`` in quadarm's cache folder
+    (:func:`quadarm.disk_cache.cache_root`: ``$QUADARM_CACHE`` or the user's cache folder)."""
+    return cache_root() / "meshes"
 
 
 def cache_key(source: Path, max_faces: int = MAX_FACES) -> str:
@@ -134,19 +129,6 @@ def _read_manifest(folder: Path, key: str) -> tuple[MeshPart, ...] | None:
     return parts
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a cache is readable like any file
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 # ------------------------------------------------------------------------------ conversion
 def _convert(source: Path, folder: Path, key: str, max_faces: int) -> tuple[MeshPart, ...]:
     import trimesh
@@ -168,7 +150,7 @@ def _convert(source: Path, folder: Path, key: str, max_faces: int) -> tuple[Mesh
             if target < n:
                 mesh = _clean(mesh.simplify_quadric_decimation(face_count=target))
         name = f"{key}-{i}.stl"
-        _write_atomic(folder / name, trimesh.exchange.stl.export_stl(mesh))
+        write_atomic(folder / name, trimesh.exchange.stl.export_stl(mesh))
         rgba = None if colour is None else _rgba([c / 255 for c in colour])
         parts.append(MeshPart(folder / name, rgba, len(mesh.faces)))
     manifest = {
@@ -177,7 +159,7 @@ def _convert(source: Path, folder: Path, key: str, max_faces: int) -> tuple[Mesh
         "faces_in": total,
         "parts": [{"file": p.path.name, "rgba": p.rgba, "faces": p.faces} for p in parts],
     }
-    _write_atomic(folder / f"{key}.json", json.dumps(manifest, indent=1).encode())
+    write_atomic(folder / f"{key}.json", json.dumps(manifest, indent=1).encode())
     return tuple(parts)
 
 
