@@ -147,3 +147,26 @@ def test_the_derived_m_bar_is_the_computed_one_to_the_bit(
     # another armature is another input (the samples' diagonal), so another entry
     tuning.derived_m_bar(d, armature=0.02)
     assert calls == [1] and len(list((root / "derived").iterdir())) == 2
+
+
+def test_the_m_bar_rule_is_its_functions_sources(
+    root: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import inspect
+
+    from quadarm.control import tde
+
+    rule = tuning._m_bar_rule()
+    assert rule is not None
+    for f in (tde.choose_m_bar, tde._weighted_norm_log, tuning._m_bar_of):
+        assert inspect.getsource(f) in rule
+
+    def unreadable(obj: object) -> str:
+        raise OSError("no source")
+
+    # without its sources the rule has no key: M̄ is computed and nothing is kept
+    monkeypatch.setattr(inspect, "getsource", unreadable)
+    assert tuning._m_bar_rule() is None
+    d = desc(None, ARM_ROBOTS[0])
+    assert tuning.derived_m_bar(d).shape == (d.n_arm,)
+    assert not root.exists()

@@ -298,21 +298,36 @@ def derived_m_bar(desc: RobotDescription, armature: float = 0.01) -> np.ndarray:
     holding still (measured); with the floor 0.3 the condition stays at 0.98.
 
     The value is kept in quadarm's cache folder (:func:`quadarm.disk_cache.derived`), keyed by
-    the samples' bytes, this rule and the machine: the same bits as computed, without the
-    minimisation's ≈ 0.7 s at the start of every process."""
+    the samples' bytes, the rule (:func:`_m_bar_rule`) and the machine: the same bits as
+    computed, without the minimisation's ≈ 0.7 s at the start of every process."""
     samples = np.ascontiguousarray(
         m22_samples(desc, armature=armature, envelope=arm_envelope(desc)), dtype=float
     )
-    # ≈ 0.7 s of the minimisation, once per robot, rule and machine (quadarm/disk_cache.py):
-    # the key holds the samples' bytes and the rule, so any change of either computes anew
-    rule = f"{M_BAR_RULE_VERSION}|0.9 minimax|floors {M_BAR_FLOORS}|{samples.shape}"
+    rule = _m_bar_rule()
+    if rule is None:  # no sources to key the rule by: computed, not kept
+        return _m_bar_of(samples)
     return disk_cache.derived(
         "m_bar", rule, samples.tobytes(), desc.n_arm, lambda: _m_bar_of(samples)
     )
 
 
-#: Bump when :func:`derived_m_bar`'s rule changes (its cached values are then computed anew).
-M_BAR_RULE_VERSION = 1
+def _m_bar_rule() -> str | None:
+    """:func:`derived_m_bar`'s rule as its cache key holds it: the sources of the functions
+    that compute M̄ from the samples and the floors, so that an edit of any of them computes
+    the value anew; None where the sources cannot be read."""
+    import inspect
+
+    from quadarm.control import tde
+
+    functions = (
+        _m_bar_of, tde.choose_m_bar, tde._weighted_norm_log, tde.weighted_stability_norm,
+        tde._as_batch,
+    )  # fmt: skip
+    try:
+        sources = [inspect.getsource(f) for f in functions]
+    except (OSError, TypeError):
+        return None
+    return "\n".join([*sources, f"floors {M_BAR_FLOORS}"])
 
 
 def _m_bar_of(samples: np.ndarray) -> np.ndarray:
