@@ -11,7 +11,8 @@ samples, ≈ 0.7 s of every run's start on this machine). :func:`derived` return
 value where one exists for the same key, else computes, stores and returns it. The key is a
 hash of
 
-* the value's kind and the rule's own description (``rule``: its version, constants),
+* the value's kind and the rule (``rule``: for M̄ the sources of the functions that compute
+  it, and its constants),
 * the input's bytes (the inertia samples: any change of the robot, its mount, the sampling
   envelope or the armature changes them),
 * this machine's numerical identity (:func:`machine_key`): Python, NumPy and SciPy versions,
