@@ -300,9 +300,7 @@ def derived_m_bar(desc: RobotDescription, armature: float = 0.01) -> np.ndarray:
     The value is kept in quadarm's cache folder (:func:`quadarm.disk_cache.derived`), keyed by
     the samples' bytes, the rule (:func:`_m_bar_rule`) and the machine: the same bits as
     computed, without the minimisation's ≈ 0.7 s at the start of every process."""
-    samples = np.ascontiguousarray(
-        m22_samples(desc, armature=armature, envelope=arm_envelope(desc)), dtype=float
-    )
+    samples = m22_samples(desc, armature=armature, envelope=arm_envelope(desc))
     rule = _m_bar_rule()
     if rule is None:  # no sources to key the rule by: computed, not kept
         return _m_bar_of(samples)
