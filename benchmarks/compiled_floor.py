@@ -27,9 +27,10 @@ round:
    (``physics_alone_us``), blocks of the three replays alternated: the controller's and the
    physics' code and data sharing the caches, as they would in one compiled loop.
 
-The Numba calls and ``mj_step`` are the tick's compiled work (cProfile of a walking tick: no
-other MuJoCo or Pinocchio call from Python but the payload's inertia update, a native call of
-a few dozen flops); NumPy's copies of a few small arrays are left with the Python.
+The Numba calls and ``mj_step`` are the tick's compiled work: the Python functions a walking
+tick runs (cProfile) call no other MuJoCo or Pinocchio function but the payload's inertia
+update (a native call, ≈ 0.1 µs). NumPy's copies of a few small arrays are left with the
+Python.
 
 A round builds its scenario anew (the replays rewrite the estimator's, the planner's and the
 recorder's buffers with the same inputs over and over, so the loop is not run after them), and
