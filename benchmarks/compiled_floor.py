@@ -256,22 +256,25 @@ def one_round(robot: str, world: str, kind: str, ticks: int) -> dict[str, Any]:
         physics = (SET_STATE, STEP, model._address, data._address, state.ctypes.data, spec)
         replay = _replay_function(calls)
         args = [a for _, a in calls]
-        replay(1, False, *physics, *args)  # compiles (the first round)
-        physics_alone(1, *physics)
+        has_physics = bool(SET_STATE and STEP)  # MuJoCo's library found by its file name
         per_block = max(ticks // 10, 1)
-        blocks: dict[str, list[float]] = {"calls": [], "with": [], "physics": []}
-        for _ in range(10):  # alternated blocks
-            for name, run in (
-                ("calls", lambda: replay(per_block, False, *physics, *args)),
+        replay(1, False, *physics, *args)  # compiles (the first round)
+        runs = [("calls", lambda: replay(per_block, False, *physics, *args))]
+        if has_physics:
+            physics_alone(1, *physics)
+            runs += [
                 ("with", lambda: replay(per_block, True, *physics, *args)),
                 ("physics", lambda: physics_alone(per_block, *physics)),
-            ):
+            ]
+        blocks: dict[str, list[float]] = {"calls": [], "with": [], "physics": []}
+        for _ in range(10):  # alternated blocks
+            for name, run in runs:
                 t0 = time.perf_counter_ns()
                 run()
                 blocks[name].append((time.perf_counter_ns() - t0) / per_block * 1e-3)
     compiled_us = statistics.median(blocks["calls"])
-    with_us = statistics.median(blocks["with"]) if STEP else float("nan")
-    physics_us = statistics.median(blocks["physics"]) if STEP else float("nan")
+    with_us = statistics.median(blocks["with"]) if has_physics else float("nan")
+    physics_us = statistics.median(blocks["physics"]) if has_physics else float("nan")
     mj = summary["mj_step_median_us"]
     return {
         "tick_us": summary["tick_median_us"],
