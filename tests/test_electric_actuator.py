@@ -346,3 +346,127 @@ def test_bad_names_and_values_raise_one_line_errors() -> None:
         ElectricActuatorConfig(delay_s=0.1)
     with pytest.raises(ConfigError, match="2 gear-motor specs for 3 joints"):
         GearMotorActuator([_spec()] * 2, np.ones(3), DT)
+
+
+def _random_gear_motors(rng: np.random.Generator, n: int) -> list[GearMotorSpec]:
+    return [
+        GearMotorSpec(
+            peak_torque=float(rng.uniform(5, 150)),
+            no_load_speed=float(rng.uniform(1, 40)),
+            gear_ratio=float(rng.uniform(1, 160)),
+            rotor_inertia=float(rng.uniform(0, 1e-4)),
+            current_bandwidth_hz=float(rng.uniform(20, 2000)),
+            delay_s=float(rng.integers(0, 4)) * DT,
+        )
+        for _ in range(n)
+    ]
+
+
+@pytest.mark.parametrize(
+    "cfg",
+    [
+        ElectricActuatorConfig(),
+        ElectricActuatorConfig(braking_at_peak=False),
+        ElectricActuatorConfig(torque_speed_limit=False),
+        ElectricActuatorConfig(delay_s=0.0),  # no delay line
+        ElectricActuatorConfig(delay_s=3e-3),
+    ],
+    ids=["default", "motoring-envelope-braking", "no-envelope", "no-delay", "delay-3"],
+)
+def test_compiled_apply_gives_the_numpy_updates_bits(cfg: ElectricActuatorConfig) -> None:
+    """``apply_into`` (one compiled call: the update and the write into the controls) against
+    :meth:`GearMotorActuator.update` and NumPy's write, to the last bit, on two actuators fed
+    the same commands beyond the peak and velocities beyond the no-load speed (both signs,
+    zeros of both signs, exactly the no-load speed), then a NaN velocity; a command of
+    another length or dtype takes no compiled step."""
+    rng = np.random.default_rng(11)
+    n = 40
+    specs = _random_gear_motors(rng, n)
+    effort = np.array([s.peak_torque for s in specs])
+    w0 = np.array([s.no_load_speed for s in specs])
+    fast, ref = (GearMotorActuator(specs, effort, DT, cfg) for _ in range(2))
+    tau0 = rng.uniform(-0.5, 0.5, n) * effort
+    for a in (fast, ref):
+        a.reset(tau0)
+    m = 2 * n + 5  # MuJoCo-like arrays: the joints' entries at scattered indices
+    u_idx, v_idx = rng.permutation(m)[:n], rng.permutation(m)[:n]
+    ctrl_fast, ctrl_ref = np.zeros(m), np.zeros(m)
+    qvel = np.zeros(m)
+    torque_error = rng.normal(0.0, 0.5, n)
+    clipped = 0
+    for k in range(400):
+        command = rng.uniform(-1.6, 1.6, n) * effort
+        qd = rng.uniform(-1.3, 1.3, n) * w0
+        qd[:4] = (0.0, -0.0, w0[2], -w0[3])
+        if k == 399:
+            qd[5] = np.nan
+        qvel[v_idx] = qd
+        assert fast.apply_into(command, ctrl_fast, u_idx, torque_error, qvel, v_idx)
+        out = ref.update(command, qvel[v_idx])
+        ctrl_ref[u_idx] = out - torque_error
+        for name in ("output", "tau", "_buffer", "_head"):
+            np.testing.assert_array_equal(
+                getattr(fast, name).view(np.int64), getattr(ref, name).view(np.int64), name
+            )  # the bits (a NaN's too; -0.0 is not 0.0)
+        np.testing.assert_array_equal(ctrl_fast.view(np.int64), ctrl_ref.view(np.int64))
+        lo, hi = ref.torque_limits(qvel[v_idx])
+        clipped += int(np.sum((out == lo) | (out == hi)))
+    # the limits were reached on many joints and ticks (without the envelope only the peak
+    # bounds the lagged torque, which the lag reaches less often)
+    assert clipped > (100 if cfg.torque_speed_limit else 10)
+    # the NaN velocity reached the output through the envelope (without it, nothing reads q̇)
+    assert bool(np.isnan(fast.output[5])) == cfg.torque_speed_limit
+    assert not fast.apply_into(np.zeros(n + 1), ctrl_fast, u_idx, torque_error, qvel, v_idx)
+    assert not fast.apply_into(np.zeros(n, np.float32), ctrl_fast, u_idx, torque_error, qvel, v_idx)
+    ideal = GearMotorActuator(specs, effort, DT, ElectricActuatorConfig(enabled=False))
+    assert not ideal.apply_into(np.zeros(n), ctrl_fast, u_idx, torque_error, qvel, v_idx)
+
+
+def _electric_robots() -> list[str]:
+    """The registered robots whose every joint is electric (a gear-motor model alone)."""
+    from conftest import ROBOTS
+    from quadarm.robots.description import build_description
+
+    kinds = {r: set(build_description(None, robot=r).actuators.values()) - {"none"} for r in ROBOTS}
+    return [r for r, k in kinds.items() if k == {"electric"}]
+
+
+@pytest.mark.parametrize("robot", _electric_robots())
+def test_the_plants_compiled_apply_for_gear_motors(robot: str) -> None:
+    """``Plant.apply`` on every registered all-electric robot with the compiled apply against
+    the Python path (``compiled_apply`` off) on two plants fed the same commands and joint
+    velocities: the same outputs, model states and MuJoCo controls to the bit, every tick
+    through the compiled call."""
+    from quadarm.robots.description import build_description
+    from quadarm.sim.plant import Plant
+
+    desc = build_description(None, robot=robot)
+    plants = [Plant(desc), Plant(desc)]
+    plants[1].compiled_apply = False
+    assert isinstance(plants[0].actuator, GearMotorActuator)
+    rng = np.random.default_rng(5)
+    for p in plants:
+        p.torque_error = np.linspace(-1.0, 1.0, p.n)
+    calls = 0
+    apply_into = plants[0].actuator.apply_into
+
+    def counted(*args):  # type: ignore[no-untyped-def]
+        nonlocal calls
+        done = apply_into(*args)
+        calls += int(done)
+        return done
+
+    plants[0].actuator.apply_into = counted  # type: ignore[method-assign]
+    w0 = plants[0].actuator.no_load_speed
+    for _ in range(300):
+        command = rng.normal(0.0, 1.2, plants[0].n) * plants[0].effort
+        qd = rng.uniform(-1.2, 1.2, plants[0].n) * w0
+        for p in plants:
+            p.data.qvel[p.map.mj_v_idx] = qd
+        got, want = (p.apply(command.copy()) for p in plants)
+        np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(plants[0].data.ctrl, plants[1].data.ctrl)
+        a, b = plants[0].actuator, plants[1].actuator
+        for name in ("tau", "_buffer", "_head"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert calls == 300

@@ -103,9 +103,12 @@ class Plant:
             self.drives, self.effort, self.dt, self.config.actuator, self.config.electric
         )
         #: apply through the actuator's update with the write into ``ctrl`` in one compiled
-        #: call, where it has one (the hydraulic loop's ``apply_into``); False: the update,
-        #: then NumPy's write, the reference (tests/test_actuators.py)
+        #: call, where it has one (the hydraulic loop's and the gear motors' ``apply_into``);
+        #: False: the update, then NumPy's write, the reference (tests/test_actuators.py,
+        #: tests/test_electric_actuator.py)
         self.compiled_apply = True
+        # the gear motors' envelope reads the joints' velocities: their apply_into takes qvel
+        self._apply_qd = bool(getattr(self.actuator, "apply_reads_velocities", False))
         self._rng = np.random.default_rng(self.config.seed)
         self.trunk_id = m.body(self.desc.trunk_link).id
         self.payload_geom = m.geom("payload").id
@@ -296,8 +299,16 @@ class Plant:
         (the joints get the output − :attr:`torque_error`)."""
         into = getattr(self.actuator, "apply_into", None) if self.compiled_apply else None
         if into is not None and self._commands is None:
-            # the hydraulic loop and the write into MuJoCo's controls in one compiled call
-            if into(tau_command, self.data.ctrl, self.map.mj_u_idx, self.torque_error):
+            # the actuator's update and the write into MuJoCo's controls in one compiled call
+            if self._apply_qd:
+                d = self.data
+                done = into(
+                    tau_command, d.ctrl, self.map.mj_u_idx, self.torque_error, d.qvel,
+                    self.map.mj_v_idx,
+                )  # fmt: skip
+            else:
+                done = into(tau_command, self.data.ctrl, self.map.mj_u_idx, self.torque_error)
+            if done:
                 return self.actuator.output
         qd = self.data.qvel[self.map.mj_v_idx]  # the motors' speed (torque–speed envelope)
         command = np.asarray(tau_command, dtype=float)
