@@ -4,7 +4,7 @@ Numba's dispatcher unboxes every array argument of a call from Python on its own
 this host's faster phase, ≈ 0.06 µs an array of any dimension (read-only ≈ 0.085) and 0.02 µs
 a float, on a call's own 0.08 µs (Numba 0.68; measured earlier, in slower phases, at 0.2 µs a
 1-D array and 0.45 µs a 2-D one), so a kernel called every tick with forty arrays spends
-≈ 2.5–10 µs before its first instruction. Most of
+≈ 2.5 µs before its first instruction (8–18 µs by the earlier figures). Most of
 those arrays live as long as their controller does (work buffers, gains, the QP's buffers of a
 stance set): a :class:`Pack` lists them once, each as its address and shape in one ``int64``
 array, and the compiled side rebuilds each view (:func:`f1` … :func:`b1`) at no cost. The
