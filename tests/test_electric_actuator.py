@@ -470,3 +470,60 @@ def test_the_plants_compiled_apply_for_gear_motors(robot: str) -> None:
         for name in ("tau", "_buffer", "_head"):
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
     assert calls == 300
+
+
+def _mixed_robot() -> str:
+    """The first composition of a hydraulic base and an electric arm (or the other way)."""
+    from quadarm.robots.description import build_description
+    from quadarm.robots.registry import robot_names
+
+    for name in robot_names():
+        if "+" in name:
+            kinds = set(build_description(None, robot=name).actuators.values())
+            if kinds == {"hydraulic", "electric"}:
+                return name
+    raise AssertionError("no composition mixes hydraulic and electric drives")
+
+
+def test_the_plants_compiled_apply_for_a_mixed_robot() -> None:
+    """``Plant.apply`` with a :class:`CompositeActuator` (a hydraulic loop and gear motors)
+    through its one compiled call against the Python path (each part's NumPy update, then
+    NumPy's write): the same outputs, both parts' states and MuJoCo controls to the bit, every
+    tick through the compiled call; a command of another length or dtype takes none."""
+    from quadarm.robots.description import build_description
+    from quadarm.sim.plant import Plant
+
+    desc = build_description(None, robot=_mixed_robot())
+    plants = [Plant(desc), Plant(desc)]
+    plants[1].compiled_apply = False
+    composite = plants[0].actuator
+    assert isinstance(composite, CompositeActuator)
+    rng = np.random.default_rng(8)
+    for p in plants:
+        p.torque_error = np.linspace(-1.0, 1.0, p.n)
+    calls = 0
+    apply_into = composite.apply_into
+
+    def counted(*args):  # type: ignore[no-untyped-def]
+        nonlocal calls
+        done = apply_into(*args)
+        calls += int(done)
+        return done
+
+    composite.apply_into = counted  # type: ignore[method-assign]
+    for _ in range(300):
+        command = rng.normal(0.0, 1.2, plants[0].n) * plants[0].effort
+        qd = rng.normal(0.0, 4.0, plants[0].n)
+        for p in plants:
+            p.data.qvel[p.map.mj_v_idx] = qd
+        got, want = (p.apply(command.copy()) for p in plants)
+        np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(plants[0].data.ctrl, plants[1].data.ctrl)
+        for (_, a), (_, b) in zip(composite.parts, plants[1].actuator.parts, strict=True):
+            for name in ("tau", "_buffer", "_head", "output"):
+                np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert calls == 300
+    p = plants[0]
+    args = (p.data.ctrl, p.map.mj_u_idx, p.torque_error, p.data.qvel, p.map.mj_v_idx)
+    assert not apply_into(np.zeros(p.n + 1), *args)  # nothing done: the Python path's
+    assert not apply_into(np.zeros(p.n, np.float32), *args)

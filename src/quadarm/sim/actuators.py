@@ -21,7 +21,7 @@ quadruped carrying an electric arm) gets a :class:`CompositeActuator` of one mod
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numba as nb
 import numpy as np
@@ -31,7 +31,7 @@ from quadarm.errors import ConfigError
 from quadarm.packs import Pack, f1, f2, i1
 from quadarm.robots.drives import GearMotorSpec, HydraulicDrive, JointDrive
 from quadarm.sim.config import ActuatorConfig, ElectricActuatorConfig
-from quadarm.sim.electric import GearMotorActuator
+from quadarm.sim.electric import GearMotorActuator, _gear_motor_apply_packed
 
 
 @nb.njit(cache=True)
@@ -193,7 +193,7 @@ class HydraulicTorqueLoop:
         """:meth:`update` and ``ctrl[u_idx] = output − torque_error`` in one compiled call
         (:func:`_delayed_apply`), for an enabled loop with a delay and a float64 command;
         False (nothing done) otherwise: the caller then takes :meth:`update`."""
-        if not self.config.enabled or self.delay_steps == 0:
+        if not self.compiled_ready:
             return False
         if type(command) is not np.ndarray or command.dtype != np.float64:
             return False
@@ -205,13 +205,27 @@ class HydraulicTorqueLoop:
             or bound[1] is not u_idx
             or bound[2] is not torque_error
         ):
-            pack = Pack(
-                [self._buffer, self._head, self._E, self.effort, self.tau, self.tau_dot,
-                 self.output, ctrl, np.asarray(u_idx, dtype=np.int64), torque_error],
-                _APPLY_PACK,
-            )  # fmt: skip
-            bound = self._bound = (ctrl, u_idx, torque_error, pack)
+            bound = self._bound = (
+                ctrl,
+                u_idx,
+                torque_error,
+                self.apply_pack(ctrl, u_idx, torque_error),
+            )
         return bool(_delayed_apply_packed(bound[3].slots, command))
+
+    @property
+    def compiled_ready(self) -> bool:
+        """Whether the compiled update applies: an enabled loop with a delay line."""
+        return self.config.enabled and self.delay_steps > 0
+
+    def apply_pack(self, ctrl: np.ndarray, u_idx: np.ndarray, torque_error: np.ndarray) -> Pack:
+        """:func:`_delayed_apply_packed`'s pack: the loop's arrays with the plant's controls,
+        this loop's joints' actuators in them and their torque errors."""
+        return Pack(
+            [self._buffer, self._head, self._E, self.effort, self.tau, self.tau_dot,
+             self.output, ctrl, np.asarray(u_idx, dtype=np.int64), torque_error],
+            _APPLY_PACK,
+        )  # fmt: skip
 
 
 class CompositeActuator:
@@ -230,6 +244,8 @@ class CompositeActuator:
         self.parts = [(np.asarray(i, dtype=int), a) for i, a in parts]
         self.n = n
         self.output = np.zeros(n)
+        #: apply_into's packs with the plant's arrays they were made of
+        self._bound: tuple[Any, ...] | None = None
 
     def reset(self, tau0: np.ndarray | None = None) -> None:
         for idx, act in self.parts:
@@ -241,6 +257,87 @@ class CompositeActuator:
         for idx, act in self.parts:  # one call per actuator kind, not per joint
             self.output[idx] = act.update(command[idx], None if qd is None else qd[idx])
         return self.output
+
+    #: :meth:`apply_into` reads the joints' velocities (its gear motors' envelope)
+    apply_reads_velocities = True
+
+    def apply_into(
+        self,
+        command: np.ndarray,
+        ctrl: np.ndarray,
+        u_idx: np.ndarray,
+        torque_error: np.ndarray,
+        qvel: np.ndarray,
+        v_idx: np.ndarray,
+    ) -> bool:
+        """:meth:`update` and ``ctrl[u_idx] = output − torque_error`` in one compiled call
+        (:func:`_composite_apply_packed`) for the composite :func:`make_actuator` builds, a
+        hydraulic loop and gear motors, where each part's own compiled update applies: each
+        part's update on its joints' commands, its write into ``ctrl``, the output gathered.
+        False (nothing done) otherwise, or for a command other than float64 of the joints'
+        length: the caller then takes :meth:`update`."""
+        if len(self.parts) != 2 or type(command) is not np.ndarray:
+            return False
+        (h_idx, hyd), (e_idx, ele) = self.parts
+        if not (isinstance(hyd, HydraulicTorqueLoop) and isinstance(ele, GearMotorActuator)):
+            return False
+        if not (hyd.compiled_ready and ele.compiled_ready) or command.dtype != np.float64:
+            return False
+        bound = self._bound
+        if (
+            bound is None
+            or bound[0] is not ctrl
+            or bound[1] is not u_idx
+            or bound[2] is not torque_error
+            or bound[3] is not qvel
+            or bound[4] is not v_idx
+        ):  # the parts' packs on their joints' rows of the plant's arrays (once per plant)
+            u, v = np.asarray(u_idx), np.asarray(v_idx)
+            cmd_h, err_h = np.empty(h_idx.size), np.empty(h_idx.size)
+            cmd_e, err_e = np.empty(e_idx.size), np.empty(e_idx.size)
+            packs = (
+                Pack([h_idx.astype(np.int64), e_idx.astype(np.int64), cmd_h, err_h, cmd_e,
+                      err_e, torque_error, self.output, hyd.output, ele.output],
+                     _COMPOSITE_PACK),
+                hyd.apply_pack(ctrl, u[h_idx], err_h),
+                ele.apply_pack(ctrl, u[e_idx], err_e, qvel, v[e_idx]),
+            )  # fmt: skip
+            bound = self._bound = (ctrl, u_idx, torque_error, qvel, v_idx, packs)
+        m, ph, pe = bound[5]
+        return bool(_composite_apply_packed(m.slots, ph.slots, pe.slots, command))
+
+
+#: :func:`_composite_apply_packed`'s pack of the composite's own arrays
+_COMPOSITE_PACK = "i1 i1 f1 f1 f1 f1 f1 f1 f1 f1"
+
+
+@nb.njit(cache=True)
+def _composite_apply_packed(M, PH, PE, command):  # type: ignore[no-untyped-def]
+    """:meth:`CompositeActuator.update` of a hydraulic loop and gear motors with the plant's
+    write into MuJoCo's controls: each part's joints' commands and torque errors gathered
+    (``M``: the parts' joint indices, those four buffers, the plant's torque error, the
+    output, the parts' outputs), each part's compiled update and write
+    (:func:`_delayed_apply_packed` on ``PH``, :func:`~quadarm.sim.electric.
+    _gear_motor_apply_packed` on ``PE``), the parts' outputs into the composite's. Returns
+    False, having changed nothing, where the command is not of the joints' length."""
+    h_idx, e_idx = i1(M, 0), i1(M, 1)
+    cmd_h, err_h, cmd_e, err_e = f1(M, 2), f1(M, 3), f1(M, 4), f1(M, 5)
+    torque_error, output, out_h, out_e = f1(M, 6), f1(M, 7), f1(M, 8), f1(M, 9)
+    if command.ndim != 1 or command.shape[0] != output.shape[0]:
+        return False
+    for i in range(h_idx.shape[0]):
+        cmd_h[i] = command[h_idx[i]]
+        err_h[i] = torque_error[h_idx[i]]
+    for i in range(e_idx.shape[0]):
+        cmd_e[i] = command[e_idx[i]]
+        err_e[i] = torque_error[e_idx[i]]
+    _delayed_apply_packed(PH, cmd_h)
+    _gear_motor_apply_packed(PE, cmd_e)
+    for i in range(h_idx.shape[0]):
+        output[h_idx[i]] = out_h[i]
+    for i in range(e_idx.shape[0]):
+        output[e_idx[i]] = out_e[i]
+    return True
 
 
 def make_actuator(

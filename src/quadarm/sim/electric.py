@@ -178,7 +178,7 @@ class GearMotorActuator:
         torque_error`` in one compiled call (:func:`_gear_motor_apply`), for an enabled model
         and a float64 command of the joints' length; False (nothing done) otherwise: the
         caller then takes :meth:`update`."""
-        if not self.config.enabled or type(command) is not np.ndarray:
+        if not self.compiled_ready or type(command) is not np.ndarray:
             return False
         if command.dtype != np.float64:
             return False
@@ -191,20 +191,38 @@ class GearMotorActuator:
             or bound[3] is not qvel
             or bound[4] is not v_idx
         ):  # the plant's arrays with the model's, in one pack (made once per plant)
-            cfg = self.config
-            flags = np.array(
-                [self._length, int(cfg.torque_speed_limit), int(cfg.braking_at_peak)],
-                dtype=np.int64,
-            )
-            pack = Pack(
-                [self._buffer, self._head, self.delay_steps.astype(np.int64), flags,
-                 self.effort, self.alpha, self._slope, self.tau, self.output, ctrl,
-                 np.asarray(u_idx, dtype=np.int64), torque_error, qvel,
-                 np.asarray(v_idx, dtype=np.int64)],
-                _APPLY_PACK,
-            )  # fmt: skip
+            pack = self.apply_pack(ctrl, u_idx, torque_error, qvel, v_idx)
             bound = self._bound = (ctrl, u_idx, torque_error, qvel, v_idx, pack)
         return bool(_gear_motor_apply_packed(bound[5].slots, command))
+
+    @property
+    def compiled_ready(self) -> bool:
+        """Whether the compiled update applies: an enabled model."""
+        return self.config.enabled
+
+    def apply_pack(
+        self,
+        ctrl: np.ndarray,
+        u_idx: np.ndarray,
+        torque_error: np.ndarray,
+        qvel: np.ndarray,
+        v_idx: np.ndarray,
+    ) -> Pack:
+        """:func:`_gear_motor_apply_packed`'s pack: the model's arrays with the plant's
+        controls, these joints' actuators in them, their torque errors, the plant's velocities
+        and these joints' indices in them."""
+        cfg = self.config
+        flags = np.array(
+            [self._length, int(cfg.torque_speed_limit), int(cfg.braking_at_peak)],
+            dtype=np.int64,
+        )
+        return Pack(
+            [self._buffer, self._head, self.delay_steps.astype(np.int64), flags, self.effort,
+             self.alpha, self._slope, self.tau, self.output, ctrl,
+             np.asarray(u_idx, dtype=np.int64), torque_error, qvel,
+             np.asarray(v_idx, dtype=np.int64)],
+            _APPLY_PACK,
+        )  # fmt: skip
 
 
 @nb.njit(cache=True)
