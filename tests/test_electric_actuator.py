@@ -527,3 +527,7 @@ def test_the_plants_compiled_apply_for_a_mixed_robot() -> None:
     args = (p.data.ctrl, p.map.mj_u_idx, p.torque_error, p.data.qvel, p.map.mj_v_idx)
     assert not apply_into(np.zeros(p.n + 1), *args)  # nothing done: the Python path's
     assert not apply_into(np.zeros(p.n, np.float32), *args)
+    # one value for every joint: the Python path broadcasts it, as a single model's update does
+    got, want = (q.apply(np.full(1, 3.0)) for q in plants)
+    np.testing.assert_array_equal(got, want)
+    assert calls == 300

@@ -253,7 +253,8 @@ class CompositeActuator:
             self.output[idx] = act.output
 
     def update(self, command: np.ndarray, qd: np.ndarray | None = None) -> np.ndarray:
-        command = np.asarray(command, dtype=float)
+        # one value for every joint broadcasts, as each part's own update does
+        command = np.broadcast_to(np.asarray(command, dtype=float), (self.n,))
         for idx, act in self.parts:  # one call per actuator kind, not per joint
             self.output[idx] = act.update(command[idx], None if qd is None else qd[idx])
         return self.output
