@@ -7,6 +7,7 @@ import dataclasses
 import xml.etree.ElementTree as ET
 from importlib import metadata
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -123,10 +124,9 @@ def test_no_speed_limit_without_velocities_or_when_switched_off() -> None:
     assert ideal.update(np.array([-70.0]))[0] == -20.0
 
 
-def test_vectorised_matches_a_scalar_reference_for_many_joints() -> None:
-    rng = np.random.default_rng(3)
-    n, steps = 300, 60
-    specs = [
+def _random_gear_motors(rng: np.random.Generator, n: int) -> list[GearMotorSpec]:
+    """``n`` gear motors of random peak torque, speed, gear, rotor, bandwidth and delay."""
+    return [
         GearMotorSpec(
             peak_torque=float(rng.uniform(5, 150)),
             no_load_speed=float(rng.uniform(1, 40)),
@@ -137,6 +137,12 @@ def test_vectorised_matches_a_scalar_reference_for_many_joints() -> None:
         )
         for _ in range(n)
     ]
+
+
+def test_vectorised_matches_a_scalar_reference_for_many_joints() -> None:
+    rng = np.random.default_rng(3)
+    n, steps = 300, 60
+    specs = _random_gear_motors(rng, n)
     effort = np.array([s.peak_torque for s in specs])
     act = GearMotorActuator(specs, effort, DT)
     cmds = rng.uniform(-1.5, 1.5, (steps, n)) * effort
@@ -348,20 +354,6 @@ def test_bad_names_and_values_raise_one_line_errors() -> None:
         GearMotorActuator([_spec()] * 2, np.ones(3), DT)
 
 
-def _random_gear_motors(rng: np.random.Generator, n: int) -> list[GearMotorSpec]:
-    return [
-        GearMotorSpec(
-            peak_torque=float(rng.uniform(5, 150)),
-            no_load_speed=float(rng.uniform(1, 40)),
-            gear_ratio=float(rng.uniform(1, 160)),
-            rotor_inertia=float(rng.uniform(0, 1e-4)),
-            current_bandwidth_hz=float(rng.uniform(20, 2000)),
-            delay_s=float(rng.integers(0, 4)) * DT,
-        )
-        for _ in range(n)
-    ]
-
-
 @pytest.mark.parametrize(
     "cfg",
     [
@@ -422,6 +414,21 @@ def test_compiled_apply_gives_the_numpy_updates_bits(cfg: ElectricActuatorConfig
     assert not ideal.apply_into(np.zeros(n), ctrl_fast, u_idx, torque_error, qvel, v_idx)
 
 
+def _count_compiled(actuator: Any) -> tuple[list[int], Any]:
+    """Wrap ``actuator.apply_into`` to count the ticks it did (``[count]``, updated in
+    place); returns the count and the unwrapped method."""
+    calls = [0]
+    apply_into = actuator.apply_into
+
+    def counted(*args):  # type: ignore[no-untyped-def]
+        done = apply_into(*args)
+        calls[0] += int(done)
+        return done
+
+    actuator.apply_into = counted
+    return calls, apply_into
+
+
 def _electric_robots() -> list[str]:
     """The registered robots whose every joint is electric (a gear-motor model alone)."""
     from conftest import ROBOTS
@@ -447,16 +454,7 @@ def test_the_plants_compiled_apply_for_gear_motors(robot: str) -> None:
     rng = np.random.default_rng(5)
     for p in plants:
         p.torque_error = np.linspace(-1.0, 1.0, p.n)
-    calls = 0
-    apply_into = plants[0].actuator.apply_into
-
-    def counted(*args):  # type: ignore[no-untyped-def]
-        nonlocal calls
-        done = apply_into(*args)
-        calls += int(done)
-        return done
-
-    plants[0].actuator.apply_into = counted  # type: ignore[method-assign]
+    calls, _ = _count_compiled(plants[0].actuator)
     w0 = plants[0].actuator.no_load_speed
     for _ in range(300):
         command = rng.normal(0.0, 1.2, plants[0].n) * plants[0].effort
@@ -469,7 +467,7 @@ def test_the_plants_compiled_apply_for_gear_motors(robot: str) -> None:
         a, b = plants[0].actuator, plants[1].actuator
         for name in ("tau", "_buffer", "_head"):
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
-    assert calls == 300
+    assert calls[0] == 300
 
 
 def _mixed_robot() -> str:
@@ -501,16 +499,7 @@ def test_the_plants_compiled_apply_for_a_mixed_robot() -> None:
     rng = np.random.default_rng(8)
     for p in plants:
         p.torque_error = np.linspace(-1.0, 1.0, p.n)
-    calls = 0
-    apply_into = composite.apply_into
-
-    def counted(*args):  # type: ignore[no-untyped-def]
-        nonlocal calls
-        done = apply_into(*args)
-        calls += int(done)
-        return done
-
-    composite.apply_into = counted  # type: ignore[method-assign]
+    calls, apply_into = _count_compiled(composite)
     for _ in range(300):
         command = rng.normal(0.0, 1.2, plants[0].n) * plants[0].effort
         qd = rng.normal(0.0, 4.0, plants[0].n)
@@ -522,7 +511,7 @@ def test_the_plants_compiled_apply_for_a_mixed_robot() -> None:
         for (_, a), (_, b) in zip(composite.parts, plants[1].actuator.parts, strict=True):
             for name in ("tau", "_buffer", "_head", "output"):
                 np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
-    assert calls == 300
+    assert calls[0] == 300
     p = plants[0]
     args = (p.data.ctrl, p.map.mj_u_idx, p.torque_error, p.data.qvel, p.map.mj_v_idx)
     assert not apply_into(np.zeros(p.n + 1), *args)  # nothing done: the Python path's
@@ -530,4 +519,4 @@ def test_the_plants_compiled_apply_for_a_mixed_robot() -> None:
     # one value for every joint: the Python path broadcasts it, as a single model's update does
     got, want = (q.apply(np.full(1, 3.0)) for q in plants)
     np.testing.assert_array_equal(got, want)
-    assert calls == 300
+    assert calls[0] == 300
