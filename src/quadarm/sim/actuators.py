@@ -246,6 +246,17 @@ class CompositeActuator:
         self.output = np.zeros(n)
         #: apply_into's packs with the plant's arrays they were made of
         self._bound: tuple[Any, ...] | None = None
+        #: the parts the compiled apply takes, decided once (the parts and their configurations
+        #: are fixed): make_actuator's hydraulic loop and gear motors, each with its own
+        #: compiled update; None: :meth:`update` alone
+        self._pair: tuple[Any, ...] | None = None
+        if len(self.parts) == 2:
+            (h_idx, hyd), (e_idx, ele) = self.parts
+            if (
+                isinstance(hyd, HydraulicTorqueLoop) and isinstance(ele, GearMotorActuator)
+                and hyd.compiled_ready and ele.compiled_ready
+            ):  # fmt: skip
+                self._pair = (h_idx, hyd, e_idx, ele)
 
     def reset(self, tau0: np.ndarray | None = None) -> None:
         for idx, act in self.parts:
@@ -277,12 +288,8 @@ class CompositeActuator:
         part's update on its joints' commands, its write into ``ctrl``, the output gathered.
         False (nothing done) otherwise, or for a command other than float64 of the joints'
         length: the caller then takes :meth:`update`."""
-        if len(self.parts) != 2 or type(command) is not np.ndarray:
-            return False
-        (h_idx, hyd), (e_idx, ele) = self.parts
-        if not (isinstance(hyd, HydraulicTorqueLoop) and isinstance(ele, GearMotorActuator)):
-            return False
-        if not (hyd.compiled_ready and ele.compiled_ready) or command.dtype != np.float64:
+        pair = self._pair
+        if pair is None or type(command) is not np.ndarray or command.dtype != np.float64:
             return False
         bound = self._bound
         if (
@@ -293,6 +300,7 @@ class CompositeActuator:
             or bound[3] is not qvel
             or bound[4] is not v_idx
         ):  # the parts' packs on their joints' rows of the plant's arrays (once per plant)
+            h_idx, hyd, e_idx, ele = pair
             u, v = np.asarray(u_idx), np.asarray(v_idx)
             cmd_h, err_h = np.empty(h_idx.size), np.empty(h_idx.size)
             cmd_e, err_e = np.empty(e_idx.size), np.empty(e_idx.size)
