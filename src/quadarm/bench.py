@@ -231,6 +231,7 @@ def run_ticks(
     from quadarm.experiments.loop import (
         FALL_CHECK_TICKS,
         TickRecord,
+        frozen_gc,
         record_tick,
         signals,
         torque_ratios,
@@ -264,6 +265,7 @@ def run_ticks(
         tempfile.TemporaryDirectory(prefix="quadarm-bench-") as tmp,
         Recorder(Path(tmp) / "log.h5", signals(plant, sensing is not None)) as rec,
         _timed_platform_parts(ctrl, acc),
+        frozen_gc(),  # as the experiment loop's collector
     ):
         tail = TickRecord(rec, plant, sensing, stability_margin)
         for k in range(warmup + 2 * ticks):

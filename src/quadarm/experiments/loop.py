@@ -8,9 +8,11 @@ attribute stays false (``failed`` says why); it is flushed every 250 ticks (0.25
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -44,6 +46,27 @@ HYQ_STANDING_HEIGHT_M = 0.5992595750374549
 FALL_HEIGHT_FRACTION = 0.35 / HYQ_STANDING_HEIGHT_M  # ≈ 0.584
 #: The fall is checked (and the progress bar advanced) every this many ticks (20 ms at 1 kHz).
 FALL_CHECK_TICKS = 20
+#: Whether the loop freezes Python's garbage collector's objects for its duration
+#: (:func:`gc.freeze`, undone at its end): what exists when it starts (≈ 160 000 tracked
+#: objects after a run's setup: the models, Numba's and LLVM's state) is left out of the
+#: collections made while it runs. Without it, one full collection over them, ≈ 100 ms, fell
+#: inside each 10 s walk measured (docs/benchmarks.md); the collections of what the ticks
+#: make are unchanged. Left alone where the collector is off or something is frozen already.
+FREEZE_GC = True
+
+
+@contextmanager
+def frozen_gc() -> Iterator[None]:
+    """For its duration, the objects that exist when it starts are frozen
+    (:data:`FREEZE_GC`; :func:`gc.unfreeze` at its end)."""
+    frozen = FREEZE_GC and gc.isenabled() and gc.get_freeze_count() == 0
+    if frozen:
+        gc.freeze()
+    try:
+        yield
+    finally:
+        if frozen:
+            gc.unfreeze()
 
 
 def fall_height_m(standing_height_m: float) -> float:
@@ -315,6 +338,7 @@ def run_closed_loop(
     with (
         Recorder(log_path, columns, attrs={**(attrs or {}), "completed": False}) as rec,
         _Progress(show, label, n_ticks) as bar,
+        frozen_gc(),
     ):
         tail = TickRecord(rec, plant, sensing, stability_margin)
         for k in range(n_ticks):
