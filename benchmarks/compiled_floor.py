@@ -25,7 +25,16 @@ round:
    plant's state after the recorded tick set again, ``mj_setState``, and ``mj_step``, both
    called by their addresses in MuJoCo's library), against the same two calls alone
    (``physics_alone_us``), blocks of the three replays alternated: the controller's and the
-   physics' code and data sharing the caches, as they would in one compiled loop.
+   physics' code and data sharing the caches, as they would in one compiled loop;
+6. where the rest of today's tick goes: the experiment loop's tick with nothing timed inside
+   it (``loop_tick_us``: :meth:`Loop.tick`'s median over ``ticks`` ticks, before the tick
+   wanted is sought) against each of its stages (sensing, reference, controller, apply, loop
+   statistics, tail) called alone, repeated hot on the recorded tick's inputs (``hot_us``):
+   of it the stage's recorded compiled calls, each timed hot with its dispatch
+   (``calls_us``), and the rest, the stage's Python (``python_us``: its arguments built, its
+   results made into objects); ``in_tick_extra_us`` = ``loop_tick_us`` − the stages' hot
+   sum − bare ``mj_step``: what the stages and the physics cost inside the tick beyond their
+   hot cost (the caches).
 
 The Numba calls and ``mj_step`` are the tick's compiled work: the Python functions a walking
 tick runs (cProfile) call no other MuJoCo or Pinocchio function but the payload's inertia
@@ -52,6 +61,7 @@ import ctypes
 import json
 import statistics
 import time
+from collections.abc import Callable
 from pathlib import Path
 from tempfile import TemporaryDirectory
 from typing import Any
@@ -149,24 +159,61 @@ class Loop:
         self.stance: np.ndarray | None = None
         self.k = 1  # the loop's tick count; k % FALL_CHECK_TICKS == 0: a fall check
         self.max_ratio = 0.0
+        self.last: tuple[Any, ...] = ()  # the last tick's time, measurement, reference, output
 
-    def tick(self) -> None:
+    def tick(self, mark: Callable[[str], None] | None = None) -> None:
+        """One tick; ``mark(stage)`` after each of :data:`STAGES` (None: no marks)."""
         sc, plant, ctrl = self.sc, self.sc.plant, self.sc.controller
         t = plant.time
         if sc.sensing is None:
             meas = plant.measure()
         else:
             meas = sc.sensing.measure(plant, self.stance)
+        if mark:
+            mark("sensing")
         ref = sc.reference(t, meas)
         self.stance = ref.stance
+        if mark:
+            mark("reference")
         out = ctrl.compute(meas, ref)
+        if mark:
+            mark("controller")
         plant.apply(out.tau)
+        if mark:
+            mark("apply")
         top, _ = torque_ratios(out.tau, plant.effort, int(ctrl.robot.leg_slice.stop))
         self.max_ratio = max(self.max_ratio, top)
+        if mark:
+            mark("loop_stats")
         check = self.k % FALL_CHECK_TICKS == 0
         self.tail(t, meas, ref, out, ctrl.payload_estimate_kg, check)
+        if mark:
+            mark("tail")
         plant.step()
         self.k += 1
+        self.last = (t, meas, ref, out)
+
+    def stage_functions(self) -> dict[str, Callable[[], Any]]:
+        """Each of :data:`STAGES` as a call on the last tick's inputs (timed hot, repeated:
+        the stages' own state moves on as they are called, the plant does not)."""
+        sc, plant, ctrl = self.sc, self.sc.plant, self.sc.controller
+        t, meas, ref, out = self.last
+        n_legs = int(ctrl.robot.leg_slice.stop)
+        sensing = sc.sensing
+        return {
+            "sensing": (
+                plant.measure if sensing is None else lambda: sensing.measure(plant, ref.stance)
+            ),
+            "reference": lambda: sc.reference(t, meas),
+            "controller": lambda: ctrl.compute(meas, ref),
+            "apply": lambda: plant.apply(out.tau),
+            "loop_stats": lambda: torque_ratios(out.tau, plant.effort, n_legs),
+            "tail": lambda: self.tail(t, meas, ref, out, ctrl.payload_estimate_kg, False),
+        }
+
+
+#: The stages of :meth:`Loop.tick` before the physics, as marked
+STAGES = ("sensing", "reference", "controller", "apply", "loop_stats", "tail")
 
 
 def _replay_function(calls: list[tuple[Any, tuple[Any, ...]]]) -> Any:
@@ -225,17 +272,18 @@ def one_round(robot: str, world: str, kind: str, ticks: int) -> dict[str, Any]:
     summary = bench.run_scenario(sc, ticks, bench.WARMUP_TICKS).summary()
     with TemporaryDirectory(prefix="quadarm-floor-") as tmp, Recording() as rec:
         loop = Loop(sc, Path(tmp) / "log.h5")
+        loop_us = _median_call_us(loop.tick, ticks)  # the loop's own tick, nothing timed inside
         for _ in range(20_000):  # to a tick of the kind wanted, not a fall check
             if loop.k % FALL_CHECK_TICKS != 0 and _wanted(kind, sc):
                 break
             loop.tick()
         else:
             raise RuntimeError(f"no {kind} tick in 20 s of walking")
+        marks: dict[str, int] = {}
         rec.on = True
-        loop.tick()
+        loop.tick(lambda stage: marks.__setitem__(stage, len(rec.calls)))
         rec.on = False
         calls = rec.calls
-        loop.rec.close()
         each = [
             (_name(f), _median_call_us(lambda f=f, a=a: _CALL(f, *a), ticks), len(a),
              sum(isinstance(x, np.ndarray) for x in a))
@@ -272,11 +320,18 @@ def one_round(robot: str, world: str, kind: str, ticks: int) -> dict[str, Any]:
                 t0 = time.perf_counter_ns()
                 run()
                 blocks[name].append((time.perf_counter_ns() - t0) / per_block * 1e-3)
+        stages = _stages_hot(loop, marks, each, ticks)
+        loop.rec.close()
     compiled_us = statistics.median(blocks["calls"])
     with_us = statistics.median(blocks["with"]) if has_physics else float("nan")
     physics_us = statistics.median(blocks["physics"]) if has_physics else float("nan")
     mj = summary["mj_step_median_us"]
+    hot = sum(st["hot_us"] for st in stages.values())
     return {
+        "loop_tick_us": loop_us,
+        "stages_hot_us": hot,
+        "in_tick_extra_us": loop_us - hot - mj,
+        "stages": stages,
         "tick_us": summary["tick_median_us"],
         "mj_step_us": mj,
         "calls_from_python_us": py_us,
@@ -291,6 +346,25 @@ def one_round(robot: str, world: str, kind: str, ticks: int) -> dict[str, Any]:
             {"call": n, "median_us": us, "arguments": na, "arrays": nr} for n, us, na, nr in each
         ],
     }
+
+
+def _stages_hot(
+    loop: Loop, marks: dict[str, int], each: list[tuple[str, float, int, int]], ticks: int
+) -> dict[str, dict[str, float]]:
+    """Each stage of the recorded tick timed hot on its inputs (``hot_us``), the hot times of
+    its recorded calls with their dispatch (``calls_us``) and the rest, the stage's Python
+    (``python_us``: building arguments and results, the objects between the calls)."""
+    out: dict[str, dict[str, float]] = {}
+    start = 0
+    fns = loop.stage_functions()
+    for stage in STAGES:
+        end = marks[stage]
+        calls_us = sum(us for _, us, _, _ in each[start:end])
+        hot = _median_call_us(fns[stage], ticks)
+        out[stage] = {"hot_us": hot, "calls_us": calls_us, "python_us": hot - calls_us,
+                      "calls": end - start}  # fmt: skip
+        start = end
+    return out
 
 
 def main() -> None:
@@ -309,13 +383,18 @@ def main() -> None:
     }  # fmt: skip
     keys = ("tick_us", "mj_step_us", "calls_from_python_us", "calls_compiled_us", "floor_us",
             "tick_ratio", "floor_ratio", "with_physics_us", "physics_alone_us",
-            "with_physics_ratio")  # fmt: skip
+            "with_physics_ratio", "loop_tick_us", "stages_hot_us", "in_tick_extra_us")  # fmt: skip
     for kind, label in (("stand", "stand"), ("swing", "walk, swing"), ("shift", "walk, shift")):
         rounds = [one_round(a.robot, a.world, kind, a.ticks) for _ in range(a.rounds)]
         med = {k: statistics.median(r[k] for r in rounds) for k in keys}
         med["ranges"] = {k: [min(r[k] for r in rounds), max(r[k] for r in rounds)] for k in keys}
         med["per_round"] = [{k: r[k] for k in keys} for r in rounds]
         med["calls"] = rounds[-1]["calls"]
+        med["stages"] = {
+            st: {k: statistics.median(r["stages"][st][k] for r in rounds)
+                 for k in ("hot_us", "calls_us", "python_us", "calls")}
+            for st in STAGES
+        }  # fmt: skip
         result["scenarios"][kind] = med
         print(
             f"{label:12s} tick {med['tick_us']:6.1f} µs ({med['tick_ratio']:.1f}×)   "
@@ -329,6 +408,15 @@ def main() -> None:
         for c in med["calls"]:
             print(f"    {c['call']:36s} {c['median_us']:6.2f} µs  {c['arrays']:2d} arrays "
                   f"of {c['arguments']} arguments")  # fmt: skip
+        print(
+            f"{'':12s} the loop's tick, nothing timed inside it {med['loop_tick_us']:5.1f} µs = "
+            f"its stages, each hot alone, {med['stages_hot_us']:5.1f} + bare mj_step "
+            f"{med['mj_step_us']:5.1f} + {med['in_tick_extra_us']:5.1f} (the stages' cost "
+            "inside the tick beyond their hot cost, the physics' beyond bare)"
+        )
+        for st, v in med["stages"].items():
+            print(f"    {st:12s} hot {v['hot_us']:6.2f} µs = its {v['calls']:.0f} compiled "
+                  f"calls {v['calls_us']:6.2f} + Python {v['python_us']:6.2f}")  # fmt: skip
     if a.json:
         Path(a.json).write_text(json.dumps(result, indent=1))
 

@@ -39,6 +39,22 @@ def test_a_walking_tick_is_recorded_and_replayed(floor) -> None:  # type: ignore
                 "with_physics_us", "physics_alone_us"):  # fmt: skip
         assert math.isfinite(r[key]) and r[key] > 0.0, (key, r[key])
     assert r["floor_us"] == r["calls_compiled_us"] + r["mj_step_us"]
+    # every recorded call belongs to one stage, in the loop's order, and each stage's hot
+    # time is its calls' and its Python's
+    stages = r["stages"]
+    assert list(stages) == list(floor.STAGES)
+    assert sum(st["calls"] for st in stages.values()) == len(names)
+    # the reading with the EKF; feet FK, crawl, arm; payload, platform, TDE; the row
+    counts = [stages[k]["calls"] for k in ("sensing", "reference", "controller", "tail")]
+    assert counts == [1, 3, 3, 1]
+    for st in stages.values():
+        assert st["hot_us"] > 0.0
+        assert st["hot_us"] == pytest.approx(st["calls_us"] + st["python_us"])
+    assert r["stages_hot_us"] == pytest.approx(sum(st["hot_us"] for st in stages.values()))
+    assert r["loop_tick_us"] > 0.0
+    assert r["in_tick_extra_us"] == pytest.approx(
+        r["loop_tick_us"] - r["stages_hot_us"] - r["mj_step_us"]
+    )
 
 
 def test_the_dispatcher_is_restored(floor) -> None:  # type: ignore[no-untyped-def]
