@@ -103,14 +103,15 @@ def _plain_loop(sc, ticks: int, tmp: Path) -> None:  # type: ignore[no-untyped-d
 @pytest.mark.parametrize("scenario", ["stand", "walk"])
 def test_instrumented_tick_is_the_loop_tick(scenario: str, world: str, tmp_path: Path) -> None:
     """The bench's stage-by-stage tick and the experiment loop (run_closed_loop, with the
-    realistic world's estimator where it runs) move the robot the same (same seeds, 60 ticks:
-    20 to warm up, 20 measured, 20 for the interleaved bare step; the walk's payload estimator
-    included)."""
+    realistic world's estimator where it runs) move the robot the same (same seeds, 80 ticks:
+    20 to warm up, 20 timed stage by stage, 20 timed whole, 20 for the interleaved bare step;
+    the walk's payload estimator included)."""
     build = stand_scenario if scenario == "stand" else walk_scenario
     a, b = build("hyq-hyarm", world), build("hyq-hyarm", world)
-    times = run_scenario(a, 20, 20 - a.start)  # 20 warm-up ticks, 20 measured, 20 more
-    _plain_loop(b, 60, tmp_path)
+    times = run_scenario(a, 20, 20 - a.start)  # 20 warm-up ticks, 20 by stage, 20 whole, 20
+    _plain_loop(b, 80, tmp_path)
     assert times.stages.shape == (20, len(STAGES))
+    assert times.whole is not None and times.whole.shape == (20,) and times.whole.min() > 0
     np.testing.assert_allclose(a.plant.data.qpos, b.plant.data.qpos, rtol=0, atol=1e-12)
     np.testing.assert_allclose(a.plant.data.qvel, b.plant.data.qvel, rtol=0, atol=1e-12)
     assert a.controller.payload_estimate_kg == b.controller.payload_estimate_kg

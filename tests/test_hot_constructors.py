@@ -11,7 +11,7 @@ from quadarm.bench import run_scenario, walk_scenario
 
 def test_walk_tick_records_name_their_fields() -> None:
     sc = walk_scenario(ROBOTS[0], "realistic")
-    run_scenario(sc, 25, 0)  # the crawl under way (50 ticks, 25 measured)
+    run_scenario(sc, 25, 0)  # the crawl under way (its wait, then 3 × 25 ticks)
     plant, ctrl, reference = sc.plant, sc.controller, sc.reference
     planner = reference.planner
     meas = sc.sensing.measure(plant, planner.stance)

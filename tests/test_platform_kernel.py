@@ -114,7 +114,7 @@ def test_fused_joint_pd_equals_call_by_call(world: str) -> None:
     pc._joint_pd = both
     from quadarm.bench import run_scenario
 
-    run_scenario(sc, 450, 100)  # the crawl's wait, then 900 ticks (the bench measures 450)
+    run_scenario(sc, 300, 100)  # the crawl's wait, then 100 + 3 × 300 ticks
     for out, ref_out, state, ref_state, _ in captured:
         for a, b in zip((*out, *state), (*ref_out, *ref_state), strict=True):
             np.testing.assert_array_equal(a, b)

@@ -99,7 +99,7 @@ def test_fused_tick_equals_call_by_call(robot: str, world: str) -> None:
     captured: list[bool] = []
     states: list[bool] = []
     _both_paths(pc, captured, states)
-    run_scenario(sc, 350, 100)  # the crawl's wait, then 700 ticks (the bench measures 350)
+    run_scenario(sc, 234, 100)  # the crawl's wait, then 100 + 3 × 234 ticks
     swing = sum(not all_stance for all_stance in captured)
     assert len(captured) >= 700 and 150 < swing < len(captured) - 150, swing
     assert all(states)  # the controller's model state's call was handed to the platform
@@ -165,7 +165,7 @@ def test_fused_tick_allocates_nothing(robot: str, world: str) -> None:
 
     platform_tick.tick_state = capture  # type: ignore[assignment]
     try:
-        run_scenario(sc, 350, 100)  # the crawl's wait, then 800 ticks: stance and swing
+        run_scenario(sc, 234, 100)  # the crawl's wait, then 802 ticks: stance and swing
     finally:
         platform_tick.tick_state = tick_state
     stance = 25  # tick_state's argument: the reference's stance feet

@@ -32,25 +32,37 @@ Inside the platform controller the GRF build (on the in-place path with the cent
 eqs. 3–4, computed in the same call), the GRF solve and the leg IK are timed by wrapping those
 calls for the run (restored afterwards).
 
+The tick itself (``tick_median_us``, ``tick_p99_us``, the ratio and the real-time factor) is
+timed whole on ``--ticks`` further ticks, the experiment loop's body as it runs (sensing,
+reference, ``WholeBodyController.compute``, apply, the loop's statistics, the tail, the
+step) with one clock read before and one after and nothing timed inside it: the stages'
+clock reads and the wrapper that times the platform's compiled call are not part of the tick
+(``stages_tick_median_us``: the stage-timed ticks' sum, as the tick was measured until
+0cba965, ≈ 1.5–3 µs more).
+
 Physics alone is measured on a second ``MjData`` of the same model from the same states, under
-the same machine load: after each measured tick the plant's state is saved (``mj_getState``,
-not timed), and after the ticks one bare ``mj_step`` from each saved state is timed in a block
-(``mj_step_median_us``, the ratio's denominator: MuJoCo stepping with nothing in between, as a
-physics-only loop runs). ``mj_step_interleaved_median_us`` is the same step timed right after
-a tick instead, with the caches as the Python tick leaves them: after each of ``--ticks``
-more ticks that follow the measured ones (the state copied into the second ``MjData``, then
-stepped), so that no measured tick starts on what that copy and step leave in the caches,
-which the experiment loop never has (when each measured tick followed them, the same tree
-read 2–8 % more, alternated pairs, README).
+the same machine load: after each tick timed whole the plant's state is saved
+(``mj_getState``, not timed), and after every 250 of those ticks (``BARE_BLOCK``) one bare
+``mj_step`` from each of their states is timed in a block (``mj_step_median_us``, the ratio's
+denominator: MuJoCo stepping with nothing in between, as a physics-only loop runs), so that the
+ratio's two medians come from the same minutes (before 0cba965 every bare step came after all
+the ticks, and a change of the host's speed between them moved the ratio).
+``mj_step_interleaved_median_us`` is the same step timed right after a tick instead, with the
+caches as the Python tick leaves them: after each of ``--ticks`` more ticks that follow those
+(the state copied into the second ``MjData``, then stepped), so that no timed tick starts on
+what that copy and step leave in the caches, which the experiment loop never has (when each
+measured tick followed them, the same tree read 2–8 % more, alternated pairs, README; the
+first tick after each block of bare steps above is one in 250).
 
 Both scenarios run in the default world, realistic (base-state estimator on real sensors, model
 error, the realistic floor: what ``quadarm experiment`` and ``reproduce`` run), and again in
 the oracle world (the plant's base state, no model error) under ``oracle``.
 
-Times are medians and 99th percentiles over the measured ticks [µs]; the instrumentation adds
-≈ 1.5–2 µs per tick (about 20 clock reads, and the wrapper that times the platform's compiled
-call, ≈ 0.5–1 µs of it, in ``platform``). ``realtime_factor`` is simulated time over wall time of
-the measured ticks (the mean tick, not the median).
+Times are medians and 99th percentiles over the measured ticks [µs]; the stages'
+instrumentation adds ≈ 1.5–3 µs to their ticks (about 20 clock reads, and the wrapper that
+times the platform's compiled call, ≈ 0.5–1 µs of it, in ``platform``), which the tick timed
+whole does not have. ``realtime_factor`` is simulated time over wall time of the ticks timed
+whole (the mean tick, not the median).
 """
 
 from __future__ import annotations
@@ -62,7 +74,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, cast
@@ -111,6 +123,8 @@ PLATFORM_PARTS = (
 PLATFORM_PART_ALIASES = {"leg_ik": "joint_pd"}
 #: Ticks run before the measured ones (stand); the walk also waits for the crawl to start.
 WARMUP_TICKS = 200
+#: The ticks timed whole are followed, every this many, by bare ``mj_step`` from their states
+BARE_BLOCK = 250
 
 ReferenceFn = Callable[[float, Measurement], Reference]
 MarginFn = Callable[[Reference, GroundTruth], float]
@@ -128,16 +142,20 @@ class TickTimes:
     mj_step_interleaved: np.ndarray
     dt: float
     allocations: float | None = None
+    #: (ticks,) the ticks timed whole, nothing timed inside them (None: the stages' sums)
+    whole: np.ndarray | None = None
 
     def summary(self) -> dict[str, Any]:
         """Medians and p99 [µs], ratio to bare ``mj_step`` and real-time factor."""
-        tick = self.stages.sum(axis=1) * 1e-3
+        by_stage = self.stages.sum(axis=1) * 1e-3
+        tick = by_stage if self.whole is None else self.whole * 1e-3
         mj = self.mj_step * 1e-3
         med = float(np.median(tick))
         mj_med = float(np.median(mj))
         return {
             "tick_median_us": med,
             "tick_p99_us": float(np.percentile(tick, 99)),
+            "stages_tick_median_us": float(np.median(by_stage)),
             "mj_step_median_us": mj_med,
             "mj_step_p99_us": float(np.percentile(mj, 99)),
             "mj_step_interleaved_median_us": float(np.median(self.mj_step_interleaved)) * 1e-3,
@@ -187,6 +205,11 @@ def _timed_platform_parts(controller: WholeBodyController, acc: np.ndarray) -> I
     platform_mod.build_grf_qp = wrap(0, build)  # type: ignore[assignment]
     platform_mod.solve_grf = wrap(1, solve)  # type: ignore[assignment]
     ws = getattr(platform, "grf", None)  # the in-place path (the calls above: the hand's)
+    # the instance attributes wrapped, as they were (a caller's own wrapper is put back)
+    held = [(ws, name, vars(ws).get(name)) for name in ("build", "build_pd", "solve")]
+    held = (held if ws is not None else []) + [
+        (platform, "_joint_pd", vars(platform).get("_joint_pd"))
+    ]
     if ws is not None:
         ws.build = wrap(0, ws.build)
         ws.build_pd = wrap(0, ws.build_pd)  # the controller's call: eqs. (3)–(4) included
@@ -205,9 +228,11 @@ def _timed_platform_parts(controller: WholeBodyController, acc: np.ndarray) -> I
         platform_tick.tick, platform_tick.tick_state = one, with_state
         platform_mod.build_grf_qp = build
         platform_mod.solve_grf = solve
-        if ws is not None:
-            del ws.build, ws.build_pd, ws.solve  # the instance attributes; the methods show again
-        del platform._joint_pd
+        for obj, name, before in held:
+            if before is None:
+                delattr(obj, name)  # the instance attribute; the method shows again
+            else:
+                setattr(obj, name, before)
 
 
 def run_ticks(
@@ -219,13 +244,15 @@ def run_ticks(
     stability_margin: MarginFn | None = None,
     sensing: EstimatedSensing | None = None,
 ) -> TickTimes:
-    """Run ``warmup`` then ``2 ticks`` closed-loop ticks stage by stage: the stages' times
-    of the first ``ticks`` after the warm-up, and bare ``mj_step`` right after each of the
-    next ``ticks`` (module doc).
+    """Run ``warmup`` then ``3 ticks`` closed-loop ticks: the first ``ticks`` after the
+    warm-up stage by stage (the stages' times), the next ``ticks`` timed whole (the tick's
+    time, and bare ``mj_step`` from their states), and bare ``mj_step`` right after each of
+    the last ``ticks`` (module doc).
 
     The tick is :func:`~quadarm.experiments.loop.run_closed_loop`'s (without plant events) and
-    :meth:`WholeBodyController.compute`'s, called piece by piece; the robot moves exactly as
-    under the experiment loop (tests/test_bench.py checks it). ``sensing``: the realistic
+    :meth:`WholeBodyController.compute`'s, called piece by piece where it is timed stage by
+    stage; the robot moves exactly as under the experiment loop (tests/test_bench.py checks
+    it). ``sensing``: the realistic
     world's estimator (reset here, as the loop does); ``None``: the plant's measurement.
     """
     from quadarm.experiments.loop import (
@@ -261,14 +288,16 @@ def run_ticks(
     fused_sensing = sensing is not None and sensing.fused
     counter = _AllocationCounter()
     stance: np.ndarray | None = None
+    whole = np.zeros(ticks, dtype=np.int64)
     with (
         tempfile.TemporaryDirectory(prefix="quadarm-bench-") as tmp,
         Recorder(Path(tmp) / "log.h5", signals(plant, sensing is not None)) as rec,
-        _timed_platform_parts(ctrl, acc),
         frozen_gc(),  # as the experiment loop's collector
+        ExitStack() as timed_parts,
     ):
+        timed_parts.enter_context(_timed_platform_parts(ctrl, acc))
         tail = TickRecord(rec, plant, sensing, stability_margin)
-        for k in range(warmup + 2 * ticks):
+        for k in range(warmup + ticks):  # the warm-up, then the ticks timed stage by stage
             acc[:] = 0
             stamps[0] = clock()
             t = plant.time
@@ -323,26 +352,53 @@ def run_ticks(
             plant.step()
             stamps[14] = clock()
             i = k - warmup
-            if 0 <= i < ticks:  # the measured ticks: only their saved state between them
+            if i >= 0:  # the ticks timed stage by stage
                 stages[i] = np.diff(stamps)
                 parts[i] = acc
-                mujoco.mj_getState(model, data, states[i], spec)
-            if i == ticks - 1:  # the untimed ticks count the Numba runtime's allocations
-                counter.start()
-            elif i >= ticks:  # as many more, each followed by its state stepped bare, timed
-                # (a copy and a step of a second MjData: the experiment loop has neither, and
-                # a tick after them took 2–8 % longer, measured, so no measured tick follows)
+        timed_parts.close()  # the platform's calls as the loop makes them
+        for j in range(2 * ticks):
+            # the experiment loop's tick (run_closed_loop's body, without plant events and
+            # the progress bar), timed whole: the goals' tick and the bare steps from its
+            # states, then as many more, each followed by its state stepped bare, timed (a
+            # copy and a step of a second MjData: the experiment loop has neither, and a tick
+            # after them took 2–8 % longer, measured, so no timed tick follows); those count
+            # the Numba runtime's allocations
+            t0 = clock()
+            t = plant.time
+            meas = plant.measure() if sensing is None else sensing.measure(plant, stance)
+            ref = reference(t, meas)
+            stance = ref.stance
+            out = ctrl.compute(meas, ref)
+            plant.apply(out.tau)
+            top, top_legs = torque_ratios(out.tau, effort, n_legs)
+            max_ratio = max(max_ratio, top)
+            max_ratio_legs = max(max_ratio_legs, top_legs)
+            qp_failures += int(out.qp_fallback)
+            fall_check = (warmup + ticks + j) % FALL_CHECK_TICKS == 0
+            tail(t, meas, ref, out, ctrl.payload_estimate_kg, fall_check)
+            plant.step()
+            t1 = clock()
+            if j < ticks:
+                whole[j] = t1 - t0
+                mujoco.mj_getState(model, data, states[j], spec)
+                if j % BARE_BLOCK == BARE_BLOCK - 1 or j == ticks - 1:
+                    # physics alone from this block's states, nothing in between: the
+                    # ratio's two medians taken over the same minutes (the host's speed
+                    # drifts between minutes)
+                    for i in range(j - j % BARE_BLOCK, j + 1):
+                        mujoco.mj_setState(model, bare, states[i], spec)
+                        t0 = clock()
+                        mujoco.mj_step(model, bare)
+                        mj_times[i] = clock() - t0
+                if j == ticks - 1:
+                    counter.start()
+            else:
                 mujoco.mj_copyData(bare, model, data)
                 t0 = clock()
                 mujoco.mj_step(model, bare)
-                mj_inter[i - ticks] = clock() - t0
+                mj_inter[j - ticks] = clock() - t0
     allocations = counter.stop(ticks)
-    for i in range(ticks):  # physics alone, from the same states, nothing in between
-        mujoco.mj_setState(model, bare, states[i], spec)
-        t0 = clock()
-        mujoco.mj_step(model, bare)
-        mj_times[i] = clock() - t0
-    return TickTimes(stages, parts, mj_times, mj_inter, plant.dt, allocations)
+    return TickTimes(stages, parts, mj_times, mj_inter, plant.dt, allocations, whole)
 
 
 class _AllocationCounter:
@@ -745,6 +801,9 @@ def print_table(result: dict[str, Any]) -> None:
     for label, med, p99 in rows:
         table.add_row(f"[b]{label}[/b]", *(f"{_fmt(r[med])} ({_fmt(r[p99])})" for r in rs))
     table.add_row(
+        "tick timed by stage (their sum)", *(_fmt(r["stages_tick_median_us"]) for r in rs)
+    )
+    table.add_row(
         "bare mj_step, right after each tick",
         *(_fmt(r["mj_step_interleaved_median_us"]) for r in rs),
     )
@@ -756,6 +815,10 @@ def print_table(result: dict[str, Any]) -> None:
             *(_fmt(r.get("numba_allocations_per_tick")) for r in rs),
         )
     console.print(table)
+    console.print(
+        "  tick: timed whole, nothing timed inside it (the stages: on other ticks, their clock "
+        "reads and the platform's timing wrapper added)"
+    )
     if any(r.get("fused_sensing") for r in rs):
         console.print(
             "  sensing: where the base-state estimator is on, the sensors' reading and its tick "
