@@ -64,6 +64,8 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
         assert (one or two) != (parts["joint_pd"] > 0), parts
         assert not (one and two) and one == (two is False and bool(platform_tick.CLOCK)), parts
         assert r["stages"]["platform"] > 0 and r["stages"]["step"] > 0
+        assert r["fell"] is False  # the ticks timed whole: a robot standing or walking
+        assert r["stages_tick_median_us"] > 0 and r["tick_median_us"] > 0
         assert r["noslip_iterations"] == PlantConfig().noslip_iterations  # the default plant
         # the estimator runs in the realistic world only, timed on its own unless its tick
         # and the sensors' reading are one compiled call (then within ``sensing``)

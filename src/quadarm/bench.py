@@ -37,7 +37,7 @@ timed whole on ``--ticks`` further ticks, the experiment loop's body as it runs 
 reference, ``WholeBodyController.compute``, apply, the loop's statistics, the tail, the
 step) with one clock read before and one after and nothing timed inside it: the stages'
 clock reads and the wrapper that times the platform's compiled call are not part of the tick
-(``stages_tick_median_us``: the stage-timed ticks' sum, as the tick was measured until
+(``stages_tick_median_us``: the stage-timed ticks' sum, as the tick was measured up to
 0cba965, ≈ 1.5–3 µs more).
 
 Physics alone is measured on a second ``MjData`` of the same model from the same states, under
@@ -45,7 +45,7 @@ the same machine load: after each tick timed whole the plant's state is saved
 (``mj_getState``, not timed), and after every 250 of those ticks (``BARE_BLOCK``) one bare
 ``mj_step`` from each of their states is timed in a block (``mj_step_median_us``, the ratio's
 denominator: MuJoCo stepping with nothing in between, as a physics-only loop runs), so that the
-ratio's two medians come from the same minutes (before 0cba965 every bare step came after all
+ratio's two medians come from the same minutes (up to 0cba965 every bare step came after all
 the ticks, and a change of the host's speed between them moved the ratio).
 ``mj_step_interleaved_median_us`` is the same step timed right after a tick instead, with the
 caches as the Python tick leaves them: after each of ``--ticks`` more ticks that follow those
@@ -144,6 +144,8 @@ class TickTimes:
     allocations: float | None = None
     #: (ticks,) the ticks timed whole, nothing timed inside them (None: the stages' sums)
     whole: np.ndarray | None = None
+    #: whether the robot fell (the loop's fall check) on the ticks after the stage-timed ones
+    fell: bool = False
 
     def summary(self) -> dict[str, Any]:
         """Medians and p99 [µs], ratio to bare ``mj_step`` and real-time factor."""
@@ -156,6 +158,7 @@ class TickTimes:
             "tick_median_us": med,
             "tick_p99_us": float(np.percentile(tick, 99)),
             "stages_tick_median_us": float(np.median(by_stage)),
+            "fell": self.fell,
             "mj_step_median_us": mj_med,
             "mj_step_p99_us": float(np.percentile(mj, 99)),
             "mj_step_interleaved_median_us": float(np.median(self.mj_step_interleaved)) * 1e-3,
@@ -206,10 +209,9 @@ def _timed_platform_parts(controller: WholeBodyController, acc: np.ndarray) -> I
     platform_mod.solve_grf = wrap(1, solve)  # type: ignore[assignment]
     ws = getattr(platform, "grf", None)  # the in-place path (the calls above: the hand's)
     # the instance attributes wrapped, as they were (a caller's own wrapper is put back)
-    held = [(ws, name, vars(ws).get(name)) for name in ("build", "build_pd", "solve")]
-    held = (held if ws is not None else []) + [
-        (platform, "_joint_pd", vars(platform).get("_joint_pd"))
-    ]
+    held = [(platform, "_joint_pd", vars(platform).get("_joint_pd"))]
+    if ws is not None:
+        held += [(ws, name, vars(ws).get(name)) for name in ("build", "build_pd", "solve")]
     if ws is not None:
         ws.build = wrap(0, ws.build)
         ws.build_pd = wrap(0, ws.build_pd)  # the controller's call: eqs. (3)–(4) included
@@ -252,12 +254,17 @@ def run_ticks(
     The tick is :func:`~quadarm.experiments.loop.run_closed_loop`'s (without plant events) and
     :meth:`WholeBodyController.compute`'s, called piece by piece where it is timed stage by
     stage; the robot moves exactly as under the experiment loop (tests/test_bench.py checks
-    it). ``sensing``: the realistic
-    world's estimator (reset here, as the loop does); ``None``: the plant's measurement.
+    it). ``sensing``: the realistic world's estimator (reset here, as the loop does);
+    ``None``: the plant's measurement.
     """
+    from quadarm.experiments.events import EventQueue
     from quadarm.experiments.loop import (
         FALL_CHECK_TICKS,
+        FALL_TILT_RAD,
+        LoopStats,
         TickRecord,
+        _Progress,
+        fall_height_m,
         frozen_gc,
         record_tick,
         signals,
@@ -356,6 +363,10 @@ def run_ticks(
                 stages[i] = np.diff(stamps)
                 parts[i] = acc
         timed_parts.close()  # the platform's calls as the loop makes them
+        queue = EventQueue(())  # the loop's, with no events
+        bar = _Progress(False, "", 0)  # the loop's progress bar, not shown
+        fall_z = fall_height_m(plant.data.qpos[2])
+        stats = LoopStats()  # the loop's counters (the bench reads the fall)
         for j in range(2 * ticks):
             # the experiment loop's tick (run_closed_loop's body, without plant events and
             # the progress bar), timed whole: the goals' tick and the bare steps from its
@@ -363,8 +374,10 @@ def run_ticks(
             # copy and a step of a second MjData: the experiment loop has neither, and a tick
             # after them took 2–8 % longer, measured, so no timed tick follows); those count
             # the Numba runtime's allocations
+            k = warmup + ticks + j
             t0 = clock()
             t = plant.time
+            queue.apply_due(t, plant)
             meas = plant.measure() if sensing is None else sensing.measure(plant, stance)
             ref = reference(t, meas)
             stance = ref.stance
@@ -374,9 +387,15 @@ def run_ticks(
             max_ratio = max(max_ratio, top)
             max_ratio_legs = max(max_ratio_legs, top_legs)
             qp_failures += int(out.qp_fallback)
-            fall_check = (warmup + ticks + j) % FALL_CHECK_TICKS == 0
-            tail(t, meas, ref, out, ctrl.payload_estimate_kg, fall_check)
+            fall_check = k % FALL_CHECK_TICKS == 0
+            truth = tail(t, meas, ref, out, ctrl.payload_estimate_kg, fall_check)
             plant.step()
+            stats.ticks = k + 1
+            if fall_check and truth is not None:  # the loop's fall check (the bench goes on)
+                bar.advance(FALL_CHECK_TICKS)
+                tilt = np.arccos(min(max(truth.R_base_to_world[2, 2], -1.0), 1.0))
+                if truth.trunk_on_ground or tilt > FALL_TILT_RAD or truth.p_base_W[2] < fall_z:
+                    stats.fell = True
             t1 = clock()
             if j < ticks:
                 whole[j] = t1 - t0
@@ -398,7 +417,9 @@ def run_ticks(
                 mujoco.mj_step(model, bare)
                 mj_inter[j - ticks] = clock() - t0
     allocations = counter.stop(ticks)
-    return TickTimes(stages, parts, mj_times, mj_inter, plant.dt, allocations, whole)
+    return TickTimes(
+        stages, parts, mj_times, mj_inter, plant.dt, allocations, whole, stats.fell
+    )  # fmt: skip
 
 
 class _AllocationCounter:
