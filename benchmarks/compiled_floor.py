@@ -9,7 +9,7 @@ moving and the payload estimator on, one tick of a swing phase and one of a CoM 
 round:
 
 1. runs the scenario as ``quadarm bench`` does (:func:`quadarm.bench.run_scenario`): the
-   tick's median (``tick_us``, the stages of the experiment loop's tick) and bare ``mj_step``
+   tick's median (``tick_us``, the experiment loop's tick timed whole) and bare ``mj_step``
    from the same states (``mj_step_us``), the goals' measure;
 2. goes on with the experiment loop's tick (:meth:`Loop.tick`: ``run_closed_loop``'s body
    without plant events) to the tick wanted and records every compiled (Numba) call that tick
