@@ -11,6 +11,7 @@ from typing import Any
 
 import pytest
 
+from conftest import ROBOTS
 from quadarm.bench import stand_scenario
 from quadarm.experiments import loop
 
@@ -18,7 +19,7 @@ from quadarm.experiments import loop
 def _frozen_during_loop(tmp_path: Path) -> list[int]:
     """Run 20 ticks of the standing scenario; the freeze count seen at each tick."""
     tmp_path.mkdir(exist_ok=True)
-    sc = stand_scenario("hyq-hyarm", "oracle")
+    sc = stand_scenario(ROBOTS[0], "oracle")
     seen: list[int] = []
 
     def reference(t: float, meas: Any) -> Any:
@@ -38,7 +39,7 @@ def test_the_loop_freezes_what_exists_and_unfreezes_after(tmp_path: Path) -> Non
 
 
 def test_a_loop_that_fails_unfreezes(tmp_path: Path) -> None:
-    sc = stand_scenario("hyq-hyarm", "oracle")
+    sc = stand_scenario(ROBOTS[0], "oracle")
 
     def failing(t: float, meas: Any) -> Any:
         raise RuntimeError("a reference that fails")
