@@ -36,6 +36,10 @@ round:
    sum − bare ``mj_step``: what the stages and the physics cost inside the tick beyond their
    hot cost (the caches).
 
+:class:`Loop` is the call-by-call tick: the experiment loop's wherever its compiled standing
+tick (:mod:`quadarm.experiments.stand_tick`) does not apply, and that tick's reference where
+it does (the realistic world's standing runs, the first scenario here).
+
 The Numba calls and ``mj_step`` are the tick's compiled work: the Python functions a walking
 tick runs (cProfile) call no other MuJoCo or Pinocchio function but the payload's inertia
 update (a native call, ≈ 0.1 µs). NumPy's copies of a few small arrays are left with the

@@ -146,6 +146,8 @@ class TickTimes:
     whole: np.ndarray | None = None
     #: whether the robot fell (the loop's fall check) on the ticks after the stage-timed ones
     fell: bool = False
+    #: of the ticks timed whole, those the compiled standing tick made (the rest call by call)
+    compiled_ticks: int = 0
 
     def summary(self) -> dict[str, Any]:
         """Medians and p99 [µs], ratio to bare ``mj_step`` and real-time factor."""
@@ -159,6 +161,7 @@ class TickTimes:
             "tick_p99_us": float(np.percentile(tick, 99)),
             "stages_tick_median_us": float(np.median(by_stage)),
             "fell": self.fell,
+            "compiled_ticks": self.compiled_ticks,
             "mj_step_median_us": mj_med,
             "mj_step_p99_us": float(np.percentile(mj, 99)),
             "mj_step_interleaved_median_us": float(np.median(self.mj_step_interleaved)) * 1e-3,
@@ -270,6 +273,7 @@ def run_ticks(
         signals,
         torque_ratios,
     )
+    from quadarm.experiments.stand_tick import NOT_RUN, CompiledStandTick
 
     n_stages = len(STAGES)
     stages = np.zeros((ticks, n_stages), dtype=np.int64)
@@ -367,6 +371,12 @@ def run_ticks(
         bar = _Progress(False, "", 0)  # the loop's progress bar, not shown
         fall_z = fall_height_m(plant.data.qpos[2])
         stats = LoopStats()  # the loop's counters (the bench reads the fall)
+        stats.max_torque_ratio, stats.max_torque_ratio_legs = max_ratio, max_ratio_legs
+        stats.qp_failures = qp_failures
+        # the loop's compiled standing tick where it applies (experiments/stand_tick.py)
+        fast = CompiledStandTick.build(plant, ctrl, reference, sensing, tail, stats)
+        compiled = 0
+        timed_parts.enter_context(_leaving(fast))
         for j in range(2 * ticks):
             # the experiment loop's tick (run_closed_loop's body, without plant events and
             # the progress bar), timed whole: the goals' tick and the bare steps from its
@@ -377,19 +387,22 @@ def run_ticks(
             k = warmup + ticks + j
             t0 = clock()
             t = plant.time
-            queue.apply_due(t, plant)
-            meas = plant.measure() if sensing is None else sensing.measure(plant, stance)
-            ref = reference(t, meas)
-            stance = ref.stance
-            out = ctrl.compute(meas, ref)
-            plant.apply(out.tau)
-            top, top_legs = torque_ratios(out.tau, effort, n_legs)
-            max_ratio = max(max_ratio, top)
-            max_ratio_legs = max(max_ratio_legs, top_legs)
-            qp_failures += int(out.qp_fallback)
+            if queue.apply_due(t, plant) and fast is not None:
+                fast.leave()
             fall_check = k % FALL_CHECK_TICKS == 0
-            truth = tail(t, meas, ref, out, ctrl.payload_estimate_kg, fall_check)
-            plant.step()
+            truth = NOT_RUN if fast is None else fast.run(t, fall_check)
+            if truth is NOT_RUN:
+                meas = plant.measure() if sensing is None else sensing.measure(plant, stance)
+                ref = reference(t, meas)
+                stance = ref.stance
+                out = ctrl.compute(meas, ref)
+                plant.apply(out.tau)
+                top, top_legs = torque_ratios(out.tau, effort, n_legs)
+                stats.max_torque_ratio = max(stats.max_torque_ratio, top)
+                stats.max_torque_ratio_legs = max(stats.max_torque_ratio_legs, top_legs)
+                stats.qp_failures += int(out.qp_fallback)
+                truth = tail(t, meas, ref, out, ctrl.payload_estimate_kg, fall_check)
+                plant.step()
             stats.ticks = k + 1
             if fall_check and truth is not None:  # the loop's fall check (the bench goes on)
                 bar.advance(FALL_CHECK_TICKS)
@@ -411,6 +424,7 @@ def run_ticks(
                         mj_times[i] = clock() - t0
                 if j == ticks - 1:
                     counter.start()
+                    compiled = 0 if fast is None else fast.compiled_ticks
             else:
                 mujoco.mj_copyData(bare, model, data)
                 t0 = clock()
@@ -418,8 +432,18 @@ def run_ticks(
                 mj_inter[j - ticks] = clock() - t0
     allocations = counter.stop(ticks)
     return TickTimes(
-        stages, parts, mj_times, mj_inter, plant.dt, allocations, whole, stats.fell
+        stages, parts, mj_times, mj_inter, plant.dt, allocations, whole, stats.fell, compiled
     )  # fmt: skip
+
+
+@contextmanager
+def _leaving(fast: Any) -> Iterator[None]:
+    """:meth:`CompiledStandTick.leave` at the end (the log's rows, the objects' state)."""
+    try:
+        yield
+    finally:
+        if fast is not None:
+            fast.leave()
 
 
 class _AllocationCounter:

@@ -403,6 +403,39 @@ class PlatformController:
             if state is not None:
                 run_state(state)
             code = platform_tick.front(*gravity, *args)
+            status, residual, solve_s = 0, 0.0, 0.0
+        return self._after_call(
+            code, status, residual, solve_s, solved, s, ref, stance, plan, com_B, q_des3,
+            wrench_error, forces, tau,
+        )  # fmt: skip
+
+    def _after_call(
+        self,
+        code: int,
+        status: int,
+        residual: float,
+        solve_s: float,
+        solved: bool,
+        s: ModelState,
+        ref: Reference,
+        stance: np.ndarray,
+        plan: _TickPlan,
+        com_B: np.ndarray,
+        q_des3: np.ndarray,
+        wrench_error: np.ndarray,
+        forces: np.ndarray,
+        tau: np.ndarray,
+    ) -> PlatformOutput:
+        """:meth:`_fused` after its compiled call (``code``, DAQP's ``status``, the
+        ``residual`` and ``solve_s`` it returned; ``solved``: whether the QP's back half ran
+        in it): the controller's bookkeeping, the back half where it did not run, the
+        solution, and the workspace's fallback where there is none. Also the end of a tick
+        whose call ran inside a larger compiled one
+        (:mod:`~quadarm.experiments.stand_tick`, where its QP found no solution)."""
+        cfg = self.config
+        grf = self.grf
+        buf = plan.buf
+        S = self._state_pack.slots if self._state_pack is not None else None
         if code == platform_tick.GRAVITY_FAILED:
             raise SolverError("the platform controller's gravity kernel failed (Pinocchio threw)")
         if not cfg.stance_ik_compensation and self._com_B0 is None:
@@ -433,6 +466,7 @@ class PlatformController:
                 return PlatformOutput(tau, forces, sol, q_des3.ravel().copy())
         sol = grf.solve(buf, self._previous)  # no solution: the workspace's fallback
         self._previous = sol
+        assert self._tick is not None
         grf_leg_torques(
             sol.forces, self._legs, s.Jc, self.leg_v, self._tick[2], self._tau_pd, forces, tau
         )

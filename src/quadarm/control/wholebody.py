@@ -100,7 +100,11 @@ class WholeBodyController:
             self.update_payload(est)
         s, call = self.tick_state(meas)
         self.state = s
-        legs = self.platform_compute(s, ref, meas, call)
+        return self.finish(meas, ref, s, self.platform_compute(s, ref, meas, call))
+
+    def finish(self, meas: Measurement, ref: Reference, s: ModelState, legs: Any) -> ControlOutput:
+        """:meth:`compute` after the platform controller's output ``legs`` for the model state
+        ``s``: the arm's torques and the tick's output."""
         a = self.arm_sl
         tau_prev = meas.tau[a]
         if self._tau_arm_ff is not None:

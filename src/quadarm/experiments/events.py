@@ -171,13 +171,15 @@ class EventQueue:
         self._events = sorted(events, key=lambda e: e.t_s)
         self._next = 0
 
-    def apply_due(self, t: float, plant: Plant) -> None:
-        """Apply every event not yet applied with ``t_s ≤ t``."""
+    def apply_due(self, t: float, plant: Plant) -> int:
+        """Apply every event not yet applied with ``t_s ≤ t``; how many were applied."""
         events = self._events
+        first = self._next
         while self._next < len(events) and t >= events[self._next].t_s:
             event = events[self._next]
             self._next += 1
             event.apply(plant)
+        return self._next - first
 
     @property
     def pending(self) -> int:

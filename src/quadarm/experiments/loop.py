@@ -273,6 +273,8 @@ class LoopStats:
     max_torque_ratio_legs: float = 0.0
     wall_time_s: float = 0.0
     sim_time_s: float = 0.0
+    #: of ``ticks``, those made by the compiled standing tick (experiments/stand_tick.py)
+    compiled_ticks: int = 0
 
     def metrics(self) -> dict[str, object]:
         """The metrics every experiment reports (definitions in docs/metrics.md)."""
@@ -320,6 +322,8 @@ def run_closed_loop(
             then see only its output (given the gait schedule's stance of the previous tick);
             ``None``: the plant's own measurement (the oracle's base state).
     """
+    from quadarm.experiments.stand_tick import NOT_RUN, CompiledStandTick  # it imports this
+
     stats = LoopStats()
     n_ticks = round(duration / plant.dt)
     effort = plant.effort
@@ -341,32 +345,42 @@ def run_closed_loop(
         frozen_gc(),
     ):
         tail = TickRecord(rec, plant, sensing, stability_margin)
-        for k in range(n_ticks):
-            t = plant.time
-            queue.apply_due(t, plant)
-            meas = plant.measure() if sensing is None else sensing.measure(plant, stance)
-            ref = reference(t, meas)
-            stance = ref.stance
-            out: ControlOutput = controller.compute(meas, ref)
-            plant.apply(out.tau)
-            top, top_legs = torque_ratios(out.tau, effort, n_legs)  # |τ| / τ_max, all and legs
-            stats.max_torque_ratio = max(stats.max_torque_ratio, top)
-            stats.max_torque_ratio_legs = max(stats.max_torque_ratio_legs, top_legs)
-            stats.qp_failures += int(out.qp_fallback)
-            fall_check = k % FALL_CHECK_TICKS == 0
-            # ground truth (the trunk's contacts on the fall checks), margin and log row
-            gt = tail(t, meas, ref, out, controller.payload_estimate_kg, fall_check)
-            plant.step()
-            stats.ticks = k + 1
-            if fall_check and gt is not None:
-                bar.advance(FALL_CHECK_TICKS)
-                # min/max: np.clip's value for a float (NaN passes), without its ≈ 10 µs
-                tilt = np.arccos(min(max(gt.R_base_to_world[2, 2], -1.0), 1.0))
-                if gt.trunk_on_ground or tilt > FALL_TILT_RAD or gt.p_base_W[2] < fall_height:
-                    stats.fell = True
-                    stats.fall_time_s = t
-                    rec.set_attr("fell_at_s", t)
-                    break
+        # the standing tick in one compiled call where it applies (experiments/stand_tick.py)
+        fast = CompiledStandTick.build(plant, controller, reference, sensing, tail, stats)
+        try:
+            for k in range(n_ticks):
+                t = plant.time
+                if queue.apply_due(t, plant) and fast is not None:
+                    fast.leave()  # the plant changed: the compiled tick takes it anew
+                fall_check = k % FALL_CHECK_TICKS == 0
+                gt = NOT_RUN if fast is None else fast.run(t, fall_check)
+                if gt is NOT_RUN:  # the tick call by call
+                    meas = plant.measure() if sensing is None else sensing.measure(plant, stance)
+                    ref = reference(t, meas)
+                    stance = ref.stance
+                    out: ControlOutput = controller.compute(meas, ref)
+                    plant.apply(out.tau)
+                    top, top_legs = torque_ratios(out.tau, effort, n_legs)  # |τ| / τ_max
+                    stats.max_torque_ratio = max(stats.max_torque_ratio, top)
+                    stats.max_torque_ratio_legs = max(stats.max_torque_ratio_legs, top_legs)
+                    stats.qp_failures += int(out.qp_fallback)
+                    # ground truth (the trunk's contacts on the fall checks), margin, log row
+                    gt = tail(t, meas, ref, out, controller.payload_estimate_kg, fall_check)
+                    plant.step()
+                stats.ticks = k + 1
+                if fall_check and gt is not None:
+                    bar.advance(FALL_CHECK_TICKS)
+                    # min/max: np.clip's value for a float (NaN passes), without its ≈ 10 µs
+                    tilt = np.arccos(min(max(gt.R_base_to_world[2, 2], -1.0), 1.0))
+                    if gt.trunk_on_ground or tilt > FALL_TILT_RAD or gt.p_base_W[2] < fall_height:
+                        stats.fell = True
+                        stats.fall_time_s = t
+                        rec.set_attr("fell_at_s", t)
+                        break
+        finally:  # the compiled ticks' rows and state where the log and the objects keep them
+            if fast is not None:
+                fast.leave()
+                stats.compiled_ticks = fast.compiled_ticks
         rec.set_attr("completed", not stats.fell)
     stats.wall_time_s = time.perf_counter() - t_wall
     stats.sim_time_s = stats.ticks * plant.dt

@@ -101,6 +101,26 @@ class Recorder:
         if self._fill == self.chunk:
             self.flush()
 
+    @property
+    def rows_buffer(self) -> np.ndarray:
+        """The (chunk, width) buffer :meth:`row` gives rows of, for a compiled writer that
+        fills rows from :attr:`filled` on and then sets :attr:`filled`."""
+        return self._rows
+
+    @property
+    def filled(self) -> int:
+        """Rows of the buffer filled and not yet written to the file (< ``chunk``)."""
+        return self._fill
+
+    @filled.setter
+    def filled(self, n: int) -> None:
+        """Rows filled by a writer of the buffer; a full buffer is written (:meth:`flush`)."""
+        if not 0 <= n <= self.chunk:
+            raise ValueError(f"filled={n}; valid: 0 to the chunk's {self.chunk} rows")
+        self._fill = int(n)
+        if self._fill == self.chunk:
+            self.flush()
+
     def flush(self) -> None:
         n = self._fill
         if n == 0:

@@ -501,10 +501,23 @@ class RealSensors:
         tau_noise, enc_noise = self._noise_rows()
         imu_err = self.imu.next_error()  # ImuModel.sample's stream
         h, o = self._advance()
-        lp = self._lp
-        f = _UNFILTERED if lp is None else lp  # the placeholder is not read
+        out = np.empty(3 * self.n + _EXTRA)  # one buffer per tick; the fields view it
+        t = float(d.time)
+        t_imu = t if h == o else float(self._ring_imu[o, 0])
+        args = (
+            self.reading_pack(plant).slots, self._acc_adr, t, enc_noise, self._enc_std,
+            self._step, 1.0 / self.dt, self._lp is not None, tau_noise, h, o, imu_err, out,
+        )  # fmt: skip
+        return args, out, t, t_imu
+
+    def reading_pack(self, plant: Plant) -> Pack:
+        """:func:`_reading_packed`'s pack of the plant's and the sensors' arrays (made again
+        where the plant's data or the angle buffer was replaced)."""
+        d = plant.data
         key = self._pack_key
         if key is None or key[0] is not d or key[1] is not self._q_prev:
+            lp = self._lp
+            f = _UNFILTERED if lp is None else lp  # the placeholder is not read
             pack = Pack(
                 [d.qpos, d.qvel, d.sensordata, np.asarray(self._q_idx, dtype=np.int64),
                  self._q_prev, f._c, f._z, f._y, plant.actuator.output, self._offset_n,
@@ -512,14 +525,7 @@ class RealSensors:
                 _READING_PACK,
             )  # fmt: skip
             key = self._pack_key = (d, self._q_prev, pack)
-        out = np.empty(3 * self.n + _EXTRA)  # one buffer per tick; the fields view it
-        t = float(d.time)
-        t_imu = t if h == o else float(self._ring_imu[o, 0])
-        args = (
-            key[2].slots, self._acc_adr, t, enc_noise, self._enc_std, self._step,
-            1.0 / self.dt, lp is not None, tau_noise, h, o, imu_err, out,
-        )  # fmt: skip
-        return args, out, t, t_imu
+        return key[2]
 
     def reading_of(self, out: np.ndarray, t: float, t_imu: float) -> ImuMeasurement:
         """The :class:`ImuMeasurement` whose fields view the compiled reading ``out`` taken at
