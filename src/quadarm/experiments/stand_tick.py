@@ -195,6 +195,11 @@ def stand_tick(P, iv, fv, t):  # type: ignore[no-untyped-def]
     return OK
 
 
+_SIGNATURE = (
+    nb.types.Array(nb.types.int64, 1, "C"), nb.types.Array(nb.types.int64, 1, "C"),
+    nb.types.Array(nb.types.float64, 1, "C"), nb.types.float64,
+)  # fmt: skip
+
 #: a :meth:`CompiledStandTick.run` that did nothing: the call-by-call tick's to make
 NOT_RUN: Any = object()
 
@@ -285,6 +290,8 @@ class CompiledStandTick:
             return None
         if not tail.fused or tail.stability_margin is not None:
             return None
+        # compiled (or loaded from Numba's cache, ≈ 0.4 s) here, not inside the first tick
+        stand_tick.compile(_SIGNATURE)
         return cls(plant, controller, reference, sensing, tail, stats)
 
     # ------------------------------------------------------------------ the ticks
