@@ -37,7 +37,7 @@ round:
    hot cost (the caches).
 
 :class:`Loop` is the call-by-call tick: the experiment loop's wherever its compiled standing
-tick (:mod:`quadarm.experiments.stand_tick`) does not apply, and that tick's reference where
+tick (:mod:`quadarm.experiments.compiled_tick`) does not apply, and that tick's reference where
 it does (the realistic world's standing runs, the first scenario here).
 
 The Numba calls and ``mj_step`` are the tick's compiled work: the Python functions a walking

@@ -270,6 +270,17 @@ extern "C" int qn_gravity_call(void *k, double *const *a) noexcept {
   }
 }
 
+// The payload point's set (a[0]: the address of the mass [kg]), for a compiled tick that
+// updates the controller's model with the payload estimate itself.
+extern "C" int qn_payload_point_call(void *k, double *const *a) noexcept {
+  try {
+    static_cast<PayloadPoint *>(k)->set(*a[0]);
+    return 0;
+  } catch (...) {
+    return 1;
+  }
+}
+
 template <class K> uintptr_t address_of(K &k) { return reinterpret_cast<uintptr_t>(&k); }
 
 // An array argument: never converted (an output converted to a copy would lose its writes).
@@ -280,12 +291,13 @@ auto A(const char *name) { return nb::arg(name).noconvert(); }
 NB_MODULE(quadarm_native, mod) {
   mod.doc() = "quadarm's compiled kernels: Pinocchio's C++ algorithms, one call per tick stage";
   // What model/native.py expects of this module: raised with every change of its interface.
-  mod.attr("API_VERSION") = 4;
+  mod.attr("API_VERSION") = 5;
   mod.attr("PINOCCHIO_VERSION") = PINOCCHIO_VERSION;        // the headers it was compiled with
   mod.attr("PINOCCHIO_PY_VERSION") = QUADARM_PIN_PY_VERSION;  // pinocchio.__version__ at build
   mod.attr("STATE_CALL") = reinterpret_cast<uintptr_t>(&qn_state_call);
   mod.attr("PAYLOAD_CALL") = reinterpret_cast<uintptr_t>(&qn_payload_call);
   mod.attr("GRAVITY_CALL") = reinterpret_cast<uintptr_t>(&qn_gravity_call);
+  mod.attr("PAYLOAD_POINT_CALL") = reinterpret_cast<uintptr_t>(&qn_payload_point_call);
   nb::class_<StateKernel>(mod, "StateKernel")
       .def(nb::init<nb::handle, nb::handle, const std::vector<int> &>(), nb::arg("model"),
            nb::arg("data"), nb::arg("foot_frames"))
@@ -306,7 +318,8 @@ NB_MODULE(quadarm_native, mod) {
            A("J"), A("drift"));
   nb::class_<PayloadPoint>(mod, "PayloadPoint")
       .def(nb::init<nb::handle, int, Arr>(), nb::arg("model"), nb::arg("joint"), A("lever"))
-      .def("set", &PayloadPoint::set, nb::arg("mass"));
+      .def("set", &PayloadPoint::set, nb::arg("mass"))
+      .def_prop_ro("address", &address_of<PayloadPoint>);
   nb::class_<GravityKernel>(mod, "GravityKernel")
       .def(nb::init<nb::handle, nb::handle, const std::vector<int> &>(), nb::arg("model"),
            nb::arg("data"), nb::arg("v_idx"))

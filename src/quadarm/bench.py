@@ -146,7 +146,7 @@ class TickTimes:
     whole: np.ndarray | None = None
     #: whether the robot fell (the loop's fall check) on the ticks after the stage-timed ones
     fell: bool = False
-    #: of the ticks timed whole, those the compiled standing tick made (the rest call by call)
+    #: of the ticks timed whole, those the compiled tick made (the rest call by call)
     compiled_ticks: int = 0
 
     def summary(self) -> dict[str, Any]:
@@ -260,6 +260,7 @@ def run_ticks(
     it). ``sensing``: the realistic world's estimator (reset here, as the loop does);
     ``None``: the plant's measurement.
     """
+    from quadarm.experiments.compiled_tick import NOT_RUN, CompiledTick
     from quadarm.experiments.events import EventQueue
     from quadarm.experiments.loop import (
         FALL_CHECK_TICKS,
@@ -273,7 +274,6 @@ def run_ticks(
         signals,
         torque_ratios,
     )
-    from quadarm.experiments.stand_tick import NOT_RUN, CompiledStandTick
 
     n_stages = len(STAGES)
     stages = np.zeros((ticks, n_stages), dtype=np.int64)
@@ -373,8 +373,8 @@ def run_ticks(
         stats = LoopStats()  # the loop's counters (the bench reads the fall)
         stats.max_torque_ratio, stats.max_torque_ratio_legs = max_ratio, max_ratio_legs
         stats.qp_failures = qp_failures
-        # the loop's compiled standing tick where it applies (experiments/stand_tick.py)
-        fast = CompiledStandTick.build(plant, ctrl, reference, sensing, tail, stats)
+        # the loop's compiled tick where it applies (experiments/compiled_tick.py)
+        fast = CompiledTick.build(plant, ctrl, reference, sensing, tail, stats)
         compiled = 0
         timed_parts.enter_context(_leaving(fast))
         for j in range(2 * ticks):
@@ -392,6 +392,8 @@ def run_ticks(
             fall_check = k % FALL_CHECK_TICKS == 0
             truth = NOT_RUN if fast is None else fast.run(t, fall_check)
             if truth is NOT_RUN:
+                if fast is not None and fast.stance is not None:
+                    stance = fast.stance  # as the loop's
                 meas = plant.measure() if sensing is None else sensing.measure(plant, stance)
                 ref = reference(t, meas)
                 stance = ref.stance
@@ -438,7 +440,7 @@ def run_ticks(
 
 @contextmanager
 def _leaving(fast: Any) -> Iterator[None]:
-    """:meth:`CompiledStandTick.leave` at the end (the log's rows, the objects' state)."""
+    """:meth:`CompiledTick.leave` at the end (the log's rows, the objects' state)."""
     try:
         yield
     finally:

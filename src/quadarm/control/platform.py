@@ -431,7 +431,7 @@ class PlatformController:
         in it): the controller's bookkeeping, the back half where it did not run, the
         solution, and the workspace's fallback where there is none. Also the end of a tick
         whose call ran inside a larger compiled one
-        (:mod:`~quadarm.experiments.stand_tick`, where its QP found no solution)."""
+        (:mod:`~quadarm.experiments.compiled_tick`, where its QP found no solution)."""
         cfg = self.config
         grf = self.grf
         buf = plan.buf

@@ -273,7 +273,7 @@ class LoopStats:
     max_torque_ratio_legs: float = 0.0
     wall_time_s: float = 0.0
     sim_time_s: float = 0.0
-    #: of ``ticks``, those made by the compiled standing tick (experiments/stand_tick.py)
+    #: of ``ticks``, those made by the compiled tick (experiments/compiled_tick.py)
     compiled_ticks: int = 0
 
     def metrics(self) -> dict[str, object]:
@@ -322,7 +322,7 @@ def run_closed_loop(
             then see only its output (given the gait schedule's stance of the previous tick);
             ``None``: the plant's own measurement (the oracle's base state).
     """
-    from quadarm.experiments.stand_tick import NOT_RUN, CompiledStandTick  # it imports this
+    from quadarm.experiments.compiled_tick import NOT_RUN, CompiledTick  # it imports this
 
     stats = LoopStats()
     n_ticks = round(duration / plant.dt)
@@ -345,8 +345,8 @@ def run_closed_loop(
         frozen_gc(),
     ):
         tail = TickRecord(rec, plant, sensing, stability_margin)
-        # the standing tick in one compiled call where it applies (experiments/stand_tick.py)
-        fast = CompiledStandTick.build(plant, controller, reference, sensing, tail, stats)
+        # the tick in one compiled call where it applies (experiments/compiled_tick.py)
+        fast = CompiledTick.build(plant, controller, reference, sensing, tail, stats)
         try:
             for k in range(n_ticks):
                 t = plant.time
@@ -355,6 +355,8 @@ def run_closed_loop(
                 fall_check = k % FALL_CHECK_TICKS == 0
                 gt = NOT_RUN if fast is None else fast.run(t, fall_check)
                 if gt is NOT_RUN:  # the tick call by call
+                    if fast is not None and fast.stance is not None:
+                        stance = fast.stance  # the last tick's, if the compiled call made it
                     meas = plant.measure() if sensing is None else sensing.measure(plant, stance)
                     ref = reference(t, meas)
                     stance = ref.stance

@@ -32,7 +32,7 @@ from numba.extending import intrinsic
 
 ENV = "QUADARM_NATIVE"
 #: The interface of ``quadarm_native`` this module uses (its ``API_VERSION``).
-API_VERSION = 4
+API_VERSION = 5
 
 
 def _load() -> tuple[ModuleType | None, str]:
@@ -61,6 +61,9 @@ NATIVE, STATUS = _load()
 STATE_CALL = 0 if NATIVE is None else int(NATIVE.STATE_CALL)
 PAYLOAD_CALL = 0 if NATIVE is None else int(NATIVE.PAYLOAD_CALL)
 GRAVITY_CALL = 0 if NATIVE is None else int(NATIVE.GRAVITY_CALL)
+#: ``PayloadPoint.set``'s, for a compiled tick that sets the payload estimate itself
+#: (experiments/compiled_tick.py): its one address is that of the mass [kg]
+PAYLOAD_POINT_CALL = 0 if NATIVE is None else int(NATIVE.PAYLOAD_POINT_CALL)
 
 
 def available() -> bool:

@@ -478,6 +478,27 @@ class CrawlPlanner:
             c.yaw_rate_rps if ph.kind != "stand" else 0.0, feet_ref, vel_ref, acc_ref, R_ref,
             w_ref,
         )  # fmt: skip
+        return self.after_tick(event, t, feet_meas_W, dt, feet_ref, vel_ref, acc_ref, R_ref, w_ref)
+
+    def after_tick(
+        self,
+        event: int,
+        t: float,
+        feet_meas_W: np.ndarray,
+        dt: float,
+        feet_ref: np.ndarray,
+        vel_ref: np.ndarray,
+        acc_ref: np.ndarray,
+        R_ref: np.ndarray,
+        w_ref: np.ndarray,
+    ) -> Reference:
+        """:meth:`reference` after its compiled call (:func:`~quadarm.planning.crawl_kernel.
+        tick`, which returned ``event`` and filled the other arrays): the gait's event and the
+        tick's :class:`Reference`. Also the end of a tick whose call ran inside a larger
+        compiled one (:mod:`~quadarm.experiments.compiled_tick`, at a gait event)."""
+        c = self.config
+        ph = self._phase
+        follow = c.follow_terrain
         if event != crawl_kernel.NONE:  # the gait's event, then the orientation alone
             if event == crawl_kernel.TOUCHDOWN:
                 self._touchdown(t, ph.leg, feet_meas_W[ph.leg])
