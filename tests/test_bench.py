@@ -55,10 +55,8 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
         assert r["tick_median_us"] >= r["mj_step_median_us"]  # a tick contains an mj_step
         assert r["tick_p99_us"] >= r["tick_median_us"]
         assert r["ratio"] == pytest.approx(r["tick_median_us"] / r["mj_step_median_us"])
-        # the stages are the call-by-call tick's: the tick itself where it is not compiled
-        compiled = r["world"] == "realistic"
+        # the stages are the call-by-call tick's, which the compiled tick replaces
         assert sum(r["stages"].values()) <= 1.5 * r["stages_tick_median_us"]
-        assert compiled or sum(r["stages"].values()) <= 1.5 * r["tick_median_us"]
         assert sum(r["platform_parts"][k] for k in PLATFORM_PARTS) <= 1.5 * r["stages"]["platform"]
         parts = r["platform_parts"]  # the fused tick's call(s), or the call-by-call path's
         one = parts["fused_tick"] > 0  # one call where the C library's clock is there
@@ -68,12 +66,9 @@ def test_json_schema_and_consistent_numbers(capsys: pytest.CaptureFixture[str]) 
         assert not (one and two) and one == (two is False and bool(platform_tick.CLOCK)), parts
         assert r["stages"]["platform"] > 0 and r["stages"]["step"] > 0
         assert r["fell"] is False  # the ticks timed whole: a robot standing or walking
-        # the realistic world's ticks are the compiled tick's (compiled_tick.py), but for a
-        # walk's gait events (a phase's end, a touchdown), finished call by call
-        if compiled:
-            assert r["ticks"] >= r["compiled_ticks"] >= 0.9 * r["ticks"], (name, r["ticks"])
-        else:
-            assert r["compiled_ticks"] == 0, name
+        # the ticks are the compiled tick's (compiled_tick.py), but for a walk's gait events
+        # (a phase's end, a touchdown), finished call by call
+        assert r["ticks"] >= r["compiled_ticks"] >= 0.9 * r["ticks"], (name, r["world"])
         assert r["stages_tick_median_us"] > 0 and r["tick_median_us"] > 0
         assert r["noslip_iterations"] == PlantConfig().noslip_iterations  # the default plant
         # the estimator runs in the realistic world only, timed on its own unless its tick
@@ -123,11 +118,8 @@ def test_instrumented_tick_is_the_loop_tick(scenario: str, world: str, tmp_path:
     _plain_loop(b, 80, tmp_path)
     assert times.stages.shape == (20, len(STAGES))
     assert times.whole is not None and times.whole.shape == (20,) and times.whole.min() > 0
-    # the ticks timed whole: the loop's, compiled where it compiles them (the realistic world)
-    if world == "realistic":
-        assert times.compiled_ticks >= 18, times.compiled_ticks
-    else:
-        assert times.compiled_ticks == 0
+    # the ticks timed whole: the loop's, compiled but for a walk's gait events
+    assert 20 >= times.compiled_ticks >= 18, times.compiled_ticks
     np.testing.assert_allclose(a.plant.data.qpos, b.plant.data.qpos, rtol=0, atol=1e-12)
     np.testing.assert_allclose(a.plant.data.qvel, b.plant.data.qvel, rtol=0, atol=1e-12)
     assert a.controller.payload_estimate_kg == b.controller.payload_estimate_kg

@@ -50,8 +50,8 @@ def _run(
     return stats, None, case
 
 
-def _stand() -> _Case:
-    sc = bench.stand_scenario(DEFAULT_ROBOT)
+def _stand(world: str = "realistic") -> _Case:
+    sc = bench.stand_scenario(DEFAULT_ROBOT, world)
     return _Case(sc.plant, sc.controller, sc.reference, sc.sensing)
 
 
@@ -85,6 +85,7 @@ def _same_stats(a: loop.LoopStats, b: loop.LoopStats) -> None:
 
 def _both(monkeypatch: pytest.MonkeyPatch, tmp: Path, build: Any, seconds: float,
           events: Any = None) -> tuple[loop.LoopStats, loop.LoopStats, _Case]:  # fmt: skip
+    tmp.mkdir(parents=True, exist_ok=True)
     ref, ref_err, _ = _run(monkeypatch, False, build, seconds, tmp / "ref.h5", events)
     fast, fast_err, case = _run(monkeypatch, True, build, seconds, tmp / "fast.h5", events)
     assert ref_err is None and fast_err is None, (ref_err, fast_err)
@@ -122,6 +123,17 @@ def test_walk_with_gait_events_payload_and_margin(
     build = _experiment("walk", payload_kg=2.0, attach_time_s=2.5, duration_s=4.0)
     _, fast, case = _both(monkeypatch, tmp_path, build, 4.0)
     assert case.reference.planner.steps >= 2  # touchdowns happened
+    assert fast.compiled_ticks >= 0.9 * fast.ticks, fast
+
+
+def test_oracle_world_standing_and_walking(monkeypatch: pytest.MonkeyPatch, tmp_path: Path):
+    """The oracle world (the plant's measurement with its noise, no estimator): standing
+    over a noise block's refill, and the walk with its events; the same logs."""
+    _, fast, _ = _both(monkeypatch, tmp_path / "stand", lambda: _stand("oracle"), 1.1)
+    assert fast.compiled_ticks >= fast.ticks - 3, fast
+    walk = _experiment("walk", world="oracle", duration_s=3.0)
+    _, fast, case = _both(monkeypatch, tmp_path / "walk", walk, 3.0)
+    assert case.sensing is None and case.reference.planner.steps >= 2
     assert fast.compiled_ticks >= 0.9 * fast.ticks, fast
 
 
@@ -192,8 +204,8 @@ def test_a_run_failing_midway_keeps_every_row(
 
 
 def test_not_taken_where_its_pieces_differ(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The oracle world (no estimator), another margin function, another payload estimator,
-    or the switch off: None."""
+    """The oracle world without the compiled reading, another margin function, another
+    payload estimator, or the switch off: None."""
     case = _stand()
     rec: Any = type("R", (), {"chunk": 250})()
     stats = loop.LoopStats()
@@ -207,6 +219,8 @@ def test_not_taken_where_its_pieces_differ(monkeypatch: pytest.MonkeyPatch) -> N
         )
 
     assert build() is not None
+    assert build(sensing=None) is not None  # the oracle world, where the plant's reading is
+    monkeypatch.setattr(case.plant, "compiled_measure", False)
     assert build(sensing=None) is None
     assert build(margin=loop.stance_stability_margin) is None  # standing: no margin taken
     monkeypatch.setattr(case.controller, "payload_estimator", object())

@@ -69,12 +69,13 @@ from quadarm.experiments.loop import (
     record_tick,
     torque_ratios,
 )
-from quadarm.interfaces import ControlOutput, Reference
+from quadarm.interfaces import ControlOutput, Measurement, Reference
 from quadarm.model import native
 from quadarm.packs import Pack, b1, f1, f2, i1
 from quadarm.planning import crawl_kernel
 from quadarm.planning.arm_trajectories import _hold_and_sines
 from quadarm.planning.crawl import _KINDS
+from quadarm.sim import measure_kernel
 from quadarm.sim.actuators import HydraulicTorqueLoop, _delayed_apply_packed
 from quadarm.sim.plant import Plant
 from quadarm.sim.sensing import EstimatedSensing, _read_and_estimate
@@ -82,7 +83,7 @@ from quadarm.sim.sensors import _EXTRA, RealSensors
 
 if TYPE_CHECKING:
     from quadarm.experiments.loop import LoopStats, TickRecord
-    from quadarm.interfaces import GroundTruth, Measurement
+    from quadarm.interfaces import GroundTruth
 
 #: runs take the compiled tick where it applies (:meth:`CompiledTick.build`); False: the
 #: call-by-call tick everywhere, its reference
@@ -116,7 +117,8 @@ I_WALK, I_KIND, I_LEG, I_FOLLOW, I_POW, I_USE_RATES, I_USE_FF, I_EVENT = (
 )  # fmt: skip
 I_PAYLOAD, I_PAY_CALL, I_PAY_KERNEL, I_PAY_ADDRS, I_ARM_START, I_HOLD = 42, 43, 44, 45, 46, 47
 I_POINT_CALL, I_POINT, I_POINT_ADDRS, I_PAY_OK, I_MARGIN, I_PAY_FAILED = 48, 49, 50, 51, 52, 53
-N_I = 54
+I_ORACLE, I_NOISE, I_QUAT_ADR, I_GYRO_ADR, I_QUAT_FN, I_QUAT2MAT_FN = 54, 55, 56, 57, 58, 59
+N_I = 60
 # the float state and parameters (``fv``)
 F_ENC_STD, F_STEP, F_INV_DT, F_DT, F_DAMPING, F_MASS = 0, 1, 2, 3, 4, 5
 F_ARM_INV_DT, F_ARM_INV_DT2, F_T_START, F_PAYLOAD, F_PAYLOAD_EST = 6, 7, 8, 9, 10
@@ -127,7 +129,8 @@ F_FILTER_S, F_PLAN_DT, F_CLEARANCE, F_THRESHOLD, F_BLOCKED, F_MAX_LATE = 28, 29,
 F_GROUND_Z, F_YAW0, F_YAW_RATE = 34, 35, 36
 F_SIGMA, F_DAMP_MAX, F_GRAVITY, F_BIAS, F_MAX_PAYLOAD, F_BASE_MASS = 37, 38, 39, 40, 41, 42
 F_PAY_MASS, F_PAY_RAW, F_PAY_SIGMA, F_MODEL_PAYLOAD = 43, 44, 45, 46
-N_F = 47
+F_RATE_STD, F_GYRO_STD, F_ORIENTATION_STD = 47, 48, 49
+N_F = 50
 
 #: :func:`compiled_tick`'s pack, as the kinds it reads (:class:`~quadarm.packs.Pack`;
 #: :meth:`CompiledTick.enter` names each slot)
@@ -149,31 +152,52 @@ def compiled_tick(P, iv, fv, t):  # type: ignore[no-untyped-def]
     :data:`PAYLOAD`."""
     blk_enc, blk_tau, imu_err = f2(P, 1), f2(P, 2), f2(P, 3)
     k, i_imu = iv[I_K], iv[I_IMU]
-    if k >= blk_enc.shape[0] or i_imu >= imu_err.shape[0] or t < fv[F_T_START]:
-        return BEFORE
-    # 1. the reading and the estimator: EstimatedSensing.measure (RealSensors'
-    # compiled_prelude: _noise_rows, ImuModel.next_error, _advance) and its call
-    iv[I_K] = k + 1
-    iv[I_IMU] = i_imu + 1
-    depth = iv[I_DEPTH]
-    h = (iv[I_HEAD] + 1) % depth
-    filled = min(iv[I_FILLED] + 1, depth)
-    iv[I_HEAD] = h
-    iv[I_FILLED] = filled
-    o = (h - filled + 1) % depth
-    reading, stance, contact, est = f1(P, 4), b1(P, 6), b1(P, 7), f1(P, 8)
-    _read_and_estimate(
-        i1(P, 0), iv[I_ACC], t, blk_enc[k], fv[F_ENC_STD], fv[F_STEP], fv[F_INV_DT],
-        iv[I_FILTERED] != 0, blk_tau[k], h, o, imu_err[i_imu], reading, i1(P, 5), fv[F_DT],
-        stance, contact,
-    )  # fmt: skip
+    reading, stance, contact = f1(P, 4), b1(P, 6), b1(P, 7)
+    oracle = iv[I_ORACLE] != 0
+    if oracle:  # the plant's measurement: Plant._measure_compiled (its noise's block ``blk_enc``)
+        noise = iv[I_NOISE] != 0
+        if (noise and k >= blk_enc.shape[0]) or t < fv[F_T_START]:
+            return BEFORE
+        if noise:
+            iv[I_K] = k + 1
+        measure_kernel.oracle_reading_packed(
+            i1(P, 0), iv[I_QUAT_ADR], iv[I_GYRO_ADR], noise, blk_enc[k if noise else 0],
+            fv[F_ENC_STD], fv[F_RATE_STD], fv[F_GYRO_STD], fv[F_ORIENTATION_STD],
+            iv[I_QUAT_FN], iv[I_QUAT2MAT_FN], reading,
+        )  # fmt: skip
+        n = (reading.shape[0] - measure_kernel.EXTRA) // 3
+        e = 3 * n  # the Measurement's base fields, as Plant._measure_compiled views them
+        p_est = reading[e + measure_kernel.P : e + measure_kernel.P + 3]
+        quat = reading[e + measure_kernel.QUAT : e + measure_kernel.QUAT + 4]
+        R_est = reading[e + measure_kernel.R : e + measure_kernel.R + 9].reshape((3, 3))
+        v_est = reading[e + measure_kernel.V : e + measure_kernel.V + 3]
+        w_est = reading[e + measure_kernel.GYRO : e + measure_kernel.GYRO + 3]
+    else:
+        if k >= blk_enc.shape[0] or i_imu >= imu_err.shape[0] or t < fv[F_T_START]:
+            return BEFORE
+        # 1. the reading and the estimator: EstimatedSensing.measure (RealSensors'
+        # compiled_prelude: _noise_rows, ImuModel.next_error, _advance) and its call
+        iv[I_K] = k + 1
+        iv[I_IMU] = i_imu + 1
+        depth = iv[I_DEPTH]
+        h = (iv[I_HEAD] + 1) % depth
+        filled = min(iv[I_FILLED] + 1, depth)
+        iv[I_HEAD] = h
+        iv[I_FILLED] = filled
+        o = (h - filled + 1) % depth
+        _read_and_estimate(
+            i1(P, 0), iv[I_ACC], t, blk_enc[k], fv[F_ENC_STD], fv[F_STEP], fv[F_INV_DT],
+            iv[I_FILTERED] != 0, blk_tau[k], h, o, imu_err[i_imu], reading, i1(P, 5),
+            fv[F_DT], stance, contact,
+        )  # fmt: skip
+        n = (reading.shape[0] - _EXTRA) // 3
+        # the Measurement's estimate (FastTick.estimate's copy: read here before it changes)
+        est = f1(P, 8)
+        p_est, quat, R_est = est[0:3], est[3:7], est[7:16].reshape((3, 3))
+        v_est, w_est = est[16:19], est[19:22]
     fv[F_T] = t
     iv[I_RAN] = 1
-    n = (reading.shape[0] - _EXTRA) // 3
     q, qd, tau_meas = reading[:n], reading[n : 2 * n], reading[2 * n : 3 * n]
-    # the Measurement's estimate (FastTick.estimate's copy: read here before it changes)
-    p_est, quat, R_est = est[0:3], est[3:7], est[7:16].reshape((3, 3))
-    v_est, w_est = est[16:19], est[19:22]
     nl = iv[I_N_LEGS]
     feet_ref, R_des, w_des = f2(P, 15), f2(P, 14), f1(P, 19)
     feet_vel, feet_acc = f2(P, 49), f2(P, 50)
@@ -282,8 +306,8 @@ def compiled_tick(P, iv, fv, t):  # type: ignore[no-untyped-def]
     written, _ = _truth_row(
         f2(P, 35)[fill], i1(P, 36), iv[I_TRUNK], f1(P, 37), t, f1(P, 13), f1(P, 39), q, qd,
         arm_q, tau, tau_meas, forces, stance, True, False, solve_s, f1(P, 38)[iv[I_CONE]],
-        fv[F_PAYLOAD], fv[F_PAYLOAD_EST], iv[I_MARGIN] != 0, i1(P, 40), True, p_est, v_est,
-        R_est, contact,
+        fv[F_PAYLOAD], fv[F_PAYLOAD_EST], iv[I_MARGIN] != 0, i1(P, 40), not oracle, p_est,
+        v_est, R_est, contact,
     )  # fmt: skip
     if written == TRUTH_ROW_REFERENCE:
         return MARGIN
@@ -313,7 +337,7 @@ class CompiledTick:
         plant: Plant,
         controller: WholeBodyController,
         reference: Any,
-        sensing: EstimatedSensing,
+        sensing: EstimatedSensing | None,
         tail: TickRecord,
         stats: LoopStats,
         walk: bool,
@@ -322,6 +346,9 @@ class CompiledTick:
         self.controller = controller
         self.reference = reference
         self.sensing = sensing
+        #: the oracle world: the plant's measurement (no estimator)
+        self.oracle = sensing is None
+        self._last_reading: np.ndarray | None = None  # the oracle's, when the ticks stopped
         self.tail = tail
         self.stats = stats
         self.walk = walk
@@ -359,9 +386,12 @@ class CompiledTick:
         from quadarm.experiments.loop import stance_stability_margin
         from quadarm.experiments.walk import WalkReference
 
-        if not ENABLED or sensing is None or sensing._kernel is None:
+        if not ENABLED:
             return None
-        if not isinstance(sensing.sensors, RealSensors):
+        if sensing is None:  # the oracle world: Plant._measure_compiled's reading
+            if not plant.compiled_measure or plant._sensor_faults is not None:
+                return None
+        elif sensing._kernel is None or not isinstance(sensing.sensors, RealSensors):
             return None
         walk = type(reference) is WalkReference
         if walk:
@@ -509,8 +539,18 @@ class CompiledTick:
         return gt
 
     def _measurement(self, t: float) -> Measurement:
-        """The tick's :class:`Measurement`, as ``EstimatedSensing.measure`` returns it."""
+        """The tick's :class:`Measurement`, as ``EstimatedSensing.measure`` (or, in the oracle
+        world, ``Plant.measure``) returns it."""
         sensing, n = self.sensing, self.plant.n
+        if sensing is None:
+            out = self._last_reading
+            assert out is not None
+            e, k = 3 * n, measure_kernel
+            return Measurement(
+                t, out[:n], out[n : 2 * n], out[2 * n : e], out[e + k.P : e + k.P + 3],
+                out[e + k.QUAT : e + k.QUAT + 4], out[e + k.R : e + k.R + 9].reshape(3, 3),
+                out[e + k.V : e + k.V + 3], out[e + k.GYRO : e + k.GYRO + 3],
+            )  # fmt: skip
         assert sensing._pending is not None and sensing._kernel is not None
         out = sensing._pending[0]
         return sensing._kernel.estimate(t, out[:n], out[n : 2 * n], out[2 * n : 3 * n])
@@ -595,7 +635,8 @@ class CompiledTick:
         plan = platform._plans.get(key) if cfg is platform._plan_config else None
         estimator = self.estimator
         if (
-            s is None or not sensing.fused or plan is None or plan.back is None
+            s is None or (sensing is not None and not sensing.fused) or plan is None
+            or plan.back is None
             or platform._stance is None or key != platform._stance_key or platform._hand
             or platform._state_pack is None or platform._state_src is not s
             or (not cfg.stance_ik_compensation and platform._com_B0 is None)
@@ -605,9 +646,8 @@ class CompiledTick:
             return False
         if estimator is not None and estimator.tare is not None and not estimator._tared:
             return False  # the tare's window: its sums are Python's
-        plant, sensors, rec = self.plant, sensing.sensors, self._rec
-        fast = sensing._kernel
-        assert fast is not None and platform._tick is not None
+        plant, rec = self.plant, self._rec
+        assert platform._tick is not None
         buf = plan.buf
         call = buf.daqp_call
         assert call is not None
@@ -631,10 +671,23 @@ class CompiledTick:
             walk_arrays = [_NO_SLOTS, _NO_FEET, _NO_SLOTS, _NO_FEET, _NO_FEET]
             feet_ref, R_des, w_des = ref.feet_W, ref.R_base_W, ref.w_base_W
         mass_buffer = np.zeros(1)
+        if sensing is None:  # the plant's reading (its noise's block, or none)
+            z = plant._z_block if plant._noise else plant._no_normals.reshape(1, -1)
+            sensing_arrays = [
+                packs.reading.slots, z, _NO_FEET, _NO_FEET,
+                np.empty(3 * plant.n + measure_kernel.EXTRA), _NO_SLOTS, stance, _NO_CONTACT,
+                _NO_EST,
+            ]  # fmt: skip
+        else:
+            sensors, fast = sensing.sensors, sensing._kernel
+            assert fast is not None
+            sensing_arrays = [
+                sensors.reading_pack(plant).slots, sensors._blk_enc, sensors._blk_tau,
+                sensors.imu._err, np.empty(3 * sensors.n + _EXTRA), fast.slots(), stance,
+                sensing.contact, fast.out,
+            ]  # fmt: skip
         arrays = [
-            sensors.reading_pack(plant).slots, sensors._blk_enc, sensors._blk_tau,
-            sensors.imu._err, np.empty(3 * sensors.n + _EXTRA), fast.slots(), stance,
-            sensing.contact, fast.out, ctrl.model_state._pack.slots,
+            *sensing_arrays, ctrl.model_state._pack.slots,
             plan.front.slots, platform._state_pack.slots,
             platform._com_B if com_B0 is None else com_B0, ref_com, R_des, feet_ref,
             platform._q_des, platform._no_feet, ref_com_vel, w_des, plan.back.slots,
@@ -657,9 +710,22 @@ class CompiledTick:
         gravity = platform._tick[0]
         iv, fv = self._I, self._F
         iv[:] = 0
-        iv[I_ACC], iv[I_HEAD], iv[I_FILLED] = sensors._acc_adr, sensors._head, sensors._filled
-        iv[I_DEPTH], iv[I_K], iv[I_IMU] = len(sensors._ring_q), sensors._k, sensors.imu._i
-        iv[I_FILTERED] = sensors._lp is not None
+        fv[:] = 0.0
+        if sensing is None:
+            iv[I_ORACLE], iv[I_NOISE], iv[I_K] = 1, plant._noise, plant._k_noise
+            iv[I_QUAT_ADR] = plant._sens["imu_quat"][0]
+            iv[I_GYRO_ADR] = plant._sens["imu_gyro"][0]
+            iv[I_QUAT_FN] = measure_kernel.QUAT_INTEGRATE
+            iv[I_QUAT2MAT_FN] = measure_kernel.QUAT2MAT
+            fv[F_ENC_STD], fv[F_RATE_STD], fv[F_GYRO_STD], fv[F_ORIENTATION_STD] = plant._std
+        else:
+            sensors = sensing.sensors
+            iv[I_ACC], iv[I_HEAD] = sensors._acc_adr, sensors._head
+            iv[I_FILLED], iv[I_DEPTH] = sensors._filled, len(sensors._ring_q)
+            iv[I_K], iv[I_IMU] = sensors._k, sensors.imu._i
+            iv[I_FILTERED] = sensors._lp is not None
+            fv[F_ENC_STD], fv[F_STEP] = sensors._enc_std, sensors._step
+            fv[F_INV_DT], fv[F_DT] = 1.0 / sensors.dt, sensors.dt
         iv[I_STATE_CALL], iv[I_STATE_KERNEL] = native.STATE_CALL, ctrl.model_state.kernel.address
         iv[I_CLOCK], iv[I_CLOCK_ID] = platform_tick.CLOCK, platform_tick.CLOCK_ID
         iv[I_GRAVITY_CALL], iv[I_GRAVITY_KERNEL], iv[I_GRAVITY_ADDRS] = gravity
@@ -677,9 +743,6 @@ class CompiledTick:
         iv[I_FILL], iv[I_WIDTH] = rec.filled, rec.width
         iv[I_CONE] = buf.block_names.index(FrictionPyramid.name)
         iv[I_MARGIN] = self.tail.stability_margin is not None
-        fv[:] = 0.0
-        fv[F_ENC_STD], fv[F_STEP] = sensors._enc_std, sensors._step
-        fv[F_INV_DT], fv[F_DT] = 1.0 / sensors.dt, sensors.dt
         fv[F_DAMPING], fv[F_MASS] = platform.ik.damping, ctrl.robot.total_mass
         fv[F_ARM_INV_DT], fv[F_ARM_INV_DT2] = arm._inv_dt, arm._inv_dt2
         fv[F_T_START] = -np.inf if trajectory.approach is None else trajectory.approach.t_end
@@ -737,17 +800,25 @@ class CompiledTick:
         if not iv[I_RAN]:
             return
         sensing, ctrl, platform = self.sensing, self.controller, self.platform
-        sensors = sensing.sensors
-        sensors._k, sensors.imu._i = int(iv[I_K]), int(iv[I_IMU])
-        h, filled, depth = int(iv[I_HEAD]), int(iv[I_FILLED]), int(iv[I_DEPTH])
-        sensors._head, sensors._filled = h, filled
-        o = (h - filled + 1) % depth
-        t = float(fv[F_T])
-        t_imu = t if h == o else float(sensors._ring_imu[o, 0])
-        sensing._pending = (P.arrays[4].copy(), t, t_imu)  # the raw reading, made when read
+        if sensing is None:
+            if iv[I_NOISE]:
+                self.plant._k_noise = int(iv[I_K])
+            reading = self._last_reading = P.arrays[4].copy()
+            e = 3 * self.plant.n + measure_kernel.R
+            R = reading[e : e + 9].reshape(3, 3)
+        else:
+            sensors = sensing.sensors
+            sensors._k, sensors.imu._i = int(iv[I_K]), int(iv[I_IMU])
+            h, filled, depth = int(iv[I_HEAD]), int(iv[I_FILLED]), int(iv[I_DEPTH])
+            sensors._head, sensors._filled = h, filled
+            o = (h - filled + 1) % depth
+            t = float(fv[F_T])
+            t_imu = t if h == o else float(sensors._ring_imu[o, 0])
+            sensing._pending = (P.arrays[4].copy(), t, t_imu)  # the raw reading, made when read
+            R = P.arrays[8][7:16].reshape(3, 3).copy()
         s = ctrl.model_state.state
         assert s is not None
-        s.R = P.arrays[8][7:16].reshape(3, 3).copy()  # StateBuffers.pending's
+        s.R = R  # StateBuffers.pending's
         s.mass = float(fv[F_MASS])
         ctrl.state = s
         plan = self._plan
@@ -788,3 +859,5 @@ class CompiledTick:
 
 _NO_SLOTS = np.zeros(4, dtype=np.int64)  # a pack's slot not read (standing; no estimator)
 _NO_FEET = np.zeros((1, 3))
+_NO_CONTACT = np.zeros(0, dtype=bool)  # the oracle world's (not read)
+_NO_EST = np.zeros(22)  # the oracle world's estimate buffer (not read)
