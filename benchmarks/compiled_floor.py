@@ -36,9 +36,9 @@ round:
    sum − bare ``mj_step``: what the stages and the physics cost inside the tick beyond their
    hot cost (the caches).
 
-:class:`Loop` is the call-by-call tick: the experiment loop's wherever its compiled standing
-tick (:mod:`quadarm.experiments.compiled_tick`) does not apply, and that tick's reference where
-it does (the realistic world's standing runs, the first scenario here).
+:class:`Loop` is the call-by-call tick, the reference of the experiment loop's compiled tick
+(:mod:`quadarm.experiments.compiled_tick`), which makes every scenario here in one call: what
+is measured is the work that call does and what the call-by-call tick spends around it.
 
 The Numba calls and ``mj_step`` are the tick's compiled work: the Python functions a walking
 tick runs (cProfile) call no other MuJoCo or Pinocchio function but the payload's inertia
