@@ -17,6 +17,7 @@ from quadarm.bench import run_scenario, stand_scenario, walk_scenario
 from quadarm.control.daqp_direct import QUADPROG
 from quadarm.control.platform import PlatformController, PlatformOutput
 from quadarm.control.state import model_state
+from quadarm.experiments import compiled_tick
 from quadarm.model import native
 
 pytestmark = pytest.mark.skipif(
@@ -92,7 +93,12 @@ def _both_paths(pc: PlatformController, captured: list[bool], states: list[bool]
     ("robot", "world"),
     [(ROBOTS[0], "oracle")] + [(r, ("realistic", "oracle")[i % 2]) for i, r in enumerate(ROBOTS)],
 )  # every registered robot, the worlds alternating; the first (hyq-hyarm) in both
-def test_fused_tick_equals_call_by_call(robot: str, world: str) -> None:
+def test_fused_tick_equals_call_by_call(
+    robot: str, world: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the platform's own compute on every tick: the loop's compiled tick, which calls the
+    # fused tick's kernel itself (tests/test_compiled_tick.py), switched off
+    monkeypatch.setattr(compiled_tick, "ENABLED", False)
     sc = walk_scenario(robot, world)
     pc = sc.controller.platform
     assert pc._tick is not None, "the fused tick is not in use"
@@ -148,13 +154,18 @@ def test_a_reference_of_other_shapes_builds_as_the_python_path() -> None:
 
 @pytest.mark.parametrize("world", ["realistic", "oracle"])
 @pytest.mark.parametrize("robot", ROBOTS)
-def test_fused_tick_allocates_nothing(robot: str, world: str) -> None:
+def test_fused_tick_allocates_nothing(
+    robot: str, world: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """The fused tick's work arrays live on the stack (quadarm.scratch): the model state, the
     leg gravity, the joint PD with the IK, the QP's build, DAQP's solve and eq. (7) in one
     compiled call make no heap array, on a walk's swing tick (the swing rates and
     feed-forward) and a stance tick."""
     from quadarm.control import platform_tick
 
+    # every tick's call from Python, to capture it (and no compiled tick compiled while the
+    # kernel's name is the capturing function's)
+    monkeypatch.setattr(compiled_tick, "ENABLED", False)
     sc = walk_scenario(robot, world)
     calls: list[tuple[Any, ...]] = []
     tick_state = platform_tick.tick_state

@@ -58,22 +58,25 @@ def test_sigterm_leaves_a_readable_log_marked_not_completed(tmp_path: Path) -> N
 
 KILL_SCRIPT = """
 import sys, time
-from quadarm.io.recorder import Recorder
-commit = Recorder.commit  # the loop stores each tick's row with commit
-def paused(self):
-    commit(self)
-    if self.rows + self._fill == {tick}:
+from quadarm.sim.plant import Plant
+truth = Plant.ground_truth  # the loop's fall check reads it every 20 ticks, after the row
+def paused(self, *args, **kwargs):
+    out = truth(self, *args, **kwargs)
+    if round(self.data.time * 1000) == {tick}:
         print("at", {tick}, flush=True)
         time.sleep(60)
-Recorder.commit = paused
+    return out
+Plant.ground_truth = paused
 from quadarm.cli import main
 sys.exit(main({argv!r}))
 """
 
 
 def test_sigkill_loses_at_most_250_ticks(tmp_path: Path) -> None:
+    """Killed at tick 1980 (its row made, 20 ticks short of a write every 250 and 980 past
+    one every 1000), whether the compiled tick or the call-by-call tick made the rows."""
     out = tmp_path / "run"
-    tick = 1999  # one tick short of a write every 250 ticks (and 999 past one every 1000)
+    tick = 1980
     argv = [*WALK, "--duration-s", "10", "--out", str(out)]
     script = KILL_SCRIPT.format(tick=tick, argv=argv)
     proc = subprocess.Popen([sys.executable, "-c", script], env=ENV, stdout=subprocess.PIPE,

@@ -118,7 +118,14 @@ I_WALK, I_KIND, I_LEG, I_FOLLOW, I_POW, I_USE_RATES, I_USE_FF, I_EVENT = (
 I_PAYLOAD, I_PAY_CALL, I_PAY_KERNEL, I_PAY_ADDRS, I_ARM_START, I_HOLD = 42, 43, 44, 45, 46, 47
 I_POINT_CALL, I_POINT, I_POINT_ADDRS, I_PAY_OK, I_MARGIN, I_PAY_FAILED = 48, 49, 50, 51, 52, 53
 I_ORACLE, I_NOISE, I_QUAT_ADR, I_GYRO_ADR, I_QUAT_FN, I_QUAT2MAT_FN = 54, 55, 56, 57, 58, 59
-N_I = 60
+#: the log's rows: those the compiled ticks wrote, as a total with the recorder's (``I_FILL``),
+#: and the recorder's rows in its file when the kernel last looked (``I_FLUSHED``): the row a
+#: tick writes is the buffer's ``I_FILL − I_FLUSHED``. One running count, so that an
+#: exception between the buffer's write to the file and Python's note of it (a signal) can
+#: neither write a chunk twice nor lose it (:meth:`CompiledTick.leave` reads the recorder's own
+#: count of the rows in its file)
+I_FLUSHED = 60
+N_I = 61
 # the float state and parameters (``fv``)
 F_ENC_STD, F_STEP, F_INV_DT, F_DT, F_DAMPING, F_MASS = 0, 1, 2, 3, 4, 5
 F_ARM_INV_DT, F_ARM_INV_DT2, F_T_START, F_PAYLOAD, F_PAYLOAD_EST = 6, 7, 8, 9, 10
@@ -302,7 +309,7 @@ def compiled_tick(P, iv, fv, t):  # type: ignore[no-untyped-def]
         fv[F_TOP] = top
     if top_legs > fv[F_TOP_LEGS]:
         fv[F_TOP_LEGS] = top_legs
-    fill = iv[I_FILL]
+    fill = iv[I_FILL] - iv[I_FLUSHED]
     written, _ = _truth_row(
         f2(P, 35)[fill], i1(P, 36), iv[I_TRUNK], f1(P, 37), t, f1(P, 13), f1(P, 39), q, qd,
         arm_q, tau, tau_meas, forces, stance, True, False, solve_s, f1(P, 38)[iv[I_CONE]],
@@ -314,7 +321,7 @@ def compiled_tick(P, iv, fv, t):  # type: ignore[no-untyped-def]
     if written != iv[I_WIDTH]:
         iv[I_WRITTEN] = written
         return ROW
-    iv[I_FILL] = fill + 1
+    iv[I_FILL] += 1
     return OK
 
 
@@ -471,9 +478,10 @@ class CompiledTick:
         if code != OK:
             return self._stopped(code, t, fall_check)
         iv = self._I
-        if iv[I_FILL] == self._chunk:  # the log's buffer full: written
-            self._rec.filled = self._chunk
-            iv[I_FILL] = 0
+        rec = self._rec
+        if iv[I_FILL] - iv[I_FLUSHED] == self._chunk:  # the log's buffer full: written
+            rec.filled = self._chunk
+            iv[I_FLUSHED] = rec.rows
         self.compiled_ticks += 1
         gt = self.plant.ground_truth(contacts=True) if fall_check else None
         mujoco.mj_step(self._model, self._data)
@@ -740,7 +748,7 @@ class CompiledTick:
         iv[I_FILTER_TAU] = not pd_only and arm._tau_filter is not None
         iv[I_PD_ONLY], iv[I_HAS_LIMIT] = pd_only, arm._limit is not None
         iv[I_TRUNK], iv[I_N_LEGS] = plant.trunk_id, ctrl.robot.n_legs
-        iv[I_FILL], iv[I_WIDTH] = rec.filled, rec.width
+        iv[I_FILL], iv[I_FLUSHED], iv[I_WIDTH] = rec.rows + rec.filled, rec.rows, rec.width
         iv[I_CONE] = buf.block_names.index(FrictionPyramid.name)
         iv[I_MARGIN] = self.tail.stability_margin is not None
         fv[F_DAMPING], fv[F_MASS] = platform.ik.damping, ctrl.robot.total_mass
@@ -799,6 +807,8 @@ class CompiledTick:
         assert P is not None
         if not iv[I_RAN]:
             return
+        rec = self._rec  # first: the log's rows (the recorder's count of those in its file)
+        rec.filled = int(iv[I_FILL]) - rec.rows
         sensing, ctrl, platform = self.sensing, self.controller, self.platform
         if sensing is None:
             if iv[I_NOISE]:
@@ -834,7 +844,6 @@ class CompiledTick:
         stats = self.stats
         stats.max_torque_ratio = float(fv[F_TOP])
         stats.max_torque_ratio_legs = float(fv[F_TOP_LEGS])
-        self._rec.filled = int(iv[I_FILL])
         arm = tuple(P.arrays[i].copy() for i in (28, 29, 30))
         if self.walk:
             planner = self.planner
