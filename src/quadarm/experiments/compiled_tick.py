@@ -352,9 +352,7 @@ class CompiledTick:
         self.plant = plant
         self.controller = controller
         self.reference = reference
-        self.sensing = sensing
-        #: the oracle world: the plant's measurement (no estimator)
-        self.oracle = sensing is None
+        self.sensing = sensing  # None: the oracle world, the plant's measurement
         self._last_reading: np.ndarray | None = None  # the oracle's, when the ticks stopped
         self.tail = tail
         self.stats = stats
@@ -413,7 +411,6 @@ class CompiledTick:
                 return None
             if tail.stability_margin not in (None, stance_stability_margin):
                 return None
-            trajectory = planner.arm
         elif type(reference) is StandingReference:
             ref = reference.ref
             if (
@@ -422,10 +419,7 @@ class CompiledTick:
                 or tail.stability_margin is not None
             ):  # fmt: skip
                 return None
-            trajectory = reference.arm
         else:
-            return None
-        if trajectory.approach is not None and walk:
             return None
         platform, arm, robot = controller.platform, controller.arm, controller.robot
         if type(platform) is not PlatformController or type(arm) is not TimeDelayController:
@@ -459,7 +453,7 @@ class CompiledTick:
             or plant._pushes is not None or plant._drop_t is not None or not tail.fused
         ):  # fmt: skip
             return None
-        # compiled (or loaded from Numba's cache, ≈ 0.5 s) here, not inside the first tick
+        # compiled (or loaded from Numba's cache, under a second) here, not in the first tick
         compiled_tick.compile(_SIGNATURE)
         return cls(plant, controller, reference, sensing, tail, stats, walk)
 
