@@ -13,6 +13,7 @@ import h5py
 import numpy as np
 import pytest
 
+from conftest import ROBOTS
 from quadarm import bench
 from quadarm.experiments import compiled_tick, loop
 from quadarm.experiments.common import make_sensing
@@ -50,14 +51,14 @@ def _run(
     return stats, None, case
 
 
-def _stand(world: str = "realistic") -> _Case:
-    sc = bench.stand_scenario(DEFAULT_ROBOT, world)
+def _stand(world: str = "realistic", robot: str = DEFAULT_ROBOT) -> _Case:
+    sc = bench.stand_scenario(robot, world)
     return _Case(sc.plant, sc.controller, sc.reference, sc.sensing)
 
 
-def _experiment(name: str, **values: Any) -> Any:
+def _experiment(name: str, robot: str = DEFAULT_ROBOT, **values: Any) -> Any:
     def build() -> _Case:
-        config = make_config(name, {"robot": DEFAULT_ROBOT, **values})
+        config = make_config(name, {"robot": robot, **values})
         s = get_experiment(name).build(config)
         sensing = make_sensing(config.setup, s.plant)
         return _Case(s.plant, s.controller, s.reference, sensing, s.stability_margin, s.events)
@@ -134,6 +135,21 @@ def test_oracle_world_standing_and_walking(monkeypatch: pytest.MonkeyPatch, tmp_
     walk = _experiment("walk", world="oracle", duration_s=3.0)
     _, fast, case = _both(monkeypatch, tmp_path / "walk", walk, 3.0)
     assert case.sensing is None and case.reference.planner.steps >= 2
+    assert fast.compiled_ticks >= 0.9 * fast.ticks, fast
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_every_robot_standing_and_walking(
+    robot: str, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """Every registered robot (hydraulic, gear motors, a hydraulic base with an electric arm):
+    standing 0.6 s and walking 2.5 s in the realistic world, the same logs; compiled where
+    its actuators' update is one of the compiled ones (all of the registry's)."""
+    _, fast, case = _both(monkeypatch, tmp_path / "stand", lambda: _stand(robot=robot), 0.6)
+    assert compiled_tick._apply_kind(case.plant) is not None, type(case.plant.actuator)
+    assert fast.compiled_ticks >= fast.ticks - 2, fast
+    walk = _experiment("walk", robot=robot, duration_s=2.5)
+    _, fast, _ = _both(monkeypatch, tmp_path / "walk", walk, 2.5)
     assert fast.compiled_ticks >= 0.9 * fast.ticks, fast
 
 

@@ -1,9 +1,11 @@
 """The experiment loop's tick in one compiled call, bar the physics: standing and walking.
 
-A run in the realistic world whose pieces are the common ones (the base-state estimator on
-real sensors, the platform controller's fused tick, the TDE arm controller, the hydraulic
-torque loops; a :class:`~quadarm.experiments.common.StandingReference` or experiment D's
-:class:`~quadarm.experiments.walk.WalkReference` on the compiled crawl planner; the online
+A run whose pieces are the common ones (in the realistic world the base-state estimator on
+real sensors, in the oracle world the plant's compiled reading; the platform controller's
+fused tick; the TDE arm controller, or none on a base alone; the actuators' compiled update:
+hydraulic loops, gear motors or both; a :class:`~quadarm.experiments.common.
+StandingReference` or experiment D's :class:`~quadarm.experiments.walk.WalkReference` on the
+compiled crawl planner; the online
 payload estimator or none; the stance stability margin or none) makes the same compiled calls
 every tick, and the Python between them (building their arguments, making their results into
 the tick's objects: ``Measurement``, ``Reference``, the GRF solution, ``ControlOutput``; the
@@ -22,7 +24,8 @@ calls, in the loop's order and on the same arrays, inside one compiled function:
 4. the model state and the platform controller's tick (:func:`~quadarm.control.
    platform_tick.tick_state`) on the estimate's views;
 5. the TDE step (:func:`~quadarm.control.tde._tde_step`), the torques side by side, the
-   actuators' update (:func:`~quadarm.sim.actuators._delayed_apply_packed`), the torque
+   actuators' update (:func:`~quadarm.sim.actuators._delayed_apply_packed`, or the gear
+   motors' or a composite's), the torque
    ratios (:func:`~quadarm.experiments.loop.torque_ratios`) and the log row with the ground
    truth and the margin (:func:`~quadarm.experiments.loop._truth_row`);
 
@@ -38,8 +41,9 @@ where a noise or IMU block is used up (Python draws the next), during the arm's 
 on a run's first tick. Where the compiled call stops partway, Python finishes the tick from
 its results, with the call-by-call path's own code: at a gait event (:data:`EVENT`: a
 touchdown or the next phase, the planner's Python), where the platform's QP gives no solution
-(:data:`PLATFORM`: the workspace's fallback) and where the margin is the reference's to
-compute (:data:`MARGIN`). The log and every metric are the same to the bit as the
+(:data:`PLATFORM`: the workspace's fallback), where the margin is the reference's to
+compute (:data:`MARGIN`) and where the actuators' compiled update refuses the command
+(:data:`APPLY`: ``Plant.apply``'s Python path). The log and every metric are the same to the bit as the
 call-by-call tick's (tests/test_compiled_tick.py). :data:`ENABLED` False: the call-by-call
 tick, the reference.
 """
@@ -53,6 +57,7 @@ import numba as nb
 import numpy as np
 
 from quadarm.control import platform_tick, state
+from quadarm.control.arm import NoArm
 from quadarm.control.grf_constraints import FrictionPyramid
 from quadarm.control.grf_fast import solution
 from quadarm.control.grf_kernel import BUILD_OK
@@ -76,7 +81,13 @@ from quadarm.planning import crawl_kernel
 from quadarm.planning.arm_trajectories import _hold_and_sines
 from quadarm.planning.crawl import _KINDS
 from quadarm.sim import measure_kernel
-from quadarm.sim.actuators import HydraulicTorqueLoop, _delayed_apply_packed
+from quadarm.sim.actuators import (
+    CompositeActuator,
+    HydraulicTorqueLoop,
+    _composite_apply_packed,
+    _delayed_apply_packed,
+)
+from quadarm.sim.electric import GearMotorActuator, _gear_motor_apply_packed
 from quadarm.sim.plant import Plant
 from quadarm.sim.sensing import EstimatedSensing, _read_and_estimate
 from quadarm.sim.sensors import _EXTRA, RealSensors
@@ -102,8 +113,10 @@ EVENT = 4
 #: … done but for the log row, whose margin is the reference's to compute …
 MARGIN = 5
 #: … done up to the payload estimate, which the controller's model refuses (out of range) or
-#: whose kernel failed: Python raises as the call-by-call tick does
+#: whose kernel failed: Python raises as the call-by-call tick does …
 PAYLOAD = 6
+#: … done up to the actuators' update, which their compiled update refused (Python's takes it)
+APPLY = 7
 
 # the int state and parameters (``iv``)
 I_ACC, I_HEAD, I_FILLED, I_DEPTH, I_K, I_IMU, I_FILTERED = 0, 1, 2, 3, 4, 5, 6
@@ -125,7 +138,12 @@ I_ORACLE, I_NOISE, I_QUAT_ADR, I_GYRO_ADR, I_QUAT_FN, I_QUAT2MAT_FN = 54, 55, 56
 #: neither write a chunk twice nor lose it (:meth:`CompiledTick.leave` reads the recorder's own
 #: count of the rows in its file)
 I_FLUSHED = 60
-N_I = 61
+#: the actuators' compiled update: :data:`APPLY_HYDRAULIC`, :data:`APPLY_GEAR` or
+#: :data:`APPLY_COMPOSITE`
+I_APPLY = 61
+I_TDE = 62  # the arm's TDE step (0: a base alone, control/arm.py NoArm: no arm torques)
+N_I = 63
+APPLY_HYDRAULIC, APPLY_GEAR, APPLY_COMPOSITE = 0, 1, 2
 # the float state and parameters (``fv``)
 F_ENC_STD, F_STEP, F_INV_DT, F_DT, F_DAMPING, F_MASS = 0, 1, 2, 3, 4, 5
 F_ARM_INV_DT, F_ARM_INV_DT2, F_T_START, F_PAYLOAD, F_PAYLOAD_EST = 6, 7, 8, 9, 10
@@ -147,7 +165,8 @@ TICK_PACK = (
     "i1 f1 f2 f1 f1 f1 f1 "  # 25–31: the arm's reference and step
     "i1 f1 f1 f2 i1 f1 f1 f1 i1 "  # 32–40: the actuators, the ratios, the row
     "f1 f1 f1 f1 f1 "  # 41–45: the last solution's record; DAQP's x and λ
-    "i1 f2 i1 f2 f2 i1 f1"  # 46–52: walking (feet, planner, rates), the payload's
+    "i1 f2 i1 f2 f2 i1 f1 "  # 46–52: walking (feet, planner, rates), the payload's
+    "i1 i1"  # 53–54: a composite actuator's parts' packs (hydraulic, gear motors)
 )
 
 
@@ -156,7 +175,7 @@ def compiled_tick(P, iv, fv, t):  # type: ignore[no-untyped-def]
     """One tick at time ``t`` but its ``mj_step`` (module docstring), on the pack ``P``
     (:data:`TICK_PACK`), the int state ``iv`` and the float state ``fv``: :data:`OK`,
     :data:`BEFORE`, :data:`PLATFORM`, :data:`ROW`, :data:`EVENT`, :data:`MARGIN` or
-    :data:`PAYLOAD`."""
+    :data:`PAYLOAD` or :data:`APPLY`."""
     blk_enc, blk_tau, imu_err = f2(P, 1), f2(P, 2), f2(P, 3)
     k, i_imu = iv[I_K], iv[I_IMU]
     reading, stance, contact = f1(P, 4), b1(P, 6), b1(P, 7)
@@ -295,15 +314,24 @@ def compiled_tick(P, iv, fv, t):  # type: ignore[no-untyped-def]
     fv[F_SOL_SOLVE_S] = solve_s
     # 5. the arm (WholeBodyController.finish), the output, the actuators, the ratios, the row
     tau_arm = f1(P, 31)
-    _tde_step(
-        i1(P, 25), q[nl:], fv[F_ARM_INV_DT], fv[F_ARM_INV_DT2], iv[I_ARM_FILTERED] != 0,
-        tau_meas[nl:], iv[I_FILTER_TAU] != 0, arm_q, arm_qd, qd[nl:], arm_qdd, fv[F_KP],
-        fv[F_KD], iv[I_PD_ONLY] != 0, iv[I_HAS_LIMIT] != 0, tau_arm,
-    )  # fmt: skip
+    if iv[I_TDE] != 0:
+        _tde_step(
+            i1(P, 25), q[nl:], fv[F_ARM_INV_DT], fv[F_ARM_INV_DT2], iv[I_ARM_FILTERED] != 0,
+            tau_meas[nl:], iv[I_FILTER_TAU] != 0, arm_q, arm_qd, qd[nl:], arm_qdd, fv[F_KP],
+            fv[F_KD], iv[I_PD_ONLY] != 0, iv[I_HAS_LIMIT] != 0, tau_arm,
+        )  # fmt: skip
     tau = f1(P, 33)
     tau[:nl] = tau_legs
     tau[nl:] = tau_arm
-    _delayed_apply_packed(i1(P, 32), tau)
+    apply = iv[I_APPLY]  # Plant.apply's compiled update, the actuator's own
+    if apply == APPLY_HYDRAULIC:
+        done = _delayed_apply_packed(i1(P, 32), tau)
+    elif apply == APPLY_GEAR:
+        done = _gear_motor_apply_packed(i1(P, 32), tau)
+    else:
+        done = _composite_apply_packed(i1(P, 32), i1(P, 53), i1(P, 54), tau)
+    if not done:
+        return APPLY
     top, top_legs = torque_ratios(tau, f1(P, 34), nl)
     if top > fv[F_TOP]:  # Python's max(current, top)
         fv[F_TOP] = top
@@ -358,7 +386,10 @@ class CompiledTick:
         self.stats = stats
         self.walk = walk
         self.platform: PlatformController = controller.platform  # type: ignore[assignment]
-        self.arm: TimeDelayController = controller.arm  # type: ignore[assignment]
+        #: the TDE arm controller (None: a base alone, NoArm)
+        self.arm: TimeDelayController | None = (
+            controller.arm if type(controller.arm) is TimeDelayController else None
+        )
         self.estimator: OnlinePayloadEstimator | None = controller.payload_estimator  # type: ignore[assignment]
         self.planner: Any = reference.planner if walk else None
         self._rec = tail.rec
@@ -422,7 +453,10 @@ class CompiledTick:
         else:
             return None
         platform, arm, robot = controller.platform, controller.arm, controller.robot
-        if type(platform) is not PlatformController or type(arm) is not TimeDelayController:
+        if type(platform) is not PlatformController or type(arm) not in (
+            TimeDelayController,
+            NoArm,
+        ):
             return None
         cfg = platform.config
         if not (
@@ -445,11 +479,10 @@ class CompiledTick:
         n, nl = plant.n, robot.n_legs
         if controller.arm_sl != slice(nl, n) or robot.leg_slice != slice(0, nl):
             return None
-        actuator = plant.actuator
-        if type(actuator) is not HydraulicTorqueLoop or not actuator.compiled_ready:
+        if _apply_kind(plant) is None:
             return None
         if (
-            not plant.compiled_apply or plant._commands is not None or plant._apply_qd
+            not plant.compiled_apply or plant._commands is not None
             or plant._pushes is not None or plant._drop_t is not None or not tail.fused
         ):  # fmt: skip
             return None
@@ -505,8 +538,10 @@ class CompiledTick:
         if code == PLATFORM:
             control = self._finish_platform(meas, ref)
             return self._rest(t, meas, ref, control, fall_check, record=True)
-        # MARGIN: everything but the row done; the tail's reference path
         control = self._control_object()
+        if code == APPLY:  # the output made: Plant.apply's Python path, then the tail
+            return self._rest(t, meas, ref, control, fall_check, record=True)
+        # MARGIN: everything but the row done; the tail's reference path
         return self._rest(t, meas, ref, control, fall_check, record=False)
 
     def _rest(
@@ -642,7 +677,9 @@ class CompiledTick:
             or platform._stance is None or key != platform._stance_key or platform._hand
             or platform._state_pack is None or platform._state_src is not s
             or (not cfg.stance_ik_compensation and platform._com_B0 is None)
-            or not arm.fused or not arm._started or arm._pack.arrays[13] is not arm.m_bar
+            or (arm is not None and (
+                not arm.fused or not arm._started or arm._pack.arrays[13] is not arm.m_bar
+            ))
             or ctrl._tau_arm_ff is not None
         ):  # fmt: skip
             return False
@@ -673,6 +710,9 @@ class CompiledTick:
             walk_arrays = [_NO_SLOTS, _NO_FEET, _NO_SLOTS, _NO_FEET, _NO_FEET]
             feet_ref, R_des, w_des = ref.feet_W, ref.R_base_W, ref.w_base_W
         mass_buffer = np.zeros(1)
+        apply = _apply_packs(plant)
+        if apply is None:  # the actuator's packs not made yet (before its first apply)
+            return False
         if sensing is None:  # the plant's reading (its noise's block, or none)
             z = plant._z_block if plant._noise else plant._no_normals.reshape(1, -1)
             sensing_arrays = [
@@ -694,16 +734,16 @@ class CompiledTick:
             platform._com_B if com_B0 is None else com_B0, ref_com, R_des, feet_ref,
             platform._q_des, platform._no_feet, ref_com_vel, w_des, plan.back.slots,
             np.empty(6), np.zeros(shape), np.empty(platform.n_leg_joints), platform._ts,
-            arm._pack.slots, trajectory.q_hold, trajectory._term_rows, np.empty(n_arm),
-            np.empty(n_arm), np.empty(n_arm), np.empty(n_arm),
-            cast(HydraulicTorqueLoop, plant.actuator).apply_pack(
-                plant.data.ctrl, plant.map.mj_u_idx, plant.torque_error
-            ).slots,
+            _NO_SLOTS if arm is None else arm._pack.slots, trajectory.q_hold,
+            trajectory._term_rows, np.empty(n_arm), np.empty(n_arm), np.empty(n_arm),
+            np.empty(n_arm),
+            apply[1],
             np.empty(plant.n), plant.effort, rec.rows_buffer, packs.truth.slots,
             self.tail._scratch, buf.block_min, s.com_W, packs.state.slots,
             np.empty_like(call.x), np.empty_like(call.lam), np.empty(6), call.x, call.lam,
             *walk_arrays,
             _NO_SLOTS if estimator is None else estimator._pack.slots, mass_buffer,
+            apply[2], apply[3],
         ]  # fmt: skip
         try:
             pack = Pack(arrays, TICK_PACK)
@@ -737,21 +777,23 @@ class CompiledTick:
         iv[I_ITERATIONS] = platform.ik.iterations
         iv[I_INCLUDE_PD] = cfg.torque_limits_include_pd
         iv[I_TORQUE_ROWS] = buf.jac_src.size > 0
-        pd_only = arm.config.pd_only
-        iv[I_ARM_FILTERED] = arm._filtered
-        iv[I_FILTER_TAU] = not pd_only and arm._tau_filter is not None
-        iv[I_PD_ONLY], iv[I_HAS_LIMIT] = pd_only, arm._limit is not None
+        if arm is not None:
+            pd_only = arm.config.pd_only
+            iv[I_TDE], iv[I_ARM_FILTERED] = 1, arm._filtered
+            iv[I_FILTER_TAU] = not pd_only and arm._tau_filter is not None
+            iv[I_PD_ONLY], iv[I_HAS_LIMIT] = pd_only, arm._limit is not None
+            fv[F_ARM_INV_DT], fv[F_ARM_INV_DT2] = arm._inv_dt, arm._inv_dt2
+            fv[F_KP], fv[F_KD] = arm._kp, arm._kd
         iv[I_TRUNK], iv[I_N_LEGS] = plant.trunk_id, ctrl.robot.n_legs
         iv[I_FILL], iv[I_FLUSHED], iv[I_WIDTH] = rec.rows + rec.filled, rec.rows, rec.width
         iv[I_CONE] = buf.block_names.index(FrictionPyramid.name)
         iv[I_MARGIN] = self.tail.stability_margin is not None
+        iv[I_APPLY] = apply[0]
         fv[F_DAMPING], fv[F_MASS] = platform.ik.damping, ctrl.robot.total_mass
-        fv[F_ARM_INV_DT], fv[F_ARM_INV_DT2] = arm._inv_dt, arm._inv_dt2
         fv[F_T_START] = -np.inf if trajectory.approach is None else trajectory.approach.t_end
         fv[F_PAYLOAD], fv[F_PAYLOAD_EST] = plant.payload_kg, ctrl.payload_estimate_kg
         fv[F_TOP] = self.stats.max_torque_ratio
         fv[F_TOP_LEGS] = self.stats.max_torque_ratio_legs
-        fv[F_KP], fv[F_KD] = arm._kp, arm._kd
         if self.walk:
             c, ph = planner.config, planner._phase
             iv[I_WALK] = 1
@@ -858,6 +900,39 @@ class CompiledTick:
         iv[I_RAN] = 0
         iv[I_SOLVED] = 0
         iv[I_PAY_OK] = 0
+
+
+def _apply_kind(plant: Plant) -> int | None:
+    """Which compiled update the plant's actuator has (``Plant.apply``'s ``apply_into``), or
+    None where it has none that applies."""
+    a = plant.actuator
+    if type(a) is HydraulicTorqueLoop and a.compiled_ready and not plant._apply_qd:
+        return APPLY_HYDRAULIC
+    if type(a) is GearMotorActuator and a.compiled_ready and plant._apply_qd:
+        return APPLY_GEAR
+    if type(a) is CompositeActuator and a._pair is not None and plant._apply_qd:
+        return APPLY_COMPOSITE
+    return None
+
+
+def _apply_packs(plant: Plant) -> tuple[int, np.ndarray, np.ndarray, np.ndarray] | None:
+    """The actuator's kind and the packs its ``apply_into`` made for the plant's arrays (the
+    same update on the same arrays: a composite's pack holds its parts' own buffers), or None
+    before its first compiled apply."""
+    kind = _apply_kind(plant)
+    a: Any = plant.actuator
+    bound = a._bound
+    d = plant.data
+    if kind is None or bound is None or bound[0] is not d.ctrl:
+        return None
+    if kind == APPLY_HYDRAULIC:
+        return kind, bound[3].slots, _NO_SLOTS, _NO_SLOTS
+    if bound[3] is not d.qvel:
+        return None
+    if kind == APPLY_GEAR:
+        return kind, bound[5].slots, _NO_SLOTS, _NO_SLOTS
+    m, ph, pe = bound[5]
+    return kind, m.slots, ph.slots, pe.slots
 
 
 _NO_SLOTS = np.zeros(4, dtype=np.int64)  # a pack's slot not read (standing; no estimator)
