@@ -43,9 +43,9 @@ its results, with the call-by-call path's own code: at a gait event (:data:`EVEN
 touchdown or the next phase, the planner's Python), where the platform's QP gives no solution
 (:data:`PLATFORM`: the workspace's fallback), where the margin is the reference's to
 compute (:data:`MARGIN`) and where the actuators' compiled update refuses the command
-(:data:`APPLY`: ``Plant.apply``'s Python path). The log and every metric are the same to the bit as the
-call-by-call tick's (tests/test_compiled_tick.py). :data:`ENABLED` False: the call-by-call
-tick, the reference.
+(:data:`APPLY`: ``Plant.apply``'s Python path). The log and every metric are the same to the
+bit as the call-by-call tick's (tests/test_compiled_tick.py). :data:`ENABLED` False: the
+call-by-call tick, the reference.
 """
 
 from __future__ import annotations
