@@ -142,7 +142,8 @@ I_FLUSHED = 60
 #: :data:`APPLY_COMPOSITE`
 I_APPLY = 61
 I_TDE = 62  # the arm's TDE step (0: a base alone, control/arm.py NoArm: no arm torques)
-N_I = 63
+I_LEG_ROWS, I_LEG_COLS = 63, 64  # WalkReference.leg_shape: the legs' joint angles as FK reads them
+N_I = 65
 APPLY_HYDRAULIC, APPLY_GEAR, APPLY_COMPOSITE = 0, 1, 2
 # the float state and parameters (``fv``)
 F_ENC_STD, F_STEP, F_INV_DT, F_DT, F_DAMPING, F_MASS = 0, 1, 2, 3, 4, 5
@@ -230,7 +231,8 @@ def compiled_tick(P, iv, fv, t):  # type: ignore[no-untyped-def]
     # 2. the reference
     if iv[I_WALK] != 0:  # WalkReference: the measured feet, then CrawlPlanner.reference
         feet_meas = f2(P, 47)
-        feet_world_packed(i1(P, 46), q[:nl].reshape((nl // 3, 3)), R_est, p_est, feet_meas)
+        leg_q = q[:nl].reshape((iv[I_LEG_ROWS], iv[I_LEG_COLS]))  # WalkReference's reshape
+        feet_world_packed(i1(P, 46), leg_q, R_est, p_est, feet_meas)
         kind = iv[I_KIND]
         if kind != crawl_kernel.STAND:
             fv[F_WALK_T] += fv[F_PLAN_DT]
@@ -400,6 +402,7 @@ class CompiledTick:
         self._slots = np.zeros(0, dtype=np.int64)
         self._in = False  # whether the compiled state is the current one
         self._plan: Any = None  # the platform's plan of the stance set
+        self._keep: np.ndarray | None = None  # the payload point's address array, kept alive
         self._chunk = self._rec.chunk
         #: the stance flags of the last tick made here (the loop's next sensing reads them)
         self.stance: np.ndarray | None = None
@@ -432,10 +435,10 @@ class CompiledTick:
         walk = type(reference) is WalkReference
         if walk:
             planner = reference.planner
-            n_feet = len(planner.stance)
             if (
                 not planner.compiled or reference.ik.chain is None
-                or tuple(reference.leg_shape) != (n_feet, 3)
+                or len(reference.leg_shape) != 2
+                or reference.leg_shape[0] != len(planner.stance)
                 or reference.n_leg_joints != controller.robot.n_legs
                 or planner.stance.dtype != np.bool_
             ):  # fmt: skip
@@ -797,6 +800,7 @@ class CompiledTick:
         if self.walk:
             c, ph = planner.config, planner._phase
             iv[I_WALK] = 1
+            iv[I_LEG_ROWS], iv[I_LEG_COLS] = self.reference.leg_shape
             iv[I_KIND], iv[I_LEG], iv[I_FOLLOW] = _KINDS[ph.kind], ph.leg, c.follow_terrain
             iv[I_POW] = crawl_kernel.POW
             feet_vel_given = True  # the planner's reference carries the feet's rates
