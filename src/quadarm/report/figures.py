@@ -109,7 +109,7 @@ def walk_figure(  # type: ignore[no-untyped-def]
     estimator = "base_pos_est_W" in log
     rows = 4 if estimator else 3
     fig, axes = plt.subplots(
-        rows, 1, figsize=(9, 3.2 * rows), gridspec_kw={"height_ratios": [1.4] + [1] * (rows - 1)}
+        rows, 1, figsize=(9, 3.2 * rows), gridspec_kw={"height_ratios": [1.2] + [1] * (rows - 1)}
     )
     ax = axes[0]
     com = log["com_W"]
@@ -118,11 +118,11 @@ def walk_figure(  # type: ignore[no-untyped-def]
             label="CoM (desired)")  # fmt: skip
     for _t, _leg, stance_feet, _target in planner.liftoffs:
         tri = np.vstack([stance_feet[:, :2], stance_feet[:1, :2]])
-        ax.plot(tri[:, 0], tri[:, 1], color="0.6", lw=0.5)
+        ax.plot(tri[:, 0], tri[:, 1], color="0.75", lw=0.4)
     if planner.touchdowns:
         td = np.array([p for _, _, p in planner.touchdowns])
         ax.scatter(td[:, 0], td[:, 1], s=10, color="k", marker="x", label="footholds")
-    ax.set_aspect("equal")
+    ax.set_aspect("equal", adjustable="datalim")  # fill the panel rather than pad it
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title("top view: CoM and support triangles at each lift-off", fontsize=10)
@@ -150,17 +150,35 @@ def walk_figure(  # type: ignore[no-untyped-def]
     ax3 = axes[2]
     cycle = float(planner.config.cycle_s)
     mid = 0.5 * (t[0] + t[-1]) if t.size else 0.0
-    zoom = (t >= mid - cycle) & (t <= mid + cycle)
-    k = 0
-    for leg, joints in leg_joints.items():
-        for joint in joints:
-            ax3.plot(t[zoom], ratio[zoom, k], lw=0.7, label=f"{leg} {_short(joint, leg)}")
-            k += 1
+    t0, t1 = mid - cycle, mid + cycle
+    zoom = (t >= t0) & (t <= t1)
+    # a leg's colour as in the envelope above, a joint's line style by its place in the leg;
+    # the leg's swings shaded in its colour (lift-off to the leg's next touchdown)
+    styles = ("-", "--", ":", "-.")
+    for i, (leg, joints) in enumerate(leg_joints.items()):
+        colour = f"C{i}"
+        for j, joint in enumerate(joints):
+            k = bounds[i] + j
+            ax3.plot(t[zoom], ratio[zoom, k], lw=0.8, color=colour, ls=styles[j % len(styles)],
+                     label=f"{leg} {_short(joint, leg)}")  # fmt: skip
+        downs = sorted(td_t for td_t, td_leg, _ in planner.touchdowns if td_leg == i)
+        for lo_t, lo_leg, _, _ in planner.liftoffs:
+            if lo_leg != i or lo_t > t1:
+                continue
+            end = next((d for d in downs if d > lo_t), t1)
+            if end >= t0:
+                ax3.axvspan(max(lo_t, t0), min(end, t1), color=colour, alpha=0.12, lw=0)
     ax3.axhline(1.0, color="r", lw=1, ls="--")
+    ax3.set_xlim(t0, t1)
+    # room above the limit line for the legend
+    ax3.set_ylim(0.0, max(1.4, 1.05 * float(ratio[zoom].max())) if zoom.any() else 1.4)
     ax3.set_xlabel("time [s]")
     ax3.set_ylabel("|τ| / limit")
-    ax3.set_title(f"every leg joint over two gait cycles ({2 * cycle:.1f} s)", fontsize=10)
-    ax3.legend(loc="upper right", fontsize=6, ncol=6)
+    ax3.set_title(
+        f"every leg joint over two gait cycles ({2 * cycle:.1f} s; shaded: that leg's swing)",
+        fontsize=10,
+    )
+    ax3.legend(loc="upper right", fontsize=6, ncol=len(leg_joints))
     ax3.grid(alpha=0.3)
     if estimator:
         ax4 = axes[3]
@@ -174,7 +192,7 @@ def walk_figure(  # type: ignore[no-untyped-def]
         ax4.set_xlabel("time [s]")
         ax4.set_title("base-state estimator against the plant", fontsize=10)
         lines = ax4.get_lines() + ax4b.get_lines()
-        ax4.legend(lines, [str(ln.get_label()) for ln in lines], loc="upper left", fontsize=8)
+        ax4.legend(lines, [str(ln.get_label()) for ln in lines], loc="upper right", fontsize=8)
         ax4.grid(alpha=0.3)
     fig.tight_layout()
     return save(fig, stem)
