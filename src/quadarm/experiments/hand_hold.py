@@ -328,18 +328,36 @@ class HandHold(Experiment):
         ref: HandReference = setup.reference  # type: ignore[assignment]
         t = np.array(ref.log_t)
         err = np.array(ref.log_err).reshape(-1, 5)
-        fig, ax = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
-        ax[0].plot(t, err[:, 0] * 1e3, label="in the world")
-        if np.any(err[:, 4] > 0):
-            ax[0].plot(t, err[:, 3] * 1e3, alpha=0.7, label="about the estimated base")
-            ax[0].plot(t, err[:, 4] * 1e3, alpha=0.7, label="base estimate's error at the hand")
-        ax[0].legend(fontsize=8)
-        ax[0].set_ylabel("hand position error [mm]")
-        ax[1].plot(t, err[:, 1])
-        ax[1].plot(t, err[:, 2], alpha=0.5, label="whole rotation")
-        ax[1].legend(["tilt", "whole rotation"])
-        ax[1].set_ylabel("hand orientation error [rad]")
-        ax[1].set_xlabel("t [s]")
+        split = bool(np.any(err[:, 4] > 0))  # with the base-state estimator
+        fig, ax = plt.subplots(3 if split else 2, 1, figsize=(8, 7 if split else 5), sharex=True)
+        ax[0].plot(t, err[:, 0] * 1e3, lw=0.8, color="tab:blue")
+        ax[0].set_ylabel("in the world [mm]")
+        ax[0].set_title("hand position error (the goal's quantity)", fontsize=10)
+        if split:
+            # the two parts of the world error, each as its RMS over 0.1 s windows: the raw
+            # estimate error carries the encoders' and IMU's white noise and hides the other
+            dt = float(np.median(np.diff(t))) if t.size > 1 else 1e-3
+            w = max(1, round(0.1 / dt))
+            n_win = max(1, t.size // w)
+            t_win = t[: n_win * w].reshape(n_win, w).mean(axis=1)
+            for col, colour, label in (
+                (3, "tab:orange", "about the estimated base (the controller's tracking)"),
+                (4, "tab:green", "base estimate's error at the hand"),
+            ):
+                rms = np.sqrt((err[: n_win * w, col].reshape(n_win, w) ** 2).mean(axis=1))
+                ax[1].plot(t_win, rms * 1e3, lw=1.0, color=colour, label=label)
+            ax[1].set_ylabel("RMS over 0.1 s [mm]")
+            ax[1].set_title("its two parts", fontsize=10)
+            ax[1].legend(fontsize=8, loc="upper right")
+        a_rot = ax[-1]
+        a_rot.plot(t, err[:, 1], label="tilt (held)")
+        yaw = " (yaw free)" if ref.free_axis is not None else ""
+        a_rot.plot(t, err[:, 2], alpha=0.5, label=f"whole rotation{yaw}")
+        a_rot.legend(fontsize=8)
+        a_rot.set_ylabel("hand orientation error [rad]")
+        a_rot.set_xlabel("t [s]")
+        for a in ax:
+            a.grid(alpha=0.3)
         fig.suptitle(f"hand-hold, {config.setup.robot}, {config.speed_mps} m/s")
         fig.tight_layout()
         fig.savefig(out_dir / "fig_hand_hold.png", dpi=110)
