@@ -50,7 +50,9 @@ def com_y_figure(
 def tracking_figure(
     log: dict[str, np.ndarray], joints: list[int], names: list[str], stem: Path, arm_start: int
 ) -> list[Path]:
-    """Like the paper's Fig. 9: desired (red, solid) and actual (blue, dotted) arm joints.
+    """Like the paper's Fig. 9: desired (red, solid) and actual (blue, dotted) arm joints, and
+    on a right-hand axis the tracking error (actual − desired, grey) in mrad, which at the
+    angles' scale is too small to see.
 
     ``joints`` are arm joint indices, ``names`` the arm joints' labels, ``arm_start`` the column
     of the first arm joint in the logged ``q``.
@@ -70,7 +72,13 @@ def tracking_figure(
         )
         ax.set_ylabel(f"{names[j]} [rad]")
         ax.grid(alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8)
+        err = ax.twinx()
+        err.plot(t, (log["q"][:, arm_start + j] - log["arm_q_des"][:, j]) * 1e3, color="0.5",
+                 lw=0.6, label="error (right) [mrad]")  # fmt: skip
+        err.set_ylabel("error [mrad]", color="0.4")
+        err.tick_params(axis="y", colors="0.4")
+        lines = ax.get_lines() + err.get_lines()
+        ax.legend(lines, [str(ln.get_label()) for ln in lines], loc="upper right", fontsize=8)
     axes[-1].set_xlabel("time [s]")
     fig.tight_layout()
     return save(fig, stem)
