@@ -292,7 +292,12 @@ class StaticArm(Experiment):
         section_dir.mkdir(parents=True, exist_ok=True)
         (section_dir / "table2.md").write_text(markdown)
         _, last = max(pairs, key=lambda p: p[0])
-        logs = [(read_log(r.out_dir / "log.h5"), r.case.label) for r in last]
+        logs = [
+            (read_log(r.out_dir / "log.h5"),
+             f"{r.case.label}: RMS peak to peak {r.metrics['com_y_rms_p2p_m'] * 1e3:.1f} mm "
+             f"from {r.metrics['settle_from_s']:g} s")
+            for r in last
+        ]  # fmt: skip
         com_y_figure(logs, section_dir / "fig8_com_y")
         return PaperTable(rows, markdown)
 
