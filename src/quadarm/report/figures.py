@@ -108,7 +108,8 @@ def walk_figure(  # type: ignore[no-untyped-def]
 ) -> list[Path]:
     """Top view (CoM, support triangles at each lift-off, footholds); leg torques against their
     limits as one envelope per leg over the run (the largest |τ|/limit of the leg's joints,
-    max over 0.25 s windows) and every leg joint over two gait cycles in the middle of the run;
+    max over 0.25 s windows) and every leg joint over two gait cycles in the middle of the run
+    (coloured by leg, each leg's swings shaded);
     with the base-state estimator, its errors over time.
 
     ``effort`` holds the leg joints' torque limits [Nm] and ``leg_joints`` their names per leg,
