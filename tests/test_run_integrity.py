@@ -141,6 +141,20 @@ def test_overwrite_never_clears_the_current_folder(
     assert run_dir("walk", tmp_path / "new") == tmp_path / "new"  # new and empty: fine
 
 
+def test_out_that_cannot_be_created_refused_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    out = blocker / "run"
+    with pytest.raises(ConfigError, match="cannot create the folder"):
+        run_dir("walk", out)
+    assert main([*WALK, "--duration-s", "1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and str(out) in err[0] and "cannot create the folder" in err[0], err
+    assert blocker.read_text() == "not a folder"
+
+
 def test_metrics_written_whole_or_not_at_all(tmp_path: Path) -> None:
     path = tmp_path / "metrics.json"
     path.write_text('{"old": 1}\n')

@@ -35,7 +35,13 @@ def run_dir(experiment: str, out: Path | None, overwrite: bool = False) -> Path:
                 f"--out {out} is not empty; give a new folder, or --overwrite to clear it first"
             )
         _clear(out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:  # a parent that is a file, a read-only or virtual file system
+        raise ConfigError(
+            f"--out {out}: cannot create the folder ({exc.strerror or exc}); give a folder "
+            "path that can be written"
+        ) from exc
     return out
 
 
