@@ -161,7 +161,11 @@ class Payload(Experiment):
     ) -> None:
         from quadarm.report.figures import payload_figure
 
-        payload_figure(log, config.mass_kg, out_dir / "fig10_payload")
+        estimator = setup.extras["estimator"]
+        payload_figure(
+            log, config.mass_kg, out_dir / "fig10_payload", estimator.tare,
+            float(estimator.bias_kg),
+        )  # fmt: skip
 
     # ------------------------------------------------------------------ the paper
     def paper_cases(self, quick: bool) -> tuple[PaperCase, ...]:

@@ -84,12 +84,27 @@ def tracking_figure(
     return save(fig, stem)
 
 
-def payload_figure(log: dict[str, np.ndarray], true_mass: float, stem: Path) -> list[Path]:
-    """Like the paper's Fig. 10: the estimated payload against the attached mass."""
+def payload_figure(
+    log: dict[str, np.ndarray],
+    true_mass: float,
+    stem: Path,
+    tare: tuple[float, float] | None = None,
+    bias_kg: float = 0.0,
+) -> list[Path]:
+    """Like the paper's Fig. 10: the estimated payload against the attached mass. With a
+    ``tare`` window [s] (the estimator's bias ``bias_kg`` [kg] averaged there, subtracted from
+    its end on), the window is shaded and the untared estimate drawn beside the tared one."""
     fig, ax = plt.subplots(figsize=(8, 3))
     t = log["t"]
+    est = log["payload_est_kg"]
     ax.plot(t, log["payload_true_kg"], color="tab:red", label="attached mass")
-    ax.plot(t, log["payload_est_kg"], color="tab:blue", label="estimate (1 Hz Butterworth)")
+    if tare is not None:
+        ax.axvspan(tare[0], tare[1], color="0.85", lw=0, label="tare window (arm unloaded)")
+        after = t >= tare[1]
+        ax.plot(t[after], est[after] + bias_kg, color="tab:blue", lw=0.8, ls=":",
+                label=f"untared (bias {bias_kg:+.3f} kg)")  # fmt: skip
+    ax.plot(t, est, color="tab:blue", label="estimate (1 Hz Butterworth)" + (
+        ", tared" if tare is not None else ""))  # fmt: skip
     ax.set_xlabel("time [s]")
     ax.set_ylabel("payload [kg]")
     ax.set_ylim(-0.5, max(true_mass, 1.0) * 1.3)
