@@ -150,6 +150,7 @@ def compose(base: BaseSpec, arm: ArmSpec | None, mount: Mount | None) -> Compose
             arm_base, ee = ARM_PREFIX + arm.base_link, EE_FRAME
     keep = [j for leg in LEGS for j in base.leg_joints[leg]] + list(arm_joints)
     up.lock_all_but(robot, keep)
+    up.fuse_impossible_inertials(robot)
     return Composed(
         tree=robot,
         trunk_link=trunk,
@@ -171,6 +172,7 @@ def from_file(urdf: str, base: BaseSpec, arm: ArmSpec, name: str) -> Composed:
     robot, radius, box, feet = prepare_base(robot, base)
     before_arm = _links_below(robot, arm.base_link)
     up.lock_all_but(robot, [j for leg in LEGS for j in base.leg_joints[leg]] + list(arm.joints))
+    up.fuse_impossible_inertials(robot)
     up.add_frame(robot, arm.tool_link, EE_FRAME, arm.tool_xyz)
     return Composed(
         tree=robot,

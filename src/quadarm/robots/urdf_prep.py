@@ -3,7 +3,8 @@
 Every description quadarm builds goes through the same steps, so that Pinocchio and MuJoCo read
 the same bytes and agree on the dynamics:
 
-* fixed joints named like a link are renamed (``<name>_fixed_joint``);
+* fixed joints named like a link are renamed (``<name>_fixed_joint``), links named like a
+  moving joint too (``<name>_link``);
 * meshes are removed (``package://`` paths MuJoCo cannot open; visual meshes are added to the
   plant separately), as are ``gazebo`` and ``transmission`` blocks;
 * a massless root link with a single fixed child is dropped, so that the free joint sits at the
@@ -12,6 +13,9 @@ the same bytes and agree on the dynamics:
 * ``continuous`` joints become ``revolute`` with a ±2π range (one configuration variable per
   joint in both engines);
 * joints that are held (grippers, fingers) become ``fixed`` (:func:`lock_joints`);
+* an inertia no rigid body has (principal moments with ``a + b < c``) on a link fixed to its
+  parent is moved into the body that moves it (:func:`fuse_impossible_inertials`), which
+  MuJoCo would otherwise refuse;
 * an arm's links and joints get a prefix so that two descriptions never clash.
 """
 
@@ -46,6 +50,7 @@ def strip(robot: ET.Element) -> None:
     for j in robot.findall("joint"):
         if j.get("type") == "fixed" and j.get("name", "") in link_names:
             j.set("name", j.get("name", "") + "_fixed_joint")
+    _rename_links(robot, link_renames(robot))
     for tag in ("gazebo", "transmission"):
         for el in robot.findall(tag):
             robot.remove(el)
@@ -55,6 +60,39 @@ def strip(robot: ET.Element) -> None:
                 link.remove(el)
             elif el.tag == "contact":
                 link.remove(el)
+
+
+def link_renames(robot: ET.Element) -> dict[str, str]:
+    """The links :func:`strip` renames: a link named like a moving joint (ANYmal C's ``LF_HAA``
+    link and joint) → ``<name>_link``. The joint's name is the one robots and users address;
+    Pinocchio, holding a joint frame and a body frame of one name, cannot reduce such a model
+    (its lookup by name is ambiguous). Visual meshes follow the same map
+    (:func:`quadarm.robots.visuals.robot_visuals`)."""
+    link_names = [link.get("name", "") for link in robot.findall("link")]
+    moving = {j.get("name", "") for j in robot.findall("joint") if j.get("type") != "fixed"}
+    taken = set(link_names) | {j.get("name", "") for j in robot.findall("joint")}
+    renames: dict[str, str] = {}
+    for name in link_names:
+        if name not in moving:
+            continue
+        new = name + "_link"
+        while new in taken:
+            new += "_"
+        taken.add(new)
+        renames[name] = new
+    return renames
+
+
+def _rename_links(robot: ET.Element, renames: dict[str, str]) -> None:
+    for link in robot.findall("link"):
+        name = link.get("name", "")
+        if name in renames:
+            link.set("name", renames[name])
+    for j in robot.findall("joint"):
+        for tag in ("parent", "child"):
+            el = j.find(tag)
+            if el is not None and el.get("link", "") in renames:
+                el.set("link", renames[el.get("link", "")])
 
 
 def links(robot: ET.Element) -> dict[str, ET.Element]:
@@ -141,6 +179,69 @@ def merge_fixed_inertials(robot: ET.Element, link_name: str) -> None:
         child.remove(child.find("inertial"))  # type: ignore[arg-type]
     if not parts:
         return
+    _set_inertial(link, parts)
+
+
+def impossible_inertia(link: ET.Element) -> bool:
+    """Whether ``link`` has mass and an inertia no rigid body has: principal moments
+    ``a ≤ b ≤ c`` with ``a + b < c`` (MuJoCo refuses such a body: "inertia must satisfy
+    A + B >= C")."""
+    if link.find("inertial") is None or mass_of(link) < MASSLESS_KG:
+        return False
+    _, _, inertia = _inertial_in_parent(link, np.zeros(3), np.zeros(3))
+    a, b, c = np.linalg.eigvalsh(inertia)
+    return bool(a + b < c)
+
+
+def fuse_impossible_inertials(robot: ET.Element) -> tuple[str, ...]:
+    """Move each inertial no rigid body has (:func:`impossible_inertia`) of a link fixed to
+    its parent into the body that moves it: the nearest link up the fixed joints that has
+    a joint of its own (or is the root), with the parallel-axis theorem; returns those links.
+
+    The assembly's mass, CoM and inertia are unchanged: Pinocchio merges fixed links into
+    their moving body anyway, and MuJoCo, which keeps a fixed link as a welded body of its
+    own and checks each body's inertia, now gets that link massless and the sum on the
+    moving body (e.g. ANYmal C's depth cameras, whose published inertia has principal moments
+    8.7e-6, 6.7e-4, 1.4e-3 kg·m²). A link on a joint of its own cannot be helped so: one line
+    names it."""
+    by_child = {_child(j): j for j in robot.findall("joint")}
+    all_links = links(robot)
+    fused: list[str] = []
+    for name, link in all_links.items():
+        if not impossible_inertia(link):
+            continue
+        R, p, body = np.eye(3), np.zeros(3), name  # the link's axes and origin in ``body``'s
+        while body in by_child and by_child[body].get("type") == "fixed":
+            j = by_child[body]
+            xyz, rpy = _origin_of(j)
+            R_j = rpy_to_matrix(tuple(rpy))
+            R, p, body = R_j @ R, R_j @ p + xyz, _parent(j)
+        if body == name:
+            raise DescriptionError(
+                f"link {name!r}: its inertia has principal moments whose two smaller ones sum "
+                "to less than the largest, which no rigid body has; valid: a + b ≥ c (fix "
+                "the robot file)"
+            )
+        target = all_links[body]
+        parts = [] if target.find("inertial") is None else [
+            _inertial_in_parent(target, np.zeros(3), np.zeros(3))
+        ]  # fmt: skip
+        m, c_l, I_c = _inertial_in_parent(link, np.zeros(3), np.zeros(3))
+        parts.append((m, p + R @ c_l, R @ I_c @ R.T))
+        link.remove(link.find("inertial"))  # type: ignore[arg-type]
+        _set_inertial(target, parts)
+        if impossible_inertia(target):
+            raise DescriptionError(
+                f"link {name!r}: its inertia violates a + b ≥ c and so does {body!r}'s with it"
+                "; valid: a rigid body's inertia (fix the robot file)"
+            )
+        fused.append(name)
+    return tuple(fused)
+
+
+def _set_inertial(link: ET.Element, parts: list[tuple[float, np.ndarray, np.ndarray]]) -> None:
+    """Replace ``link``'s inertial by the sum of ``parts`` (mass, CoM, inertia about that CoM,
+    all in ``link``'s axes)."""
     m = sum(p[0] for p in parts)
     c = sum(p[0] * p[1] for p in parts) / m
     inertia = np.zeros((3, 3))

@@ -291,18 +291,28 @@ def robot_visuals(
     out: list[Visual] = []
     base = BASES.get(desc.base)
     if base is not None and base.title == desc.base_title:
-        out += load_visuals(erd_file(base.urdf), cache=cache, max_faces=max_faces)
+        path = erd_file(base.urdf)
+        rename = functools.partial(_renamed, "", _link_renames(path))
+        out += load_visuals(path, rename, cache=cache, max_faces=max_faces)
     arm = ARMS.get(desc.arm)
     if desc.arm == "hyarm":
         out += hyarm_visuals()
     elif arm is not None and arm.title == desc.arm_title:
-        rename = functools.partial(_prefixed, ARM_PREFIX)
-        out += load_visuals(erd_file(arm.urdf), rename, cache=cache, max_faces=max_faces)
+        path = erd_file(arm.urdf)
+        rename = functools.partial(_renamed, ARM_PREFIX, _link_renames(path))
+        out += load_visuals(path, rename, cache=cache, max_faces=max_faces)
     return tuple(out)
 
 
-def _prefixed(prefix: str, name: str) -> str:
-    return prefix + name
+def _link_renames(path: Path) -> dict[str, str]:
+    """The links the composition renames in that file (:func:`urdf_prep.link_renames`)."""
+    from quadarm.robots import urdf_prep
+
+    return urdf_prep.link_renames(urdf_prep.parse(path))
+
+
+def _renamed(prefix: str, renames: dict[str, str], name: str) -> str:
+    return prefix + renames.get(name, name)
 
 
 # ------------------------------------------------------------------------------ the HyArm
