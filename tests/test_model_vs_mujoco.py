@@ -27,9 +27,11 @@ def _rel_err(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.linalg.norm(a - b) / max(np.linalg.norm(b), 1e-12))
 
 
-CASES = [("hyq-hyarm", "elbow-up"), ("hyq-hyarm", "elbow-down-rotated")] + [
-    (name, None) for name in ROBOTS if name != "hyq-hyarm"
-]
+CASES = (
+    [("hyq-hyarm", "elbow-up"), ("hyq-hyarm", "elbow-down-rotated")]
+    + [(name, None) for name in ROBOTS if name != "hyq-hyarm"]
+    + [("anymal_c+z1", None)]
+)  # its links renamed and its cameras' inertias moved (urdf_prep)
 
 
 @pytest.fixture(scope="module", params=CASES, ids=[f"{r}-{m or 'default'}" for r, m in CASES])
