@@ -185,6 +185,20 @@ def test_rated_payload_bounds_both_payload_experiments() -> None:
             build(10.01)
 
 
+def test_payload_mass_defaults_to_the_papers_or_the_arms_rating() -> None:
+    """Experiment C without --mass-kg: the paper's 5 kg where the arm is rated for it, else
+    the arm's rating (before, any arm rated below 5 kg refused its own default)."""
+    from conftest import ARM_ROBOTS
+    from quadarm.experiments.common import rated_payload_kg
+
+    assert PayloadExperimentConfig().mass_kg == 5.0  # hyq-hyarm: the paper's case
+    for name in ARM_ROBOTS:
+        cfg = PayloadExperimentConfig(setup=RobotSetup(robot=name))
+        rated = rated_payload_kg(describe(cfg.setup))
+        assert cfg.mass_kg == min(5.0, rated), name
+    assert PayloadExperimentConfig(mass_kg=1.0).mass_kg == 1.0
+
+
 def test_runner_refuses_another_experiments_config(tmp_path: Path) -> None:
     from quadarm.experiments.runner import run
 

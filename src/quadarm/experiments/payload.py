@@ -20,6 +20,9 @@ if TYPE_CHECKING:
     from quadarm.experiments.loop import LoopStats
 
 
+#: Experiment C's mass in the paper (Fig. 10) [kg]
+PAPER_MASS_KG = 5.0
+
 #: The tare averages the estimate over ``TARE_WINDOW_S`` ending ``TARE_BEFORE_S`` before the
 #: attachment [s] (the arm holds the pose it then holds the payload in).
 TARE_WINDOW_S = 1.0
@@ -31,7 +34,9 @@ class PayloadExperimentConfig:
     """Experiment C.
 
     Attributes:
-        mass_kg: attached point mass [kg], 0 … the arm's rating (HyArm: 10 kg).
+        mass_kg: attached point mass [kg], 0 … the arm's rating (HyArm: 10 kg); None: the
+            paper's 5 kg where the arm is rated for it, else the arm's rating (Z1 2 kg,
+            Jaco² 1.6 kg, Panda 3 kg).
         attach_time_s: when it is attached [s] (paper: 3.75 s).
         duration_s: simulated time [s].
         seed: sensor-noise seed (and the model-error draw's).
@@ -42,7 +47,7 @@ class PayloadExperimentConfig:
         setup: robot, plant and controller settings.
     """
 
-    mass_kg: float = 5.0
+    mass_kg: float | None = None
     attach_time_s: float = 3.75
     duration_s: float = 10.0
     seed: int = 0
@@ -52,11 +57,18 @@ class PayloadExperimentConfig:
     def __post_init__(self) -> None:
         require_arm(self.setup, "payload")
         rated = rated_payload_kg(describe(self.setup))
-        check_range("mass_kg (--mass-kg)", self.mass_kg, 0.0, rated, "kg")
+        if self.mass_kg is None:  # the paper's 5 kg, or what the robot's arm is rated for
+            object.__setattr__(self, "mass_kg", min(PAPER_MASS_KG, rated))
+        check_range("mass_kg (--mass-kg)", self.mass, 0.0, rated, "kg")
         check_range("attach_time_s (--attach-time-s)", self.attach_time_s, 1.0, 3600.0, "s")
         check_range(
             "duration_s (--duration-s)", self.duration_s, self.attach_time_s + 2.0, 7200.0, "s"
         )
+
+    @property
+    def mass(self) -> float:
+        """The attached mass [kg] (``mass_kg`` once the default is resolved)."""
+        return float(self.mass_kg if self.mass_kg is not None else PAPER_MASS_KG)
 
 
 def settling_time(t: np.ndarray, est: np.ndarray, true_mass: float, t_attach: float) -> float:
@@ -116,8 +128,8 @@ class Payload(Experiment):
         reference = StandingReference(robot, plant.measure(), ArmTrajectory(home_arm(robot)))
         return Setup(
             plant, robot, controller, reference, config.duration_s,
-            events=(PayloadAttach(config.attach_time_s, config.mass_kg),),
-            label=f"payload {config.mass_kg} kg", extras={"estimator": estimator},
+            events=(PayloadAttach(config.attach_time_s, config.mass),),
+            label=f"payload {config.mass} kg", extras={"estimator": estimator},
         )  # fmt: skip
 
     def metrics(
@@ -136,18 +148,18 @@ class Payload(Experiment):
         com_shift = np.linalg.norm(robot.com(q_final)[0] - robot_no_payload.com(q_final)[0])
         return {
             "experiment": "payload",
-            "true_mass_kg": config.mass_kg,
+            "true_mass_kg": config.mass,
             "estimated_mass_kg": estimated,
-            "abs_error_kg": abs(estimated - config.mass_kg),
-            "abs_error_untared_kg": abs(estimated + bias - config.mass_kg),
+            "abs_error_kg": abs(estimated - config.mass),
+            "abs_error_untared_kg": abs(estimated + bias - config.mass),
             "tare": self.tares(config),
             "tare_bias_kg": bias,
-            "settling_time_s": settling_time(t, est, config.mass_kg, config.attach_time_s),
+            "settling_time_s": settling_time(t, est, config.mass, config.attach_time_s),
             "pre_attach_abs_error_kg": float(np.mean(np.abs(est[pre])))
             if pre.any()
             else float("nan"),
-            "com_updated": bool(robot.payload_kg > 0.5 * config.mass_kg and com_shift > 1e-3)
-            if config.mass_kg > 0
+            "com_updated": bool(robot.payload_kg > 0.5 * config.mass and com_shift > 1e-3)
+            if config.mass > 0
             else bool(robot.payload_kg < 0.5),
             "model_com_shift_m": float(com_shift),
             "model_vs_true_com_gap_m": float(com_gap.mean()),
@@ -163,7 +175,7 @@ class Payload(Experiment):
 
         estimator = setup.extras["estimator"]
         payload_figure(
-            log, config.mass_kg, out_dir / "fig10_payload", estimator.tare,
+            log, config.mass, out_dir / "fig10_payload", estimator.tare,
             float(estimator.bias_kg),
         )  # fmt: skip
 
