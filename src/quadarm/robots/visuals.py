@@ -287,7 +287,9 @@ def robot_visuals(
 
     entry = BUILTIN.get(desc.name)
     if entry is not None and entry.urdf:
-        return load_visuals(erd_file(entry.urdf), cache=cache, max_faces=max_faces)
+        path = erd_file(entry.urdf)
+        rename = functools.partial(_renamed, "", _link_renames(path))
+        return load_visuals(path, rename, cache=cache, max_faces=max_faces)
     out: list[Visual] = []
     base = BASES.get(desc.base)
     if base is not None and base.title == desc.base_title:
