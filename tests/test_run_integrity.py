@@ -108,6 +108,26 @@ def test_finished_run_says_completed_with_fall_time(tmp_path: Path) -> None:
     assert not list(out.glob(".*.tmp"))
 
 
+@pytest.mark.parametrize(
+    "experiment",
+    ["static-arm", "arm-tracking", "payload", "walk", "hand-hold", "impedance", "brace"],
+)
+def test_a_fall_before_the_measured_windows_still_ends_with_metrics_and_figures(
+    experiment: str, tmp_path: Path
+) -> None:
+    """A shove topples the robot at 0.46 s, before any experiment's measured window: the run
+    ends with exit 0, ``fell`` and its time in metrics.json, NaN for what it did not reach,
+    and its figures (arm-tracking's metrics, the impedance's figure and the brace's metrics
+    raised on such a run before)."""
+    out = tmp_path / experiment
+    argv = ["experiment", experiment, "--no-meshes", "--no-video", "--out", str(out)]
+    assert main([*argv, "--push", "0.3:0,4000,0:0.3"]) == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["fell"] is True and metrics["completed"] is True
+    assert metrics["fall_time_s"] < 1.0
+    assert list(out.glob("*.png")), sorted(p.name for p in out.iterdir())
+
+
 def test_reused_out_refused_and_cleared_with_overwrite(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

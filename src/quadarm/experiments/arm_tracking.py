@@ -122,13 +122,18 @@ class ArmTracking(Experiment):
         sel = t >= config.motion_start_s + config.settle_s
         err = log["arm_q_des"][sel] - log["q"][sel, robot.arm_slice]
         names = [joint_label(n) for n in robot.desc.arm_joints]
+        measured = bool(sel.any())  # a run that fell before the settling ends measures nothing
+        nan = float("nan")
         return {
             "experiment": "arm-tracking",
             "controller": config.controller,
             "rms_error_rad": {
-                n: float(np.sqrt(np.mean(err[:, k] ** 2))) for k, n in enumerate(names)
+                n: float(np.sqrt(np.mean(err[:, k] ** 2))) if measured else nan
+                for k, n in enumerate(names)
             },
-            "max_error_rad": {n: float(np.abs(err[:, k]).max()) for k, n in enumerate(names)},
+            "max_error_rad": {
+                n: float(np.abs(err[:, k]).max()) if measured else nan for k, n in enumerate(names)
+            },
             "motions": [
                 {"joint": names[j], "amplitude_rad": a, "freq_hz": f} for j, a, f in config.motions
             ],

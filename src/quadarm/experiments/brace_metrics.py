@@ -26,8 +26,14 @@ def brace_metrics(
     T = ref.times
     t = log["t"]
     com = log["com_W"]
-    i_shift = int(np.searchsorted(t, T.shift))
-    i_lift = min(int(np.searchsorted(t, T.lift)), len(t) - 1)
+    # the CoM's shift from the shift's start to the lift-off; NaN where the run stopped before
+    # the lift (a fall): the shift was not completed
+    if t.size and t[-1] >= T.lift:
+        i_shift = int(np.searchsorted(t, T.shift))
+        i_lift = min(int(np.searchsorted(t, T.lift)), len(t) - 1)
+        com_shift = float(np.linalg.norm(com[i_lift, :2] - com[i_shift, :2]))
+    else:
+        com_shift = float("nan")
     lifted = t >= T.lift
     margins = log["stability_margin_m"][lifted]
     smp = np.array(ref.samples).reshape(-1, 8)
@@ -55,7 +61,7 @@ def brace_metrics(
         "min_stability_margin_m": float(np.nanmin(margins)) if margins.size else float("nan"),
         "max_leg_torque_ratio": stats.max_torque_ratio_legs,
         "max_leg_torque_ratio_lifted": float(tau[lifted].max()) if lifted.any() else float("nan"),
-        "com_shift_m": float(np.linalg.norm(com[i_lift, :2] - com[i_shift, :2])),
+        "com_shift_m": com_shift,
         "com_shift_planned_m": float(np.linalg.norm(ref.com_target_W[:2] - ref.com0_W[:2])),
         "hand_force_N": force,
         "hand_force_qp_N": force_qp,

@@ -237,9 +237,18 @@ def impedance_figures(config: ImpedanceExperimentConfig, task: ImpedanceTask, ou
     t, hand = tl["t"], tl["hand_W"]
     imp = config.impedance()
     K, D = float(imp.K[0]), float(imp.D[0])
-    pushes = push_times(config)
-    fig, axs = plt.subplots(len(pushes), 1, figsize=(7, 2.4 * len(pushes)), squeeze=False)
-    for ax, (axis, t_on, t_off) in zip(axs[:, 0], pushes, strict=True):
+    # the pushes the run reached (one that fell stops early): each a window and a rest before
+    pushes = [
+        (axis, t_on, t_off) for axis, t_on, t_off in push_times(config)
+        if t.size > 1 and t[-1] >= t_off
+    ]  # fmt: skip
+    fig, axs = plt.subplots(
+        max(len(pushes), 1), 1, figsize=(7, 2.4 * max(len(pushes), 1)), squeeze=False
+    )
+    if not pushes:
+        axs[0, 0].text(0.5, 0.5, "the run stopped before the first push ended", ha="center",
+                       transform=axs[0, 0].transAxes)  # fmt: skip
+    for ax, (axis, t_on, t_off) in zip(axs[:, 0], pushes, strict=False):
         i = AXIS_INDEX[axis]
         w = (t >= t_on - 0.2) & (t < t_off + 0.9)
         before = (t >= t_on - STEADY_WINDOW_S) & (t < t_on)
