@@ -50,8 +50,9 @@ def walk(name: str, args: argparse.Namespace) -> dict[str, Any]:
 
 
 def row(m: dict[str, Any]) -> str:
-    if "refused" in m:  # "robot 'X': the ARM … too heavy for the BASE: joint J would …; valid: …"
-        why = m["refused"].split(": ", 2)[-1].split(";")[0]
+    if "refused" in m:  # "robot 'X': <why>; valid: …", <why> shortened after "too heavy …: "
+        why = m["refused"].split(": ", 1)[-1].split("; valid")[0]
+        why = why.split("is too heavy for the ", 1)[-1].split(": ", 1)[-1]
         return f"| {m['robot']} | refused: {why} | | | | | |"
     if "error" in m:
         return f"| {m['robot']} | error: {m['error']} | | | | | |"

@@ -18,10 +18,10 @@ from quadarm.robots.registry import load_robot, robot_names
 
 @pytest.mark.parametrize("name", robot_names())
 def test_every_listed_robot_stands_or_is_refused_in_one_line(name: str) -> None:
-    """Half a second standing from the home pose on the call-by-call tick: the plant compiles
-    (MuJoCo refused ANYmal C's camera inertias), the controller's reduced models build
-    (Pinocchio could not reduce ANYmal C with an arm: its links are named like its joints)
-    and the trunk holds its height."""
+    """4 s standing at home, the arm held: the plant compiles (MuJoCo refused ANYmal C's camera
+    inertias), the controller's reduced models build (Pinocchio could not reduce ANYmal C with
+    an arm: its links are named like its joints) and the trunk holds its height. The Panda on
+    a Go1 or an A1 fell here at 2–3 s (its CoM outside their feet): those are refused now."""
     from quadarm.control.arm import NoArm, make_arm_controller
     from quadarm.control.platform import PlatformController
     from quadarm.control.tuning import tuning
@@ -44,12 +44,23 @@ def test_every_listed_robot_stands_or_is_refused_in_one_line(name: str) -> None:
     ctrl = WholeBodyController(robot, PlatformController(robot, tu.platform), arm, None)
     ref = StandingReference(robot, plant.measure(), ArmTrajectory(home_arm(robot)))
     ctrl.reset(plant.measure())
-    for _ in range(500):
+    for _ in range(4000):
         meas = plant.measure()
         plant.apply(ctrl.compute(meas, ref(plant.time, meas)).tau)
         plant.step()
     z = float(plant.ground_truth().p_base_W[2])
     assert abs(z - tu.standing_height_m) < 0.02, f"{name}: trunk at {z:.3f} m"
+
+
+def test_a_com_outside_the_feet_is_refused_and_a_margin_inside_is_not() -> None:
+    """The Panda (17.5 kg) at home puts a Go1's CoM 0.049 m outside its feet; the Z1 leaves a
+    Go1's 0.024 m inside, above the 0.02 m the rule asks (the crawl goals' margin)."""
+    from quadarm.robots.registry import STAND_MARGIN_M
+
+    with pytest.raises(DescriptionError, match=r"CoM lies 0\.049 m outside the Unitree Go1's feet"):
+        load_robot("go1+panda")
+    assert STAND_MARGIN_M == 0.02
+    load_robot("go1+z1")  # 0.024 m inside with its 2 kg rated payload
 
 
 def _urdf(camera_inertia: str, camera_joint: str = "fixed") -> str:

@@ -41,6 +41,11 @@ PAPER_ROBOT = DEFAULT_ROBOT
 #: Largest fraction of a leg joint's torque limit that standing with the rated payload may
 #: need; above it the robot is refused (it could not balance or walk).
 STAND_TORQUE_LIMIT = 0.9
+#: Least distance [m] of the CoM inside the feet's support polygon, standing at home with the
+#: rated payload: the stability margin experiment D's goals ask of the crawl. Below it the
+#: robot is refused: the Panda (17.5 kg) puts the CoM of a Go1, an A1 or a Go2 0.025–0.049 m
+#: outside its feet, and those robots fell standing and in every arm experiment.
+STAND_MARGIN_M = 0.02
 
 
 @dataclass(frozen=True)
@@ -321,8 +326,9 @@ def finish(
 
 
 def check_can_stand(desc: RobotDescription) -> None:
-    """Refuse a robot whose legs cannot hold it with the rated payload at home (one line)."""
-    from quadarm.robots.statics import standing_torque_ratios
+    """Refuse a robot whose legs cannot hold it with the rated payload at home, or whose CoM
+    then lies outside its feet's support (one line; the torques are checked first)."""
+    from quadarm.robots.statics import standing_com_margin, standing_torque_ratios
 
     ratios = standing_torque_ratios(desc, desc.rated_payload_kg)
     worst = max(ratios, key=lambda k: ratios[k])
@@ -332,6 +338,15 @@ def check_can_stand(desc: RobotDescription) -> None:
             f"rated payload is too heavy for the {desc.base_title}: joint {worst} would need "
             f"{ratios[worst]:.0%} of its torque limit to stand; valid: ≤ "
             f"{STAND_TORQUE_LIMIT:.0%} (a lighter arm, or rated_payload_kg in a robot file)"
+        )
+    margin = standing_com_margin(desc, desc.rated_payload_kg)
+    if margin < STAND_MARGIN_M:
+        where = f"{-margin:.3f} m outside" if margin < 0 else f"only {margin:.3f} m inside"
+        raise DescriptionError(
+            f"robot {desc.name!r}: with the {desc.arm_title} at home and its "
+            f"{desc.rated_payload_kg:g} kg rated payload the CoM lies {where} the "
+            f"{desc.base_title}'s feet; valid: ≥ {STAND_MARGIN_M:g} m inside (a lighter arm, "
+            "or rated_payload_kg in a robot file)"
         )
 
 

@@ -38,3 +38,16 @@ def standing_torque_ratios(desc: RobotDescription, payload_kg: float) -> dict[st
     effort = robot.effort[: desc.n_leg_joints]
     ratio = np.abs(tau[: desc.n_leg_joints]) / effort
     return {n: float(r) for n, r in zip(names, ratio, strict=True)}
+
+
+def standing_com_margin(desc: RobotDescription, payload_kg: float) -> float:
+    """Signed distance [m] of the CoM's ground projection inside the feet's support polygon at
+    home with ``payload_kg`` at the hand (negative: outside, the robot tips over)."""
+    from quadarm.model.robot_model import RobotModel
+    from quadarm.planning.support import stability_margin
+
+    robot = RobotModel(desc)
+    robot.set_payload(min(payload_kg, robot.max_payload_kg))
+    q = robot.home_q()
+    com, _ = robot.com(q)
+    return stability_margin(com[:2], robot.foot_positions(q)[:, :2])
