@@ -58,7 +58,7 @@ def test_hyarm_chain_is_the_papers() -> None:
         assert leg.radii == (hyq.UPPER_LEG_RADIUS, hyq.UPPER_LEG_RADIUS, 0.02)
 
 
-ROBOTS = ["b1-z1", "anymal-kinova", "go2+z1", "a1+panda"]
+ROBOTS = ["b1-z1", "anymal-kinova", "go2+z1", "b1+panda"]
 
 
 @pytest.mark.parametrize("robot", ROBOTS)

@@ -6,7 +6,7 @@ Names:
 * ``b1-z1``: Unitree B1 with the Z1 arm (``b1-z1.urdf`` of example-robot-data);
 * ``anymal-kinova``: ANYmal B with a Kinova Jaco² (``anymal-kinova.urdf`` of example-robot-data);
 * ``BASE+ARM``: any base of :data:`~quadarm.robots.parts.BASES` with any arm of
-  :data:`~quadarm.robots.parts.ARMS` (e.g. ``go2+z1``, ``a1+panda``), on the base's default
+  :data:`~quadarm.robots.parts.ARMS` (e.g. ``go2+z1``, ``b1+panda``), on the base's default
   mount (front of the trunk, on top) or ``--mount``;
 * a base alone (``go2``, ``b1`` …): no arm; it stands and walks (the arm experiments refuse);
 * a robot file (``.toml``, :mod:`quadarm.robots.robot_file`).
