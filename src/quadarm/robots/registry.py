@@ -44,7 +44,8 @@ STAND_TORQUE_LIMIT = 0.9
 #: Least distance [m] of the CoM inside the feet's support polygon, standing at home with the
 #: rated payload: the stability margin experiment D's goals ask of the crawl. Below it the
 #: robot is refused: the Panda (17.5 kg) puts the CoM of a Go1, an A1 or a Go2 0.025–0.049 m
-#: outside its feet, and those robots fell standing and in every arm experiment.
+#: outside its feet, and those robots fell in every experiment that moves the arm (the Go1
+#: and the A1 standing still too).
 STAND_MARGIN_M = 0.02
 
 
@@ -327,7 +328,8 @@ def finish(
 
 def check_can_stand(desc: RobotDescription) -> None:
     """Refuse a robot whose legs cannot hold it with the rated payload at home, or whose CoM
-    then lies outside its feet's support (one line; the torques are checked first)."""
+    then lies less than :data:`STAND_MARGIN_M` inside its feet's support polygon (one line;
+    the torques are checked first)."""
     from quadarm.robots.statics import standing_com_margin, standing_torque_ratios
 
     ratios = standing_torque_ratios(desc, desc.rated_payload_kg)
