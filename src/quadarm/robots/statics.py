@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pinocchio as pin
 
@@ -16,13 +18,8 @@ def standing_torque_ratios(desc: RobotDescription, payload_kg: float) -> dict[st
     The feet share the weight as the minimum-norm force distribution that balances gravity
     about the CoM (the GRF QP's static solution), and ``τ = g(q) − J_cᵀ f`` (eq. 7).
     """
-    from quadarm.model.robot_model import RobotModel
-
-    robot = RobotModel(desc)
-    robot.set_payload(min(payload_kg, robot.max_payload_kg))
-    q = robot.home_q()
+    robot, q, com = _at_home(desc, payload_kg)
     m, d = robot.model, robot.data
-    com, _ = robot.com(q)
     feet = robot.foot_positions(q)
     Jc = robot.foot_jacobians(q)
     g = pin.computeGeneralizedGravity(m, d, q)
@@ -43,11 +40,18 @@ def standing_torque_ratios(desc: RobotDescription, payload_kg: float) -> dict[st
 def standing_com_margin(desc: RobotDescription, payload_kg: float) -> float:
     """Signed distance [m] of the CoM's ground projection inside the feet's support polygon at
     home with ``payload_kg`` at the hand (negative: outside, the robot tips over)."""
-    from quadarm.model.robot_model import RobotModel
     from quadarm.planning.support import stability_margin
+
+    robot, q, com = _at_home(desc, payload_kg)
+    return stability_margin(com[:2], robot.foot_positions(q)[:, :2])
+
+
+def _at_home(desc: RobotDescription, payload_kg: float) -> tuple[Any, np.ndarray, np.ndarray]:
+    """The robot's model with ``payload_kg`` at the hand, its home configuration and CoM."""
+    from quadarm.model.robot_model import RobotModel
 
     robot = RobotModel(desc)
     robot.set_payload(min(payload_kg, robot.max_payload_kg))
     q = robot.home_q()
     com, _ = robot.com(q)
-    return stability_margin(com[:2], robot.foot_positions(q)[:, :2])
+    return robot, q, com
