@@ -35,6 +35,67 @@ def fresh_model(
     return RobotModel(desc(mount, robot), free_flyer=free_flyer)
 
 
+def repaired_robots() -> list[str]:
+    """For each base whose file needs urdf_prep's repairs (a link named like a moving joint, an
+    inertia no rigid body has), the first of its arm compositions the registry accepts."""
+    from quadarm.errors import DescriptionError
+    from quadarm.robots import urdf_prep as up
+    from quadarm.robots.erd import erd_file
+    from quadarm.robots.parts import ARMS, BASES
+    from quadarm.robots.registry import load_robot
+
+    out = []
+    for b, spec in BASES.items():
+        if not spec.urdf:
+            continue
+        tree = up.parse(erd_file(spec.urdf))
+        if not up.link_renames(tree) and not any(
+            map(up.impossible_inertia, up.links(tree).values())
+        ):
+            continue
+        for a in ARMS:
+            try:
+                load_robot(f"{b}+{a}")
+            except DescriptionError:
+                continue
+            out.append(f"{b}+{a}")
+            break
+    return out
+
+
+def robot_system(name: str, estimator: bool = False, meshes: bool = True):  # type: ignore[no-untyped-def]
+    """A registry robot's description, tuning, plant, model and whole-body controller (TDE arm,
+    or none on a base alone; the online payload estimator with ``estimator``)."""
+    from quadarm.control.arm import NoArm, make_arm_controller
+    from quadarm.control.platform import PlatformController
+    from quadarm.control.tuning import tuning
+    from quadarm.control.wholebody import WholeBodyController
+    from quadarm.estimation.online_payload import OnlinePayloadEstimator
+    from quadarm.robots.registry import load_robot
+    from quadarm.sim.config import PlantConfig
+    from quadarm.sim.plant import Plant
+
+    d = load_robot(name)
+    tu = tuning(d)
+    plant = Plant(d) if meshes else Plant(d, PlantConfig(meshes=False))
+    robot = RobotModel(d)
+    est = OnlinePayloadEstimator(d) if estimator else None
+    arm = make_arm_controller("tde", tu.tde) if d.n_arm else NoArm()
+    ctrl = WholeBodyController(robot, PlatformController(robot, tu.platform), arm, est)
+    return d, tu, plant, robot, ctrl
+
+
+def run_ticks(plant, ctrl, reference, seconds: float, event=None):  # type: ignore[no-untyped-def]
+    """The call-by-call closed loop for ``seconds`` (``event(plant)`` before each tick)."""
+    ctrl.reset(plant.measure())
+    for _ in range(round(seconds / plant.dt)):
+        if event is not None:
+            event(plant)
+        meas = plant.measure()
+        plant.apply(ctrl.compute(meas, reference(plant.time, meas)).tau)
+        plant.step()
+
+
 def random_joints(robot: RobotModel, rng: np.random.Generator, margin: float = 0.02) -> np.ndarray:
     """Uniform joint angles within the limits (a small margin inside)."""
     return rng.uniform(robot.lower + margin, robot.upper - margin)

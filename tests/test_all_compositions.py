@@ -4,6 +4,7 @@ fixed link, links named like joints) keep the robot's dynamics."""
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 
 import mujoco
@@ -11,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from conftest import robot_system, run_ticks
 from quadarm.errors import DescriptionError
 from quadarm.robots import urdf_prep as up
 from quadarm.robots.registry import load_robot, robot_names
@@ -22,45 +24,40 @@ def test_every_listed_robot_stands_or_is_refused_in_one_line(name: str) -> None:
     inertias), the controller's reduced models build (Pinocchio could not reduce ANYmal C with
     an arm: its links are named like its joints) and the trunk holds its height. The Panda on
     a Go1 or an A1 fell here at 2–3 s (its CoM outside their feet): those are refused now."""
-    from quadarm.control.arm import NoArm, make_arm_controller
-    from quadarm.control.platform import PlatformController
-    from quadarm.control.tuning import tuning
-    from quadarm.control.wholebody import WholeBodyController
     from quadarm.experiments.common import StandingReference, home_arm
-    from quadarm.model.robot_model import RobotModel
     from quadarm.planning.arm_trajectories import ArmTrajectory
-    from quadarm.sim.config import PlantConfig
-    from quadarm.sim.plant import Plant
 
     try:
-        desc = load_robot(name)
+        _, tu, plant, robot, ctrl = robot_system(name, meshes=False)
     except DescriptionError as exc:  # too heavy an arm for the base: the listing's "refused"
         assert "\n" not in str(exc) and "valid:" in str(exc), str(exc)
         return
-    tu = tuning(desc)
-    plant = Plant(desc, PlantConfig(meshes=False))
-    robot = RobotModel(desc)
-    arm = make_arm_controller("tde", tu.tde) if desc.n_arm else NoArm()
-    ctrl = WholeBodyController(robot, PlatformController(robot, tu.platform), arm, None)
     ref = StandingReference(robot, plant.measure(), ArmTrajectory(home_arm(robot)))
-    ctrl.reset(plant.measure())
-    for _ in range(4000):
-        meas = plant.measure()
-        plant.apply(ctrl.compute(meas, ref(plant.time, meas)).tau)
-        plant.step()
+    run_ticks(plant, ctrl, ref, 4.0)
     z = float(plant.ground_truth().p_base_W[2])
     assert abs(z - tu.standing_height_m) < 0.02, f"{name}: trunk at {z:.3f} m"
 
 
-def test_a_com_outside_the_feet_is_refused_and_a_margin_inside_is_not() -> None:
-    """The Panda (17.5 kg) at home puts a Go1's CoM 0.049 m outside its feet; the Z1 leaves a
-    Go1's 0.024 m inside, above the 0.02 m the rule asks (the crawl goals' margin)."""
+def test_the_com_rule_refuses_below_its_margin_and_no_listed_robot_is_under_it() -> None:
+    """Every listed robot that loads has its CoM at least ``STAND_MARGIN_M`` (0.02 m, the crawl
+    goals' margin) inside its feet at home with its rated payload, and the rule refuses some,
+    each line saying how far outside (or inside) the CoM lies."""
     from quadarm.robots.registry import STAND_MARGIN_M
+    from quadarm.robots.statics import standing_com_margin
 
-    with pytest.raises(DescriptionError, match=r"CoM lies 0\.049 m outside the Unitree Go1's feet"):
-        load_robot("go1+panda")
     assert STAND_MARGIN_M == 0.02
-    load_robot("go1+z1")  # 0.024 m inside with its 2 kg rated payload
+    refused = []
+    for name in robot_names():
+        try:
+            d = load_robot(name)
+        except DescriptionError as exc:
+            if "CoM lies" in str(exc):
+                refused.append(str(exc))
+            continue
+        assert standing_com_margin(d, d.rated_payload_kg) >= STAND_MARGIN_M, name
+    assert refused, "no listed robot is refused by the CoM rule"
+    for line in refused:
+        assert re.search(r"CoM lies (\d\.\d{3} m outside|only \d\.\d{3} m inside)", line), line
 
 
 def _urdf(camera_inertia: str, camera_joint: str = "fixed") -> str:

@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from conftest import ROBOTS, desc, fresh_model, random_joints, random_quat_xyzw
+from conftest import ROBOTS, desc, fresh_model, random_joints, random_quat_xyzw, repaired_robots
 from quadarm.sim.config import PlantConfig
 from quadarm.sim.mapping import StateMap
 from quadarm.sim.scene import EE_SITE, build_model, foot_site
@@ -30,8 +30,8 @@ def _rel_err(a: np.ndarray, b: np.ndarray) -> float:
 CASES = (
     [("hyq-hyarm", "elbow-up"), ("hyq-hyarm", "elbow-down-rotated")]
     + [(name, None) for name in ROBOTS if name != "hyq-hyarm"]
-    + [("anymal_c+z1", None)]
-)  # its links renamed and its cameras' inertias moved (urdf_prep)
+    + [(name, None) for name in repaired_robots()]  # their files repaired by urdf_prep
+)
 
 
 @pytest.fixture(scope="module", params=CASES, ids=[f"{r}-{m or 'default'}" for r, m in CASES])

@@ -7,48 +7,22 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import ARM_ROBOTS, ROBOTS
-from quadarm.control.arm import NoArm, make_arm_controller
-from quadarm.control.platform import PlatformController
+from conftest import ARM_ROBOTS, ROBOTS, robot_system, run_ticks
 from quadarm.control.state import model_state
 from quadarm.control.tde import weighted_stability_norm
 from quadarm.control.tuning import arm_envelope, m22_samples, tuning
-from quadarm.control.wholebody import WholeBodyController
-from quadarm.estimation.online_payload import OnlinePayloadEstimator
 from quadarm.experiments.common import StandingReference, home_arm
-from quadarm.model.robot_model import RobotModel
 from quadarm.planning.arm_trajectories import ArmTrajectory
 from quadarm.robots.registry import load_robot
 from quadarm.sim.plant import Plant
 
 
-def _system(name: str, estimator: bool = False):
-    desc = load_robot(name)
-    tu = tuning(desc)
-    plant = Plant(desc)
-    robot = RobotModel(desc)
-    est = OnlinePayloadEstimator(desc) if estimator else None
-    arm = make_arm_controller("tde", tu.tde) if desc.n_arm else NoArm()
-    ctrl = WholeBodyController(robot, PlatformController(robot, tu.platform), arm, est)
-    return desc, tu, plant, robot, ctrl
-
-
-def _run(plant, ctrl, reference, seconds: float, event=None):  # type: ignore[no-untyped-def]
-    ctrl.reset(plant.measure())
-    for _ in range(round(seconds / plant.dt)):
-        if event is not None:
-            event(plant)
-        meas = plant.measure()
-        plant.apply(ctrl.compute(meas, reference(plant.time, meas)).tau)
-        plant.step()
-
-
 @pytest.mark.parametrize("name", ROBOTS)
 def test_stands_with_the_arm_forward(name: str) -> None:
     """CoM error ≤ 2 mm after 2 s standing (the goal), trunk at its standing height."""
-    _, tu, plant, robot, ctrl = _system(name)
+    _, tu, plant, robot, ctrl = robot_system(name)
     ref = StandingReference(robot, plant.measure(), ArmTrajectory(home_arm(robot)))
-    _run(plant, ctrl, ref, 2.0)
+    run_ticks(plant, ctrl, ref, 2.0)
     gt = plant.ground_truth()
     err = float(np.linalg.norm(gt.com_W - ref.ref.com_W))
     assert err <= 2e-3, f"{name}: CoM error {err * 1e3:.2f} mm after 2 s (goal ≤ 2 mm)"
@@ -69,7 +43,7 @@ def test_tde_stability_condition(name: str) -> None:
 @pytest.mark.parametrize("name", ARM_ROBOTS)
 def test_estimates_the_rated_payload(name: str) -> None:
     """Rated payload attached at 1 s: estimate within 3 % of the rating 1.5 s later (goal)."""
-    desc, _, plant, robot, ctrl = _system(name, estimator=True)
+    desc, _, plant, robot, ctrl = robot_system(name, estimator=True)
     rated = desc.rated_payload_kg
     ref = StandingReference(robot, plant.measure(), ArmTrajectory(home_arm(robot)))
 
@@ -77,7 +51,7 @@ def test_estimates_the_rated_payload(name: str) -> None:
         if p.time >= 1.0 and p.payload_kg == 0.0:
             p.set_payload(rated)
 
-    _run(plant, ctrl, ref, 2.5 + 1.0, attach)
+    run_ticks(plant, ctrl, ref, 2.5 + 1.0, attach)
     err = abs(ctrl.payload_estimate_kg - rated)
     assert err <= 0.03 * rated, f"{name}: estimate {ctrl.payload_estimate_kg:.3f} kg of {rated}"
 
@@ -89,7 +63,7 @@ def test_walks_a_few_steps(name: str) -> None:
     from quadarm.experiments.walk import WalkReference
     from quadarm.planning.crawl import CrawlPlanner
 
-    desc, tu, plant, robot, ctrl = _system(name)
+    desc, tu, plant, robot, ctrl = robot_system(name)
     meas0 = plant.measure()
     s0 = model_state(robot, meas0)
     yaw0 = float(np.arctan2(s0.R[1, 0], s0.R[0, 0]))
@@ -97,7 +71,7 @@ def test_walks_a_few_steps(name: str) -> None:
     planner = CrawlPlanner(tu.crawl, s0.com_W, s0.feet_W, yaw0, desc.foot_radius, arm)
     reference = WalkReference(planner, LegIK(desc), plant.dt)
     x0 = plant.ground_truth().p_base_W[0]
-    _run(plant, ctrl, reference, 6.0)
+    run_ticks(plant, ctrl, reference, 6.0)
     gt = plant.ground_truth()
     assert not gt.trunk_on_ground
     assert gt.p_base_W[2] > 0.7 * tu.standing_height_m, f"{name}: trunk sank to {gt.p_base_W[2]}"
